@@ -1,0 +1,36 @@
+# seatopt: every target creates and uses the local virtual environment .venv.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: install test test-all lint table11 bench refresh-reference clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check --upgrade pip
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)  ## set up .venv with pinned dependencies
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check seatopt tests benchmarks
+
+test: lint  ## fast default test suite (slow tests excluded)
+	$(PY) -m pytest -q
+
+test-all: lint  ## every test, including the slow ones
+	$(PY) -m pytest -q -m ""
+
+table11: $(STAMP)  ## reproduce the study's Table 11 into runs/table11/
+	$(VENV)/bin/seatopt table11
+
+bench: $(STAMP)  ## print evaluation-speed figures (see BENCHMARKS.md)
+	$(VENV)/bin/seatopt bench
+
+refresh-reference: $(STAMP)  ## regenerate runs/reference/ deliberately (see README)
+	$(VENV)/bin/seatopt table11 --out runs/reference --fresh
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

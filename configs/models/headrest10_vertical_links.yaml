@@ -1,0 +1,7 @@
+# Reading variant: the hip (21), pelvis-viscera (32) and lumbar (42) links act
+# vertically only, not in both directions.
+extends: headrest10
+name: headrest10_vertical_links
+description: headrest10 with links 21, 32, 42 vertical only
+remove:
+  elements: [21x, 32x, 42x]

@@ -1,0 +1,120 @@
+"""The ``seatopt`` command line: a thin layer over the Python API.
+
+User errors (:class:`~seatopt.errors.SeatoptError`) print one line and exit with status
+2; Ctrl-C prints one line and exits with status 130.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from .errors import ConfigError, SeatoptError
+
+
+def _parse_set(items: Sequence[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise ConfigError("--set takes NAME=VALUE", field="--set", found=repr(item))
+        try:
+            number = float(value)
+        except ValueError:
+            raise ConfigError(f"--set {name}: not a number", field="--set", expected="a number",
+                              found=repr(value)) from None
+        if not np.isfinite(number):
+            raise ConfigError(f"--set {name}: must be finite", field="--set", found=value)
+        out[name.strip()] = number
+    return out
+
+
+def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
+    """Inclusive grid ``fmin, fmin+df, ..., fmax`` [Hz], validated."""
+    if not all(np.isfinite(v) for v in (fmin, fmax, df)):
+        raise ConfigError("frequencies must be finite", field="--fmin/--fmax/--df")
+    if fmin < 0:
+        raise ConfigError("fmin must be >= 0", field="--fmin", found=str(fmin))
+    if fmin >= fmax:
+        raise ConfigError("fmin must be below fmax", field="--fmin", found=f"{fmin} >= {fmax}")
+    if df <= 0:
+        raise ConfigError("df must be > 0", field="--df", found=str(df))
+    n = int(round((fmax - fmin) / df)) + 1
+    return np.linspace(fmin, fmin + (n - 1) * df, n)
+
+
+def cmd_curves(args: argparse.Namespace) -> int:
+    from . import load_model, provenance
+    from .store import write_parquet
+
+    model = load_model(args.model)
+    params = _parse_set(args.set)
+    f = frequency_grid(args.fmin, args.fmax, args.df)
+    df = model.transmissibility(f, params or None)
+    units = {"freq_hz": "Hz", **{o: "1" for o in model.outputs}}
+    write_parquet(df, args.out, units=units, metadata={
+        "model": model.name, "model_file": str(model.source), "overrides": params,
+        **provenance.record()})
+    peaks = ", ".join(f"{o} max {df[o].max():.4g} at {df.freq_hz[df[o].idxmax()]:.3f} Hz"
+                      for o in model.outputs)
+    print(f"wrote {args.out}: {len(df)} frequencies, {peaks}")
+    return 0
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    from . import load_model
+
+    print(load_model(args.model).describe())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    p = argparse.ArgumentParser(prog="seatopt", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"seatopt {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    c = sub.add_parser("curves", help="write a model's transmissibility curves to Parquet")
+    c.add_argument("model", help="model name (harsha9, headrest10, ...) or path to a .yaml")
+    c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter (SI units); repeatable")
+    c.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (0.5)")
+    c.add_argument("--fmax", type=float, default=20.0, help="highest frequency [Hz] (20)")
+    c.add_argument("--df", type=float, default=0.01, help="frequency step [Hz] (0.01)")
+    c.add_argument("--out", required=True, help="output .parquet file")
+    c.set_defaults(func=cmd_curves)
+
+    d = sub.add_parser("describe", help="print a model's DOFs, elements, frequencies, M and K")
+    d.add_argument("model")
+    d.set_defaults(func=cmd_describe)
+
+    for register in EXTRA_COMMANDS:
+        register(sub)
+    return p
+
+
+# Commands defined in other modules add themselves here (keeps this module thin).
+EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``seatopt`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except SeatoptError as err:
+        print(f"seatopt: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("seatopt: interrupted; finished results are kept, run again to resume",
+              file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

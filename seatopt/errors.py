@@ -1,0 +1,73 @@
+"""User-facing errors.
+
+Every error a user can cause by a bad file or argument is a :class:`SeatoptError`
+(a ``ValueError``) that carries where it happened: the file, the field path inside it,
+the line where the YAML parser knows it, what was expected and what was found. The CLI
+prints ``str(err)`` and exits with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class SeatoptError(ValueError):
+    """A user error with its location.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in one sentence.
+    file : str or Path, optional
+        The file the error is in.
+    field : str, optional
+        Dotted path of the field inside the file (``variables.k1v.lower``).
+    line : int, optional
+        1-based line number in ``file``.
+    expected, found : str, optional
+        What was expected and what was found.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | Path | None = None,
+        field: str | None = None,
+        line: int | None = None,
+        expected: str | None = None,
+        found: str | None = None,
+    ) -> None:
+        self.message = message
+        self.file = str(file) if file is not None else None
+        self.field = field
+        self.line = line
+        self.expected = expected
+        self.found = found
+        super().__init__(str(self))
+
+    def where(self) -> str:
+        """The location prefix, ``file:line: field:``, of what is known."""
+        parts = []
+        if self.file:
+            parts.append(self.file + (f":{self.line}" if self.line else ""))
+        if self.field:
+            parts.append(self.field)
+        return ": ".join(parts)
+
+    def __str__(self) -> str:
+        text = self.message
+        if self.expected is not None:
+            text += f"; expected {self.expected}"
+        if self.found is not None:
+            text += f", found {self.found}"
+        where = self.where()
+        return f"{where}: {text}" if where else text
+
+
+class ConfigError(SeatoptError):
+    """An invalid experiment configuration or command-line argument."""
+
+
+class ModelError(SeatoptError):
+    """An invalid model file, or a model that cannot be evaluated (e.g. singular M)."""

@@ -1,0 +1,456 @@
+"""Compile a model file into vectorised assembly and frequency-response functions.
+
+A model is data (``configs/models/*.yaml``, schema in :mod:`seatopt.schema`). Compiling
+it expands every inertia term, spring, damper and output into monomials
+``const * prod(params**powers)`` scattered into the entries of M, C, K, Kb, Cb and the
+output rows R. Assembling a batch of designs is then one gather, one product and one
+matrix multiply: no Python loop over designs or frequencies.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import scipy.linalg
+from scipy.sparse.csgraph import connected_components
+
+from . import paths, response
+from .errors import ModelError
+from .expr import Monomial, parse_coefficient
+from .schema import ModelSpec, ParameterKind, check_parameter_value, validate
+from .yamlio import load_yaml
+
+_ITEM_SECTIONS = ("dofs", "inputs", "inertia", "elements", "stiffness", "outputs")
+
+
+# --------------------------------------------------------------------------- loading
+
+def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
+    """Read a model file and resolve ``extends`` / ``remove`` into one plain mapping."""
+    path = path.resolve()
+    if path in chain:
+        cycle = " -> ".join(p.name for p in chain + (path,))
+        raise ModelError(f"'extends' forms a cycle: {cycle}", file=path, field="extends")
+    data, lines = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ModelError("a model file must be a YAML mapping", file=path, found=type(data).__name__)
+    if "extends" not in data:
+        if "remove" in data:
+            raise ModelError("'remove' needs 'extends'", file=path, field="remove",
+                             line=lines.get(("remove",)))
+        return data
+    base_name = data["extends"]
+    if not isinstance(base_name, str):
+        raise ModelError("'extends' names a model", file=path, field="extends",
+                         line=lines.get(("extends",)), expected="a model name or path",
+                         found=repr(base_name))
+    sibling = path.parent / base_name
+    if paths.looks_like_path(base_name):
+        base_path = sibling if sibling.exists() else Path(base_name)
+    else:
+        try:
+            base_path = paths.resolve(base_name, "models")
+        except ModelError as exc:
+            raise ModelError(exc.message, file=path, field="extends",
+                             line=lines.get(("extends",)), expected=exc.expected) from None
+    base = _read_raw(base_path, chain + (path,))
+    return _merge(base, data, path, lines)
+
+
+def _merge(base: dict, patch: dict, file: Path, lines: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in patch.items():
+        if key in ("extends", "remove"):
+            continue
+        if key == "parameters" and isinstance(value, dict):
+            params = out.setdefault("parameters", {})
+            for name, item in value.items():
+                if isinstance(item, dict) and isinstance(params.get(name), dict):
+                    params[name] = {**params[name], **item}
+                elif isinstance(item, (int, float)) and isinstance(params.get(name), dict):
+                    params[name] = {**params[name], "value": item}
+                else:
+                    params[name] = item
+        elif key in _ITEM_SECTIONS and isinstance(value, dict):
+            out.setdefault(key, {}).update(copy.deepcopy(value))
+        else:
+            out[key] = value
+    remove = patch.get("remove", {})
+    if not isinstance(remove, dict):
+        raise ModelError("'remove' maps a section to the names to delete", file=file,
+                         field="remove", line=lines.get(("remove",)),
+                         expected="e.g. {elements: [21x]}")
+    for section, names in remove.items():
+        if section not in _ITEM_SECTIONS + ("parameters",) or not isinstance(names, list):
+            raise ModelError("unknown section or not a list of names", file=file,
+                             field=f"remove.{section}", line=lines.get(("remove", section)),
+                             expected=f"one of {', '.join(_ITEM_SECTIONS)} with a list")
+        for i, name in enumerate(names):
+            if name not in out.get(section, {}):
+                raise ModelError(f"cannot remove {name!r}: the base model has no such entry",
+                                 file=file, field=f"remove.{section}.{i}",
+                                 line=lines.get(("remove", section, i)))
+            del out[section][name]
+    return out
+
+
+def load_model(name_or_path: str | Path) -> Model:
+    """Load a model by name (``harsha9``, ``headrest10``, a variant) or by file path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name found in ``configs/models/`` (see :func:`seatopt.paths.config_dirs`) or a
+        path to a ``.yaml`` model file.
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    ModelError, ConfigError
+        The file is missing or invalid; the message names the file, field and line.
+    """
+    try:
+        path = paths.resolve(name_or_path, "models")
+    except ModelError:
+        raise
+    except ValueError as exc:  # ConfigError from resolve, re-typed as a model error
+        raise ModelError(exc.message if hasattr(exc, "message") else str(exc),
+                         expected=getattr(exc, "expected", None)) from None
+    raw = _read_raw(path)
+    _, lines = load_yaml(path)
+    spec = validate(ModelSpec, raw, file=path, lines=lines if "extends" not in raw else
+                    {k: v for k, v in lines.items()}, error=ModelError)
+    return Model(spec, source=path.resolve())
+
+
+def _term(coef: Any, name: str) -> str:
+    """``+ name``, ``- name``, ``+ l*name`` for printing a linear combination."""
+    if isinstance(coef, (int, float)):
+        sign = "-" if coef < 0 else "+"
+        mag = abs(coef)
+        return f"{sign} {name}" if mag == 1 else f"{sign} {mag:g}*{name}"
+    text = str(coef).strip()
+    return f"- {text.lstrip('-')}*{name}" if text.startswith("-") else f"+ {text}*{name}"
+
+
+# --------------------------------------------------------------------------- compiled terms
+
+@dataclass(frozen=True)
+class _Terms:
+    """Monomials scattered into one batch of matrices of ``shape``."""
+
+    shape: tuple[int, int]
+    const: np.ndarray  # (T,)
+    factors: np.ndarray  # (T, F) indices into the extended parameter row
+    scatter: np.ndarray  # (T, rows*cols) 0/1
+
+    def evaluate(self, pext: np.ndarray) -> np.ndarray:
+        """Matrices for a batch, shape (B, rows, cols)."""
+        if not len(self.const):
+            return np.zeros((pext.shape[0], *self.shape))
+        vals = self.const * pext[:, self.factors].prod(axis=-1)
+        return (vals @ self.scatter).reshape(pext.shape[0], *self.shape)
+
+
+def _compile_terms(entries: list[tuple[int, int, Monomial]], shape: tuple[int, int],
+                   index: dict[str, int]) -> _Terms:
+    n = len(index)
+    one = 2 * n  # column of ones in the extended parameter row
+    width = max([sum(abs(p) for p in m.powers.values()) for _, _, m in entries] + [1])
+    const = np.array([m.const for _, _, m in entries], float)
+    factors = np.full((len(entries), width), one, int)
+    scatter = np.zeros((len(entries), shape[0] * shape[1]))
+    for t, (i, j, m) in enumerate(entries):
+        cols = []
+        for name, p in sorted(m.powers.items()):
+            cols += [index[name] if p > 0 else n + index[name]] * abs(p)
+        factors[t, : len(cols)] = cols
+        scatter[t, i * shape[1] + j] = 1.0
+    return _Terms(shape, const, factors, scatter)
+
+
+@dataclass(frozen=True)
+class Matrices:
+    """Assembled matrices for a batch of designs (leading axis B), SI units."""
+
+    M: np.ndarray  # (B, n, n) [kg], [kg*m], [kg*m^2]
+    C: np.ndarray  # (B, n, n) [N*s/m] ...
+    K: np.ndarray  # (B, n, n) [N/m] ...
+    Kb: np.ndarray  # (B, n, m) force per unit input displacement
+    Cb: np.ndarray  # (B, n, m) force per unit input velocity
+    R: np.ndarray  # (B, o, n) output rows
+
+
+class Model:
+    """A compiled seat–occupant model.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The validated model file.
+    source : Path, optional
+        Where it was read from.
+    """
+
+    def __init__(self, spec: ModelSpec, source: Path | None = None) -> None:
+        self.spec = spec
+        self.source = source
+        self.name = spec.name
+        self.dofs = list(spec.dofs)
+        self.inputs = list(spec.inputs)
+        self.outputs = list(spec.outputs)
+        self.param_names = list(spec.parameters)
+        self.param_index = {p: i for i, p in enumerate(self.param_names)}
+        self.nominal = np.array([p.value for p in spec.parameters.values()], float)
+        self.kinds = [p.kind for p in spec.parameters.values()]
+        self._compile()
+        self._check_mass_matrix()
+
+    # ----------------------------------------------------------------- compilation
+    def _compile(self) -> None:
+        spec, dof = self.spec, {d: i for i, d in enumerate(self.dofs)}
+        inp = {u: i for i, u in enumerate(self.inputs)}
+        mats: dict[str, list] = {k: [] for k in ("M", "C", "K", "Kb", "Cb", "R")}
+
+        def quad(target: str, coef: Monomial, comb: dict) -> None:
+            terms = [(dof[q], parse_coefficient(a)) for q, a in comb.items()]
+            for i, ai in terms:
+                for j, aj in terms:
+                    mats[target].append((i, j, coef * ai * aj))
+
+        for term in spec.inertia.values():
+            quad("M", parse_coefficient(term.coefficient), term.of)
+        for term in spec.stiffness.values():
+            quad("K", parse_coefficient(term.coefficient), term.of)
+        for el in spec.elements.values():
+            d = [(dof[q], parse_coefficient(a)) for q, a in el.delta.items() if q in dof]
+            e = [(inp[u], parse_coefficient(a)) for u, a in el.delta.items() if u in inp]
+            for attr, mat, rhs in (("k", "K", "Kb"), ("c", "C", "Cb")):
+                if getattr(el, attr) is None:
+                    continue
+                g = parse_coefficient(getattr(el, attr))
+                for i, ai in d:
+                    for j, aj in d:
+                        mats[mat].append((i, j, g * ai * aj))
+                    for u, bu in e:  # move the input's part of the force to the right side
+                        mats[rhs].append((i, u, Monomial(-1.0) * g * ai * bu))
+        for o, out in enumerate(spec.outputs.values()):
+            for q, a in out.response.items():
+                mats["R"].append((o, dof[q], parse_coefficient(a)))
+        n, m, o = len(self.dofs), len(self.inputs), len(self.outputs)
+        shapes = {"M": (n, n), "C": (n, n), "K": (n, n), "Kb": (n, m), "Cb": (n, m), "R": (o, n)}
+        self._terms = {k: _compile_terms(v, shapes[k], self.param_index) for k, v in mats.items()}
+        self.output_input = np.array([inp[out.input] for out in spec.outputs.values()])
+
+    def _check_mass_matrix(self) -> None:
+        M = self.assemble().M[0]
+        missing = [d for i, d in enumerate(self.dofs) if M[i, i] <= 0]
+        if missing:
+            raise ModelError(f"singular mass matrix: DOF(s) {missing} carry no inertia",
+                             file=self.source, field="inertia")
+        try:
+            np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            w = np.linalg.eigvalsh(M)
+            raise ModelError("the mass matrix is not positive definite at the nominal "
+                             f"parameters (smallest eigenvalue {w.min():.3g})",
+                             file=self.source, field="inertia") from None
+
+    @cached_property
+    def blocks(self) -> list[np.ndarray]:
+        """Groups of DOFs that no inertia, spring or damper term couples to each other.
+
+        Found from the structural pattern of M, C and K (which entries any term can make
+        non-zero, whatever the parameter values), not from the model's name.
+        """
+        n = len(self.dofs)
+        pattern = np.zeros((n, n), bool)
+        for key in ("M", "C", "K"):
+            pattern |= self._terms[key].scatter.any(axis=0).reshape(n, n)
+        count, labels = connected_components(pattern | pattern.T, directed=False)
+        return [np.flatnonzero(labels == c) for c in range(count)]
+
+    @cached_property
+    def _output_groups(self) -> list[tuple[np.ndarray, int, np.ndarray]]:
+        """(DOF indices, input index, output indices) solved together by the fast path."""
+        R_pattern = self._terms["R"].scatter.any(axis=0).reshape(len(self.outputs), -1)
+        groups: dict[tuple, list[int]] = {}
+        for o in range(len(self.outputs)):
+            dofs = np.concatenate([b for b in self.blocks if R_pattern[o, b].any()])
+            groups.setdefault((tuple(np.sort(dofs)), int(self.output_input[o])), []).append(o)
+        return [(np.array(k[0]), k[1], np.array(v)) for k, v in groups.items()]
+
+    # ----------------------------------------------------------------- parameters
+    def params(self, params: dict[str, Any] | pd.DataFrame | None = None, *,
+               check: bool = True) -> np.ndarray:
+        """A batch of full parameter rows, shape (B, P).
+
+        Parameters
+        ----------
+        params : dict or DataFrame, optional
+            Overrides by parameter name; each value a scalar or a 1-D array of length B
+            (arrays and DataFrame columns give a batch). None gives the nominal model.
+        check : bool
+            Validate names and values (kind-specific admissible ranges).
+        """
+        if params is None:
+            return self.nominal[None, :].copy()
+        items = dict(params.items()) if isinstance(params, dict) else {
+            c: params[c].to_numpy() for c in params.columns}
+        unknown = [k for k in items if k not in self.param_index]
+        if unknown:
+            raise ModelError(f"unknown parameter(s) {unknown} for model {self.name!r}",
+                             expected=f"one of {', '.join(self.param_names)}")
+        arrays = {k: np.atleast_1d(np.asarray(v, float)) for k, v in items.items()}
+        sizes = {a.shape[0] for a in arrays.values() if a.shape[0] != 1}
+        if len(sizes) > 1 or any(a.ndim != 1 for a in arrays.values()):
+            raise ModelError("parameter overrides must be scalars or 1-D arrays of one length",
+                             found=str({k: a.shape for k, a in arrays.items()}))
+        B = sizes.pop() if sizes else 1
+        P = np.tile(self.nominal, (B, 1))
+        for k, a in arrays.items():
+            i = self.param_index[k]
+            if check:
+                for v in np.unique(a):
+                    problem = check_parameter_value(self.kinds[i], float(v))
+                    if problem:
+                        raise ModelError(f"parameter {k} {problem}", field=k)
+            P[:, i] = a
+        return P
+
+    def assemble(self, P: np.ndarray | None = None) -> Matrices:
+        """M, C, K, Kb, Cb and R for a batch of parameter rows (see :meth:`params`)."""
+        P = self.params() if P is None else np.atleast_2d(P)
+        with np.errstate(divide="ignore"):
+            pext = np.concatenate([P, 1.0 / P, np.ones((P.shape[0], 1))], axis=1)
+        return Matrices(**{k: t.evaluate(pext) for k, t in self._terms.items()})
+
+    # ----------------------------------------------------------------- response
+    def frf(self, freq_hz, P: np.ndarray | None = None, *, method: str = "fast",
+            rtol: float = 1e-10) -> np.ndarray:
+        """Complex frequency response of every output, shape (B, outputs, F).
+
+        Parameters
+        ----------
+        freq_hz : array_like, shape (F,)
+            Frequencies [Hz].
+        P : ndarray, shape (B, P), optional
+            Parameter rows (:meth:`params`); nominal if omitted.
+        method : {"fast", "direct"}
+            ``"direct"``: the reference, a complex solve of the full system at every
+            frequency. ``"fast"``: the decoupled blocks each output needs, by the
+            pole–residue sum with a direct-solve fallback at ``rtol``.
+        """
+        omega = 2 * np.pi * np.asarray(freq_hz, float).ravel()
+        mats = self.assemble(P)
+        B = mats.M.shape[0]
+        if method == "direct":
+            H = np.empty((B, len(self.outputs), omega.size), complex)
+            for u in np.unique(self.output_input):
+                sel = np.flatnonzero(self.output_input == u)
+                H[:, sel] = response.direct_response(
+                    mats.M, mats.C, mats.K, mats.Kb[..., u], mats.Cb[..., u], mats.R[:, sel],
+                    omega)
+            return H
+        if method != "fast":
+            raise ValueError(f"method must be 'fast' or 'direct', not {method!r}")
+        H = np.empty((B, len(self.outputs), omega.size), complex)
+        for dofs, u, outs in self._output_groups:
+            ix = np.ix_(np.arange(B), dofs, dofs)
+            H[:, outs], _ = response.modal_response(
+                mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
+                mats.R[:, outs][:, :, dofs], omega, rtol=rtol)
+        return H
+
+    def transmissibility(self, freq_hz, params: dict[str, Any] | None = None,
+                         *, method: str = "fast") -> pd.DataFrame:
+        """Magnitude of every output over its input, as a DataFrame.
+
+        Parameters
+        ----------
+        freq_hz : array_like
+            Frequencies [Hz].
+        params : dict, optional
+            Parameter overrides by name (scalars; arrays give a batch, with a ``design``
+            column). Unknown names are an error.
+
+        Returns
+        -------
+        DataFrame
+            Columns ``freq_hz`` and one per output (``sth``, ``sth_x``: dimensionless).
+        """
+        f = np.asarray(freq_hz, float).ravel()
+        P = self.params(params)
+        mag = np.abs(self.frf(f, P, method=method))
+        if P.shape[0] == 1:
+            return pd.DataFrame({"freq_hz": f, **{o: mag[0, i] for i, o in enumerate(self.outputs)}})
+        B = P.shape[0]
+        return pd.DataFrame({
+            "design": np.repeat(np.arange(B), f.size),
+            "freq_hz": np.tile(f, B),
+            **{o: mag[:, i].ravel() for i, o in enumerate(self.outputs)},
+        })
+
+    def natural_frequencies(self, P: np.ndarray | None = None) -> np.ndarray:
+        """Undamped natural frequencies [Hz] of the first design, ascending.
+
+        From ``K v = w^2 M v``; a negative eigenvalue (statically unstable, e.g. too weak a
+        neck against gravity) is returned as a negative frequency.
+        """
+        mats = self.assemble(P)
+        lam = scipy.linalg.eigh(mats.K[0], mats.M[0], eigvals_only=True)
+        return np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * np.pi)
+
+    def describe(self) -> str:
+        """A plain-text summary: DOFs, inputs, elements, natural frequencies, M and K."""
+        s, lines = self.spec, []
+        lines.append(f"model {s.name}: {s.description}".rstrip(": "))
+        if self.source:
+            lines.append(f"file: {self.source}")
+        lines.append(f"\nDOFs ({len(self.dofs)}):")
+        for name, d in s.dofs.items():
+            lines.append(f"  {name:8s} {d.kind:11s} {d.direction:10s} [{d.unit}]  {d.description}")
+        lines.append(f"\ninputs ({len(self.inputs)}):")
+        for name, d in s.inputs.items():
+            lines.append(f"  {name:8s} {d.kind:11s} {d.direction:10s} [{d.unit}]  {d.description}")
+        lines.append(f"\nelements ({len(s.elements)}):")
+        for name, e in s.elements.items():
+            delta = " ".join(_term(a, q) for q, a in e.delta.items()).lstrip("+ ")
+            lines.append(f"  {name:6s} k={e.k!s:8s} c={e.c!s:8s} on {delta}  {e.description}")
+        if s.stiffness:
+            lines.append("\nextra stiffness terms:")
+            for name, t in s.stiffness.items():
+                lines.append(f"  {name}: 1/2*({t.coefficient})*({t.of})^2  {t.description}")
+        lines.append("\noutputs:")
+        for name, o in s.outputs.items():
+            lines.append(f"  {name}: {o.response} over {o.input}  {o.description}")
+        blocks = [[self.dofs[i] for i in b] for b in self.blocks]
+        lines.append(f"\nuncoupled blocks: {blocks}")
+        fn = self.natural_frequencies()
+        lines.append("\nundamped natural frequencies [Hz]: " + ", ".join(f"{x:.3f}" for x in fn))
+        mats = self.assemble()
+        with pd.option_context("display.width", 200, "display.max_columns", 20):
+            for key in ("M", "K"):
+                df = pd.DataFrame(getattr(mats, key)[0], index=self.dofs, columns=self.dofs)
+                lines.append(f"\n{key}:\n{df.to_string(float_format=lambda v: f'{v:.6g}')}")
+        return "\n".join(lines)
+
+    def variables_info(self) -> pd.DataFrame:
+        """Every parameter with its nominal value, kind and SI unit."""
+        from .schema import UNITS
+
+        return pd.DataFrame({
+            "name": self.param_names,
+            "value": self.nominal,
+            "kind": [k.value for k in self.kinds],
+            "unit": [UNITS[ParameterKind(k)] for k in self.kinds],
+        })

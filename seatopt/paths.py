@@ -1,0 +1,53 @@
+"""Where seatopt looks for named model and experiment files."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent
+
+
+def config_dirs(kind: str) -> list[Path]:
+    """Folders searched, in order, for ``configs/<kind>/<name>.yaml``.
+
+    ``$SEATOPT_CONFIG_PATH`` (``os.pathsep``-separated roots) first, then ``./configs``,
+    then the files shipped with the package (the wheel's copy, or the source tree's).
+    """
+    roots = [Path(p) for p in os.environ.get("SEATOPT_CONFIG_PATH", "").split(os.pathsep) if p]
+    roots += [Path.cwd() / "configs", PACKAGE / "_configs", PACKAGE.parent / "configs"]
+    seen: list[Path] = []
+    for root in roots:
+        d = (root / kind).resolve()
+        if d not in seen and d.is_dir():
+            seen.append(d)
+    return seen
+
+
+def looks_like_path(name: str) -> bool:
+    """True when ``name`` is a file path rather than a bare config name."""
+    return name.endswith((".yaml", ".yml")) or os.sep in name or "/" in name
+
+
+def resolve(name_or_path: str | Path, kind: str) -> Path:
+    """The file for a config name (``harsha9``) or path; raises ConfigError if none."""
+    from .errors import ConfigError
+
+    text = str(name_or_path)
+    if isinstance(name_or_path, Path) or looks_like_path(text):
+        return Path(text)
+    dirs = config_dirs(kind)
+    for d in dirs:
+        for ext in (".yaml", ".yml"):
+            if (d / f"{text}{ext}").is_file():
+                return d / f"{text}{ext}"
+    known = sorted({p.stem for d in dirs for p in d.glob("*.y*ml")})
+    raise ConfigError(
+        f"unknown {kind[:-1]} name {text!r}",
+        expected=f"one of {', '.join(known)} or a path to a .yaml file" if known else "a path",
+    )
+
+
+def available(kind: str) -> list[str]:
+    """Names of the shipped and local configs of ``kind``."""
+    return sorted({p.stem for d in config_dirs(kind) for p in d.glob("*.y*ml")})

@@ -1,0 +1,329 @@
+"""The configuration schema, in one place: model files and experiment files.
+
+Both are validated by pydantic with unknown keys rejected. Validation errors are turned
+into :class:`~seatopt.errors.SeatoptError` naming the file, the field and the line, by
+:func:`validate`.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from .errors import ConfigError, ModelError, SeatoptError
+from .expr import NAME_RE, parse_coefficient
+from .yamlio import Lines, line_of
+
+
+class Strict(BaseModel):
+    """Base for every schema class: unknown keys are errors, no silent coercion."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+def _check_name(name: str, what: str) -> str:
+    if not NAME_RE.match(name):
+        raise ValueError(f"{what} name {name!r} must be a letter or _ followed by letters, digits or _")
+    return name
+
+
+# --------------------------------------------------------------------------- model files
+
+class ParameterKind(StrEnum):
+    """What a parameter is; it fixes the SI unit and the admissible values."""
+
+    mass = "mass"
+    inertia = "inertia"
+    length = "length"
+    stiffness = "stiffness"
+    damping = "damping"
+    rotational_stiffness = "rotational_stiffness"
+    rotational_damping = "rotational_damping"
+    acceleration = "acceleration"
+    dimensionless = "dimensionless"
+
+
+UNITS: dict[ParameterKind, str] = {
+    ParameterKind.mass: "kg",
+    ParameterKind.inertia: "kg*m^2",
+    ParameterKind.length: "m",
+    ParameterKind.stiffness: "N/m",
+    ParameterKind.damping: "N*s/m",
+    ParameterKind.rotational_stiffness: "N*m/rad",
+    ParameterKind.rotational_damping: "N*m*s/rad",
+    ParameterKind.acceleration: "m/s^2",
+    ParameterKind.dimensionless: "1",
+}
+POSITIVE = {ParameterKind.mass, ParameterKind.inertia}
+NON_NEGATIVE = {
+    ParameterKind.stiffness,
+    ParameterKind.damping,
+    ParameterKind.rotational_stiffness,
+    ParameterKind.rotational_damping,
+}
+
+
+def check_parameter_value(kind: ParameterKind, value: float) -> str | None:
+    """Why ``value`` is not admissible for a parameter of ``kind``, or None."""
+    if not math.isfinite(value):
+        return f"must be a finite number, found {value!r}"
+    if kind in POSITIVE and value <= 0:
+        return f"a {kind.value} must be > 0, found {value!r}"
+    if kind in NON_NEGATIVE and value < 0:
+        return f"a {kind.value} must be >= 0, found {value!r}"
+    return None
+
+
+Coefficient = float | str
+
+
+def _check_coefficient(value: Any) -> Any:
+    parse_coefficient(value)  # raises ValueError with a readable message
+    return value
+
+
+Coef = Annotated[Coefficient, pydantic.AfterValidator(_check_coefficient)]
+Combination = dict[str, Coef]
+
+
+class Parameter(Strict):
+    """A named model parameter, in SI units."""
+
+    value: float
+    kind: ParameterKind
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _admissible(self) -> Parameter:
+        problem = check_parameter_value(self.kind, self.value)
+        if problem:
+            raise ValueError(problem)
+        return self
+
+    @property
+    def unit(self) -> str:
+        return UNITS[self.kind]
+
+
+class Coordinate(Strict):
+    """A degree of freedom or an input motion."""
+
+    kind: Literal["translation", "rotation"] = "translation"
+    direction: Literal["vertical", "horizontal", "pitch"]
+    description: str = ""
+
+    @property
+    def unit(self) -> str:
+        return "m" if self.kind == "translation" else "rad"
+
+
+class QuadraticTerm(Strict):
+    """``1/2 * coefficient * (sum_i a_i q_i)^2`` added to the kinetic or potential energy."""
+
+    coefficient: Coef
+    of: Combination = Field(min_length=1)
+    description: str = ""
+
+
+class Element(Strict):
+    """A spring ``k`` and a damper ``c`` in parallel on ``delta = sum_i a_i q_i + sum_j b_j u_j``."""
+
+    k: Coef | None = None
+    c: Coef | None = None
+    delta: Combination = Field(min_length=1)
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _has_k_or_c(self) -> Element:
+        if self.k is None and self.c is None:
+            raise ValueError("an element needs a spring 'k', a damper 'c', or both")
+        return self
+
+
+class Output(Strict):
+    """A response ``sum_i a_i Q_i`` over the named input at unit amplitude."""
+
+    response: Combination = Field(min_length=1)
+    input: str
+    description: str = ""
+
+
+class ModelSpec(Strict):
+    """A lumped-parameter model of a seated occupant, as written in a model file."""
+
+    name: str
+    description: str = ""
+    dofs: dict[str, Coordinate] = Field(min_length=1)
+    inputs: dict[str, Coordinate] = Field(min_length=1)
+    parameters: dict[str, Parameter]
+    inertia: dict[str, QuadraticTerm] = Field(min_length=1)
+    elements: dict[str, Element] = Field(min_length=1)
+    stiffness: dict[str, QuadraticTerm] = Field(default_factory=dict)
+    outputs: dict[str, Output] = Field(min_length=1)
+
+    @field_validator("dofs", "inputs", "parameters", "outputs")
+    @classmethod
+    def _names(cls, value: dict, info: pydantic.ValidationInfo) -> dict:
+        for name in value:
+            _check_name(name, info.field_name.rstrip("s"))
+        return value
+
+    @model_validator(mode="after")
+    def _references(self) -> ModelSpec:
+        # Cross references: every name used must be defined, in the right namespace.
+        clash = (set(self.dofs) & set(self.inputs)) | (
+            (set(self.dofs) | set(self.inputs)) & set(self.parameters)
+        )
+        if clash:
+            raise ValueError(f"names used twice across dofs, inputs and parameters: {sorted(clash)}")
+        params = set(self.parameters)
+
+        def coef_names(where: str, value: Any) -> None:
+            unknown = parse_coefficient(value).names() - params
+            if unknown:
+                raise ValueError(
+                    f"{where} uses undefined parameter(s) {sorted(unknown)}; "
+                    f"defined: {sorted(params)}"
+                )
+
+        def combo(where: str, comb: dict, allowed: set[str], what: str) -> None:
+            for name, coef in comb.items():
+                if name not in allowed:
+                    raise ValueError(
+                        f"{where} names {name!r}, which is not a defined {what} "
+                        f"(defined: {sorted(allowed)})"
+                    )
+                coef_names(f"{where}.{name}", coef)
+
+        dofs, coords = set(self.dofs), set(self.dofs) | set(self.inputs)
+        for section in ("inertia", "stiffness"):
+            for name, term in getattr(self, section).items():
+                coef_names(f"{section}.{name}.coefficient", term.coefficient)
+                combo(f"{section}.{name}.of", term.of, dofs, "DOF")
+        for name, el in self.elements.items():
+            for attr in ("k", "c"):
+                if getattr(el, attr) is not None:
+                    coef_names(f"elements.{name}.{attr}", getattr(el, attr))
+            combo(f"elements.{name}.delta", el.delta, coords, "DOF or input")
+            if not set(el.delta) & dofs:
+                raise ValueError(f"elements.{name}.delta moves no DOF")
+        for name, out in self.outputs.items():
+            combo(f"outputs.{name}.response", out.response, dofs, "DOF")
+            if out.input not in self.inputs:
+                raise ValueError(
+                    f"outputs.{name}.input {out.input!r} is not a defined input "
+                    f"(defined: {sorted(self.inputs)})"
+                )
+        return self
+
+
+# --------------------------------------------------------------------------- validation
+
+def _loc_text(loc: tuple) -> str:
+    return ".".join(str(p) for p in loc if not (isinstance(p, str) and p.startswith("function-")))
+
+
+def validate(
+    cls: type[BaseModel],
+    data: Any,
+    *,
+    file: str | Path | None,
+    lines: Lines | None = None,
+    error: type[SeatoptError] = ConfigError,
+    context: dict | None = None,
+) -> Any:
+    """Validate ``data`` against ``cls``, raising a located :class:`SeatoptError`.
+
+    Only the first error is reported, with its field path and line; the others are
+    counted, since one fix often clears several.
+    """
+    if not isinstance(data, dict):
+        raise error(
+            "the file must hold a YAML mapping of keys to values",
+            file=file,
+            expected="a mapping",
+            found=type(data).__name__,
+        )
+    try:
+        return cls.model_validate(data, context=context)
+    except pydantic.ValidationError as exc:
+        errs = exc.errors(include_url=False)
+        first = errs[0]
+        loc = tuple(p for p in first["loc"] if p != "__root__")
+        # Strip pydantic's union/tag markers from the path shown to the user.
+        loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in
+                    ("float", "str", "int", "constrained-str", "function-after"))))
+        msg = first["msg"].removeprefix("Value error, ")
+        typ = first["type"]
+        if typ == "extra_forbidden":
+            msg = "unknown key (misspelled?)"
+            allowed = _allowed_keys(cls, loc[:-1])
+            if allowed:
+                msg += f"; allowed here: {', '.join(allowed)}"
+        elif typ == "missing":
+            msg = "required key is missing"
+        found = None
+        if typ not in ("extra_forbidden", "missing") and "input" in first:
+            shown = repr(first["input"])
+            found = shown if len(shown) < 80 else shown[:77] + "..."
+        more = f" (and {len(errs) - 1} more error(s))" if len(errs) > 1 else ""
+        raise error(
+            msg + more,
+            file=file,
+            field=_loc_text(loc) or None,
+            line=line_of(lines or {}, loc),
+            found=found if found and "found" not in msg else None,
+        ) from None
+
+
+def _allowed_keys(cls: type[BaseModel], loc: tuple) -> list[str]:
+    """The keys a schema class accepts at ``loc`` (best effort, for error messages)."""
+    target: Any = cls
+    skip = False
+    for part in loc:
+        if skip:  # the key or index inside a dict or list field
+            skip = False
+            continue
+        field = target.model_fields.get(part) if isinstance(part, str) else None
+        if field is None:
+            return []
+        target = _inner(field.annotation)
+        skip = _is_container(field.annotation)
+        if not (isinstance(target, type) and issubclass(target, BaseModel)):
+            return []
+    return sorted(target.model_fields)
+
+
+def _is_container(annotation: Any) -> bool:
+    origin = typing.get_origin(annotation)
+    if origin in (dict, list, tuple):
+        return True
+    return any(_is_container(a) for a in typing.get_args(annotation) if a is not type(None))
+
+
+def _inner(annotation: Any) -> Any:
+    for a in reversed(typing.get_args(annotation)):
+        inner = _inner(a)
+        if isinstance(inner, type) and issubclass(inner, BaseModel):
+            return inner
+    return annotation
+
+
+__all__ = [
+    "Coordinate",
+    "Element",
+    "ModelError",
+    "ModelSpec",
+    "Output",
+    "Parameter",
+    "ParameterKind",
+    "QuadraticTerm",
+    "UNITS",
+    "validate",
+]

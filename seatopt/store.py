@@ -1,0 +1,87 @@
+"""Atomic, self-describing Parquet and JSON output.
+
+Every file is written to a temporary name in the same folder and renamed into place,
+so an interrupted run never leaves a half-written file under the final name.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .errors import ConfigError
+
+
+def _atomic_target(path: Path) -> tuple[int, Path]:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise ConfigError(f"cannot write output ({exc.strerror})", file=path) from None
+    return fd, Path(tmp)
+
+
+def _commit(tmp: Path, path: Path) -> None:
+    os.replace(tmp, path)
+
+
+def write_parquet(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | None = None,
+                  metadata: dict[str, Any] | None = None) -> Path:
+    """Write ``df`` atomically, with column units and ``metadata`` in the schema.
+
+    Units go into each field's metadata (``unit``) and, with ``metadata``, into the
+    schema metadata under the key ``seatopt`` as JSON.
+    """
+    path = Path(path)
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    units = units or {}
+    fields = [f.with_metadata({"unit": units[f.name]}) if f.name in units else f
+              for f in table.schema]
+    meta = dict(table.schema.metadata or {})
+    meta[b"seatopt"] = json.dumps({"units": units, **(metadata or {})}, default=str).encode()
+    table = pa.Table.from_arrays(table.columns, schema=pa.schema(fields, metadata=meta))
+    fd, tmp = _atomic_target(path)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            pq.write_table(table, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        _commit(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_metadata(path: str | Path) -> dict[str, Any]:
+    """The ``seatopt`` metadata block of a Parquet file written by :func:`write_parquet`."""
+    meta = pq.read_schema(path).metadata or {}
+    return json.loads(meta.get(b"seatopt", b"{}"))
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write text atomically."""
+    path = Path(path)
+    fd, tmp = _atomic_target(path)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        _commit(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_json(path: str | Path, obj: Any) -> Path:
+    """Write JSON atomically (indented, keys sorted)."""
+    return write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")

@@ -1,0 +1,102 @@
+"""Safe YAML reading that remembers where each field was written.
+
+Only ``yaml.SafeLoader`` is used: no tag can construct a Python object. Duplicate keys,
+which PyYAML silently overwrites, are an error.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import ConfigError
+
+Lines = dict[tuple, int]
+
+
+def _index_lines(node: yaml.Node, path: tuple, lines: Lines, file: str) -> None:
+    lines.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode):
+        seen: dict[Any, int] = {}
+        for knode, vnode in node.value:
+            key = knode.value
+            line = knode.start_mark.line + 1
+            if key in seen:
+                raise ConfigError(
+                    f"duplicate key {key!r} (first written on line {seen[key]})",
+                    file=file,
+                    field=".".join(map(str, path + (key,))),
+                    line=line,
+                )
+            seen[key] = line
+            lines[path + (key,)] = line
+            _index_lines(vnode, path + (key,), lines, file)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            lines[path + (i,)] = item.start_mark.line + 1
+            _index_lines(item, path + (i,), lines, file)
+
+
+def load_yaml(path: str | Path) -> tuple[Any, Lines]:
+    """Read a YAML file safely.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    data : Any
+        The document, built from plain YAML types only.
+    lines : dict
+        Field path (a tuple of keys and indices) to 1-based line number.
+
+    Raises
+    ------
+    ConfigError
+        The path is missing, a directory, unreadable, empty, not valid YAML, or has
+        duplicate keys.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError("no such file", file=p)
+    if p.is_dir():
+        raise ConfigError("is a directory", file=p, expected="a YAML file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read the file ({exc})", file=p) from None
+    return parse_yaml(text, p)
+
+
+def parse_yaml(text: str, file: str | Path = "<string>") -> tuple[Any, Lines]:
+    """Parse YAML text; see :func:`load_yaml`."""
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            raise ConfigError("the file is empty", file=file, expected="a YAML mapping")
+        lines: Lines = {}
+        _index_lines(node, (), lines, str(file))
+        data = loader.construct_document(node)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = mark.line + 1 if mark is not None else None
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise ConfigError(f"YAML syntax error: {problem}", file=file, line=line) from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"YAML error: {exc}", file=file) from None
+    finally:
+        loader.dispose()
+    return data, lines
+
+
+def line_of(lines: Lines, loc: tuple) -> int | None:
+    """The line of the longest prefix of ``loc`` that the file wrote."""
+    for n in range(len(loc), -1, -1):
+        if tuple(loc[:n]) in lines:
+            return lines[tuple(loc[:n])]
+    return None
