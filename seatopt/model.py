@@ -335,9 +335,9 @@ class Model:
         return Matrices(**{k: t.evaluate(pext) for k, t in self._terms.items()})
 
     # ----------------------------------------------------------------- response
-    def frf(self, freq_hz, P: np.ndarray | None = None, *, method: str = "fast",
-            rtol: float = 1e-10) -> np.ndarray:
-        """Complex frequency response of every output, shape (B, outputs, F).
+    def frf(self, freq_hz, P: np.ndarray | None = None, *, outputs: list[str] | None = None,
+            method: str = "fast", rtol: float = 1e-10) -> np.ndarray:
+        """Complex frequency response of the outputs, shape (B, len(outputs), F).
 
         Parameters
         ----------
@@ -345,30 +345,40 @@ class Model:
             Frequencies [Hz].
         P : ndarray, shape (B, P), optional
             Parameter rows (:meth:`params`); nominal if omitted.
+        outputs : list of str, optional
+            Output names (default: all, in model order); only these are computed.
         method : {"fast", "direct"}
             ``"direct"``: the reference, a complex solve of the full system at every
             frequency. ``"fast"``: the decoupled blocks each output needs, by the
             pole–residue sum with a direct-solve fallback at ``rtol``.
         """
         omega = 2 * np.pi * np.asarray(freq_hz, float).ravel()
+        names = self.outputs if outputs is None else list(outputs)
+        unknown = [o for o in names if o not in self.outputs]
+        if unknown:
+            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
+                             expected=f"one of {', '.join(self.outputs)}")
+        want = np.array([self.outputs.index(o) for o in names], int)
         mats = self.assemble(P)
         B = mats.M.shape[0]
+        H = np.empty((B, want.size, omega.size), complex)
         if method == "direct":
-            H = np.empty((B, len(self.outputs), omega.size), complex)
-            for u in np.unique(self.output_input):
-                sel = np.flatnonzero(self.output_input == u)
-                H[:, sel] = response.direct_response(
-                    mats.M, mats.C, mats.K, mats.Kb[..., u], mats.Cb[..., u], mats.R[:, sel],
-                    omega)
+            for u in np.unique(self.output_input[want]):
+                pos = np.flatnonzero(self.output_input[want] == u)
+                H[:, pos] = response.direct_response(
+                    mats.M, mats.C, mats.K, mats.Kb[..., u], mats.Cb[..., u],
+                    mats.R[:, want[pos]], omega)
             return H
         if method != "fast":
             raise ValueError(f"method must be 'fast' or 'direct', not {method!r}")
-        H = np.empty((B, len(self.outputs), omega.size), complex)
         for dofs, u, outs in self._output_groups:
+            pos = np.flatnonzero(np.isin(want, outs))
+            if not pos.size:
+                continue
             ix = np.ix_(np.arange(B), dofs, dofs)
-            H[:, outs], _ = response.modal_response(
+            H[:, pos], _ = response.modal_response(
                 mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
-                mats.R[:, outs][:, :, dofs], omega, rtol=rtol)
+                mats.R[:, want[pos]][:, :, dofs], omega, rtol=rtol)
         return H
 
     def transmissibility(self, freq_hz, params: dict[str, Any] | None = None,
