@@ -327,3 +327,164 @@ __all__ = [
     "UNITS",
     "validate",
 ]
+
+
+# --------------------------------------------------------------------------- experiment files
+
+class ModelRef(Strict):
+    """Which model an experiment uses, with parameter overrides (SI units)."""
+
+    name: str = Field(description="model name in configs/models or a path to a model file")
+    parameters: dict[str, float] = Field(default_factory=dict)
+
+
+class Variable(Strict):
+    """One design variable: explicit bounds, or a scale of the nominal value."""
+
+    lower: float | None = None
+    upper: float | None = None
+    scale: tuple[float, float] | None = Field(
+        default=None, description="bounds as (low, high) multiples of the nominal value")
+    integer: bool = True
+
+    @model_validator(mode="after")
+    def _bounds(self) -> Variable:
+        explicit = self.lower is not None or self.upper is not None
+        if explicit and self.scale is not None:
+            raise ValueError("give either lower/upper or scale, not both")
+        if explicit and (self.lower is None or self.upper is None):
+            raise ValueError("give both lower and upper")
+        if not explicit and self.scale is None:
+            raise ValueError("give lower and upper, or scale: [low, high]")
+        lo, hi = (self.lower, self.upper) if explicit else self.scale
+        if lo >= hi:
+            raise ValueError(f"lower bound {lo} must be below upper bound {hi}")
+        if lo < 0:
+            raise ValueError(f"bounds must be >= 0 for springs and dampers, found lower {lo}")
+        return self
+
+
+class Band(Strict):
+    """A frequency band [Hz] and the output whose transmissibility it aggregates."""
+
+    output: str
+    fmin: float = Field(ge=0)
+    fmax: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _order(self) -> Band:
+        if self.fmin >= self.fmax:
+            raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
+        return self
+
+
+class Grid(Strict):
+    """The frequency grid [Hz]: ``fmin, fmin + df, ..., fmax``."""
+
+    fmin: float = Field(default=0.5, ge=0)
+    fmax: float = Field(default=20.0, gt=0)
+    df: float = Field(default=0.005, gt=0)
+
+    @model_validator(mode="after")
+    def _order(self) -> Grid:
+        if self.fmin >= self.fmax:
+            raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
+        return self
+
+
+def _default_bands() -> dict[str, Band]:
+    return {
+        "horizontal": Band(output="sth_x", fmin=1.0, fmax=2.0),
+        "vertical": Band(output="sth", fmin=4.0, fmax=8.0),
+    }
+
+
+class Objective(Strict):
+    """Paper Eq. 7 (``aggregate: rms``) or Eq. 8 (``max``).
+
+    ``y = w1 * agg(horizontal band) + w2 * agg(vertical band)``; w1 weighs the horizontal
+    direction, w2 the vertical; ``w1 + w2 = 1``.
+    """
+
+    aggregate: Literal["rms", "max"] = "rms"
+    w1: float = Field(ge=0, le=1, description="weight of the horizontal direction")
+    w2: float = Field(ge=0, le=1, description="weight of the vertical direction")
+    bands: dict[Literal["horizontal", "vertical"], Band] = Field(default_factory=_default_bands)
+    grid: Grid = Field(default_factory=Grid)
+
+    @model_validator(mode="after")
+    def _weights(self) -> Objective:
+        if abs(self.w1 + self.w2 - 1) > 1e-9:
+            raise ValueError(f"w1 + w2 must be 1, found {self.w1} + {self.w2} = {self.w1 + self.w2:g}")
+        for name in ("horizontal", "vertical"):
+            if name not in self.bands:
+                raise ValueError(f"bands.{name} is missing")
+        g = self.grid
+        for name, b in self.bands.items():
+            if b.fmin < g.fmin - 1e-12 or b.fmax > g.fmax + 1e-12:
+                raise ValueError(f"bands.{name} [{b.fmin}, {b.fmax}] Hz lies outside the grid "
+                                 f"[{g.fmin}, {g.fmax}] Hz")
+        return self
+
+    def weight(self, direction: str) -> float:
+        return self.w1 if direction == "horizontal" else self.w2
+
+
+class Optimizer(Strict):
+    """GA settings; defaults are the paper's Table 6 (see the README for the pymoo mapping)."""
+
+    algorithm: Literal["ga"] = "ga"
+    engine: Literal["vectorized", "pymoo"] = Field(
+        default="vectorized", description="'pymoo': pymoo's GA object; 'vectorized': the same "
+        "algorithm on arrays with pymoo's SBX and PM kernels, ~10x less overhead")
+    population: int = Field(default=50, ge=2)
+    max_generations: int = Field(default=300, ge=1)
+    stall_generations: int = Field(default=50, ge=1)
+    function_tolerance: float = Field(default=1e-6, ge=0)
+    crossover_fraction: float = Field(default=0.8, ge=0, le=1)
+    elite_count: int = Field(default=3, ge=0, description="recorded; pymoo's survival keeps the best of "
+                             "parents and offspring, a stronger elitism with no count")
+    migration_fraction: float = Field(default=0.2, ge=0, le=1)
+    migration_interval: int = Field(default=20, ge=1)
+    islands: int = Field(default=1, ge=1)
+    encoding: Literal["log", "linear"] = "log"
+    eta_crossover: float = Field(default=15, gt=0)
+    eta_mutation: float = Field(default=20, gt=0)
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2, 3, 4], min_length=1)
+
+    @field_validator("seeds")
+    @classmethod
+    def _unique(cls, v: list[int]) -> list[int]:
+        if len(set(v)) != len(v):
+            raise ValueError("seeds must be distinct")
+        if any(s < 0 for s in v):
+            raise ValueError("seeds must be >= 0")
+        return v
+
+    @model_validator(mode="after")
+    def _islands(self) -> Optimizer:
+        if self.population // self.islands < 2:
+            raise ValueError(f"population {self.population} over {self.islands} islands leaves "
+                             "fewer than 2 individuals per island")
+        return self
+
+
+class Experiment(Strict):
+    """An experiment file: one model, its design variables, one objective, the GA."""
+
+    name: str
+    description: str = ""
+    model: ModelRef
+    variables: dict[str, Variable] = Field(min_length=1)
+    objective: Objective
+    optimizer: Optimizer = Field(default_factory=Optimizer)
+    output: str = Field(default="runs", description="folder under which runs/<name>/<run-id>/ go")
+
+    @field_validator("name")
+    @classmethod
+    def _name(cls, v: str) -> str:
+        import re
+
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
+            raise ValueError("name must be letters, digits, '_', '-' or '.', as it names a folder")
+        return v

@@ -1,0 +1,199 @@
+"""Experiment files: read, resolve (model, bounds, grid), and hash.
+
+An experiment file may ``extends:`` another (a path relative to it, or a name in
+``configs/experiments``); mappings are merged recursively, the extending file winning.
+"""
+
+from __future__ import annotations
+
+import copy
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import paths, provenance
+from .errors import ConfigError, SeatoptError
+from .model import Model, load_model
+from .schema import Experiment, validate
+from .yamlio import Lines, load_yaml, parse_yaml
+
+
+class NominalOutsideBounds(UserWarning):
+    """A variable's nominal value lies outside its bounds (the paper's Table 7 has one)."""
+
+
+def _deep_merge(base: dict, patch: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in patch.items():
+        out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _read(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, Lines]:
+    path = path.resolve()
+    if path in chain:
+        raise ConfigError("'extends' forms a cycle", file=path, field="extends")
+    data, lines = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError("an experiment file must be a YAML mapping", file=path,
+                          expected="a mapping", found=type(data).__name__)
+    base_name = data.pop("extends", None)
+    if base_name is None:
+        return data, lines
+    if not isinstance(base_name, str):
+        raise ConfigError("'extends' names an experiment file", file=path, field="extends",
+                          line=lines.get(("extends",)), found=repr(base_name))
+    sibling = path.parent / base_name
+    if sibling.is_file():
+        base_path = sibling
+    else:
+        try:
+            base_path = paths.resolve(base_name, "experiments")
+        except SeatoptError as exc:
+            raise ConfigError(exc.message, file=path, field="extends",
+                              line=lines.get(("extends",)), expected=exc.expected) from None
+    base, _ = _read(base_path, chain + (path,))
+    return _deep_merge(base, data), lines
+
+
+@dataclass
+class Resolved:
+    """An experiment ready to run: validated config, compiled model, arrays."""
+
+    config: Experiment
+    source: Path | None
+    model: Model
+    names: list[str]  # variable names
+    lower: np.ndarray
+    upper: np.ndarray
+    integer: np.ndarray
+    freq: np.ndarray  # the full grid [Hz]
+    band_index: dict[str, np.ndarray]  # direction -> indices into freq
+    lines: Lines
+
+    @property
+    def hash(self) -> str:
+        return provenance.config_hash(self.identity())
+
+    def identity(self) -> dict[str, Any]:
+        """What determines the numbers: config minus seeds and output, plus the model."""
+        cfg = self.config.model_dump(mode="json")
+        cfg["optimizer"].pop("seeds")
+        cfg.pop("output")
+        cfg.pop("description")
+        cfg["model_spec"] = self.model.spec.model_dump(mode="json")
+        return cfg
+
+    @property
+    def run_dir(self) -> Path:
+        return Path(self.config.output) / self.config.name / self.hash
+
+
+def _err(resolved_file, lines, loc: tuple, message: str, **kw) -> ConfigError:
+    from .yamlio import line_of
+
+    return ConfigError(message, file=resolved_file, field=".".join(map(str, loc)),
+                       line=line_of(lines, loc), **kw)
+
+
+def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | None = None) -> Resolved:
+    """Read, validate and resolve an experiment.
+
+    Parameters
+    ----------
+    source : str, Path or dict
+        An experiment name in ``configs/experiments``, a path to a YAML file, or the
+        mapping itself.
+    overrides : dict, optional
+        Dotted field paths to values (``{"objective.w1": 0.3}``), applied before
+        validation; the hook for sweeps.
+
+    Returns
+    -------
+    Resolved
+
+    Raises
+    ------
+    ConfigError, ModelError
+        Located errors (file, field, line).
+    """
+    if isinstance(source, dict):
+        data, lines, file = copy.deepcopy(source), {}, None
+    else:
+        file = paths.resolve(source, "experiments")
+        data, lines = _read(file)
+    for dotted, value in (overrides or {}).items():
+        node = data
+        keys = dotted.split(".")
+        for k in keys[:-1]:
+            node = node.setdefault(k, {})
+            if not isinstance(node, dict):
+                raise ConfigError("cannot set a field inside a non-mapping", field=dotted)
+        node[keys[-1]] = value
+    cfg: Experiment = validate(Experiment, data, file=file, lines=lines)
+    model_name = cfg.model.name
+    if file is not None and paths.looks_like_path(model_name) and (file.parent / model_name).exists():
+        model_name = str(file.parent / model_name)  # a model path is relative to the experiment file
+    try:
+        model = load_model(model_name)
+    except SeatoptError as exc:
+        if exc.file is None:
+            raise _err(file, lines, ("model", "name"), exc.message, expected=exc.expected) from None
+        raise
+    try:
+        model.params(cfg.model.parameters)
+    except SeatoptError as exc:
+        raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
+
+    names, lower, upper, integer = [], [], [], []
+    for name, var in cfg.variables.items():
+        if name not in model.param_index:
+            raise _err(file, lines, ("variables", name),
+                       f"variable {name!r} is not a parameter of model {model.name!r}",
+                       expected=f"one of {', '.join(model.param_names)}")
+        nominal = model.params(cfg.model.parameters)[0, model.param_index[name]]
+        lo, hi = (var.lower, var.upper) if var.scale is None else (var.scale[0] * nominal,
+                                                                   var.scale[1] * nominal)
+        if var.integer:
+            lo, hi = float(np.ceil(lo)), float(np.floor(hi))
+            if lo > hi:
+                raise _err(file, lines, ("variables", name),
+                           f"no integer lies between the bounds {lo} and {hi}")
+        if not lo <= nominal <= hi:
+            warnings.warn(f"{file or 'config'}: variables.{name}: nominal value {nominal:g} lies "
+                          f"outside the bounds [{lo:g}, {hi:g}]", NominalOutsideBounds, stacklevel=2)
+        if cfg.optimizer.encoding == "log" and lo <= 0:
+            raise _err(file, lines, ("variables", name), "log encoding needs a lower bound > 0",
+                       found=f"{lo:g}")
+        names.append(name)
+        lower.append(lo)
+        upper.append(hi)
+        integer.append(var.integer)
+
+    g = cfg.objective.grid
+    n = int(np.floor((g.fmax - g.fmin) / g.df + 1e-9)) + 1
+    freq = g.fmin + g.df * np.arange(n)
+    band_index = {}
+    for direction, band in cfg.objective.bands.items():
+        if band.output not in model.outputs:
+            raise _err(file, lines, ("objective", "bands", direction, "output"),
+                       f"model {model.name!r} has no output {band.output!r}",
+                       expected=f"one of {', '.join(model.outputs)}")
+        tol = 1e-9 * max(1.0, g.df)
+        idx = np.flatnonzero((freq >= band.fmin - tol) & (freq <= band.fmax + tol))
+        if idx.size == 0:
+            raise _err(file, lines, ("objective", "bands", direction),
+                       f"the band [{band.fmin}, {band.fmax}] Hz holds no point of the grid "
+                       f"(fmin {g.fmin}, df {g.df})")
+        band_index[direction] = idx
+    return Resolved(cfg, file, model, names, np.array(lower), np.array(upper), np.array(integer),
+                    freq, band_index, lines)
+
+
+def parse_experiment_text(text: str, file: str = "<string>") -> Resolved:
+    """Validate an experiment given as YAML text (for tests and notebooks)."""
+    data, _ = parse_yaml(text, file)
+    return load_experiment(data)

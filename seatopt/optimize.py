@@ -1,0 +1,312 @@
+"""Integer genetic algorithm on pymoo, run for many seeds in lockstep.
+
+Each seed runs ``islands`` pymoo ``GA`` instances (population split between them, ring
+migration of the best ``migration_fraction`` every ``migration_interval`` generations).
+All islands of all seeds are asked for offspring, evaluated in ONE vectorised call of the
+objective, and told their fitness: the objective sees large batches and the optimiser's
+own overhead is the only per-island cost.
+
+Encoding: ``log`` searches ``u = ln(x)`` (variables span two decades, so a step means the
+same relative change everywhere); ``linear`` searches ``x``. In both, a repair snaps every
+genome to the integer design it stands for, so the GA's population holds exact integers.
+
+Termination follows the paper's Table 6, measured on each seed's best objective: stop at
+``max_generations``, or when the best has improved by at most ``function_tolerance``
+(relative) over the last ``stall_generations`` generations. pymoo's own default
+termination is not used: for integer problems its design-space tolerance is always zero
+and it stops after ``period + 1`` generations whatever the progress.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from pymoo.algorithms.soo.nonconvex.ga import GA
+from pymoo.core.evaluator import Evaluator
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+from pymoo.core.repair import Repair
+from pymoo.operators.crossover.sbx import SBX, cross_sbx
+from pymoo.operators.mutation.pm import PM, mut_pm
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.problems.static import StaticProblem
+from pymoo.termination.max_gen import MaximumGenerationTermination
+
+from .schema import Optimizer
+
+
+@dataclass
+class Encoding:
+    """Maps designs (integers within bounds) to genomes and back."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    integer: np.ndarray
+    log: bool
+
+    @property
+    def xl(self) -> np.ndarray:
+        return np.log(self.lower) if self.log else self.lower.astype(float)
+
+    @property
+    def xu(self) -> np.ndarray:
+        return np.log(self.upper) if self.log else self.upper.astype(float)
+
+    def decode(self, U: np.ndarray) -> np.ndarray:
+        X = np.exp(U) if self.log else np.array(U, float)
+        X = np.where(self.integer, np.round(X), X)
+        return np.clip(X, self.lower, self.upper)
+
+    def encode(self, X: np.ndarray) -> np.ndarray:
+        return np.log(X) if self.log else np.asarray(X, float)
+
+
+class _Snap(Repair):
+    """Rounding repair in the encoded space: genome -> nearest integer design -> genome."""
+
+    def __init__(self, enc: Encoding) -> None:
+        super().__init__()
+        self.enc = enc
+
+    def _do(self, problem, X, **kwargs):
+        return self.enc.encode(self.enc.decode(X))
+
+
+def stop_reason(best: list[float], max_generations: int, stall: int, tol: float) -> str | None:
+    """Why a run with per-generation best values ``best`` stops now, or None.
+
+    ``best[g]`` is the best objective after generation ``g + 1``.
+    """
+    gen = len(best)
+    if gen >= max_generations:
+        return "max_generations"
+    if gen > stall:
+        old, new = best[-1 - stall], best[-1]
+        if old - new <= tol * max(abs(old), np.finfo(float).tiny):
+            return "stall"
+    return None
+
+
+@dataclass
+class SeedResult:
+    """The outcome of one seed."""
+
+    seed: int
+    x: np.ndarray
+    f: float
+    n_gen: int
+    n_eval: int
+    stop: str
+    history: list[tuple[int, float, float]] = field(default_factory=list)  # gen, best, mean
+    seconds: float = 0.0
+
+
+class _PymooIsland:
+    """One island as pymoo's own ``GA`` object, driven by ask/tell."""
+
+    def __init__(self, enc: Encoding, opt: Optimizer, pop_size: int, seed: int) -> None:
+        problem = Problem(n_var=enc.lower.size, n_obj=1, xl=enc.xl, xu=enc.xu)
+        self.algo = GA(
+            pop_size=pop_size,
+            sampling=FloatRandomSampling(),
+            crossover=SBX(prob=opt.crossover_fraction, eta=opt.eta_crossover),
+            mutation=PM(eta=opt.eta_mutation),
+            repair=_Snap(enc),
+            eliminate_duplicates=True,
+        )
+        # Termination is ours (stop_reason); pymoo only needs one that never fires first.
+        self.algo.setup(problem, termination=MaximumGenerationTermination(10**9), seed=seed)
+        self._evaluator = Evaluator()
+        self._asked = None
+
+    def ask(self) -> np.ndarray:
+        self._asked = self.algo.ask()
+        return self._asked.get("X")
+
+    def tell(self, F: np.ndarray) -> None:
+        self._evaluator.eval(StaticProblem(self.algo.problem, F=F[:, None]), self._asked)
+        self.algo.tell(infills=self._asked)
+
+    @property
+    def U(self) -> np.ndarray:
+        return self.algo.pop.get("X")
+
+    @property
+    def F(self) -> np.ndarray:
+        return self.algo.pop.get("F")[:, 0]
+
+    def replace_worst(self, U: np.ndarray, F: np.ndarray) -> None:
+        pop = self.algo.pop
+        keep = pop[np.argsort(self.F, kind="stable")[: len(pop) - len(U)]]
+        migrants = Population.new(X=U, F=F[:, None])
+        self._evaluator.eval(StaticProblem(self.algo.problem, F=F[:, None]), migrants)
+        self.algo.pop = Population.merge(keep, migrants)
+
+
+class _VectorIsland:
+    """The same GA as pymoo's, on plain arrays: binary tournament on fitness, SBX and
+    polynomial mutation (pymoo's ``cross_sbx`` and ``mut_pm`` kernels), the snapping
+    repair, duplicate elimination, and (mu + lambda) survival of the fittest.
+
+    It exists because pymoo's object-per-individual bookkeeping costs ~10 ms per
+    generation, more than evaluating the population; see BENCHMARKS.md.
+    """
+
+    def __init__(self, enc: Encoding, opt: Optimizer, pop_size: int, seed: int) -> None:
+        self.enc, self.opt, self.n = enc, opt, pop_size
+        self.rng = np.random.default_rng(seed)
+        self.xl, self.xu = enc.xl, enc.xu
+        self.U: np.ndarray | None = None
+        self.F: np.ndarray | None = None
+        self._asked: np.ndarray | None = None
+        n_var = enc.lower.size
+        self.prob_var = min(0.5, 1.0 / n_var)  # pymoo's PM default
+
+    def _snap(self, U: np.ndarray) -> np.ndarray:
+        return self.enc.encode(self.enc.decode(U))
+
+    def _offspring(self, n_off: int) -> np.ndarray:
+        rng, n_mat = self.rng, (n_off + 1) // 2
+        a, b = rng.integers(0, len(self.U), (2, 2 * n_mat))
+        fa, fb = self.F[a], self.F[b]
+        tie = rng.random(a.size) < 0.5
+        win = np.where(fa < fb, a, np.where(fb < fa, b, np.where(tie, a, b)))
+        parents = self.U[win].reshape(2, n_mat, -1)
+        Q = parents.copy()
+        do = rng.random(n_mat) < self.opt.crossover_fraction
+        if do.any():
+            k = int(do.sum())
+            Q[:, do] = cross_sbx(parents[:, do], self.xl, self.xu,
+                                 np.full((k, 1), self.opt.eta_crossover), np.full((k, 1), 0.5),
+                                 np.full((k, 1), 0.5), random_state=rng)
+        off = Q.reshape(2 * n_mat, -1)[:n_off]
+        mutate = rng.random(n_off) < 0.9  # pymoo's PM default probability per individual
+        if mutate.any():
+            k = int(mutate.sum())
+            off[mutate] = mut_pm(off[mutate], self.xl, self.xu, np.full(k, self.opt.eta_mutation),
+                                 np.full(k, self.prob_var), at_least_once=False, random_state=rng)
+        return self._snap(off)
+
+    def ask(self) -> np.ndarray:
+        if self.U is None:
+            U = self._snap(self.rng.uniform(self.xl, self.xu, (self.n, self.xl.size)))
+            self._asked = _unique_new(U, np.empty((0, U.shape[1])))
+            return self._asked
+        found = np.empty((0, self.U.shape[1]))
+        for _ in range(20):  # as pymoo: mate again until the offspring are new designs
+            # Ask for twice what is missing: snapping to integers makes duplicates common.
+            cand = self._offspring(2 * (self.n - len(found)))
+            found = np.concatenate([found, _unique_new(cand, np.concatenate([self.U, found]))])
+            if len(found) >= self.n:
+                break
+        self._asked = found[: self.n]
+        return self._asked
+
+    def tell(self, F: np.ndarray) -> None:
+        if self.U is None:
+            self.U, self.F = self._asked, np.asarray(F, float)
+            return
+        U = np.concatenate([self.U, self._asked])
+        Fall = np.concatenate([self.F, F])
+        keep = np.argsort(Fall, kind="stable")[: self.n]
+        self.U, self.F = U[keep], Fall[keep]
+
+    def replace_worst(self, U: np.ndarray, F: np.ndarray) -> None:
+        keep = np.argsort(self.F, kind="stable")[: len(self.F) - len(U)]
+        self.U = np.concatenate([self.U[keep], U])
+        self.F = np.concatenate([self.F[keep], F])
+
+
+def _unique_new(cand: np.ndarray, existing: np.ndarray) -> np.ndarray:
+    """Rows of ``cand`` that are neither in ``existing`` nor repeated, in order."""
+    both = np.concatenate([existing, cand])
+    _, first = np.unique(both, axis=0, return_index=True)
+    new = np.sort(first[first >= len(existing)]) - len(existing)
+    return cand[new]
+
+
+ENGINES = {"vectorized": _VectorIsland, "pymoo": _PymooIsland}
+
+
+def _migrate(islands: list, fraction: float) -> None:
+    """Ring migration: each island's best replace the next island's worst."""
+    sent = []
+    for isl in islands:
+        k = max(1, int(round(fraction * len(isl.F))))
+        best = np.argsort(isl.F, kind="stable")[:k]
+        sent.append((isl.U[best].copy(), isl.F[best].copy()))
+    for i, isl in enumerate(islands):
+        isl.replace_worst(*sent[i - 1])
+
+
+def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer, opt: Optimizer,
+           seeds: list[int] | None = None, *, on_generation: Callable[[int, int], None] | None = None
+           ) -> list[SeedResult]:
+    """Minimise ``objective`` over integer designs, for several seeds in lockstep.
+
+    Parameters
+    ----------
+    objective : callable
+        ``(B, n_var) designs -> (B,)`` values; called once per generation for all seeds.
+    lower, upper : array_like
+        Bounds of each variable (inclusive).
+    integer : array_like of bool
+        Which variables are integers.
+    opt : Optimizer
+        GA settings (``seeds`` used unless ``seeds`` is given).
+    on_generation : callable, optional
+        ``(seeds_running, generation)`` after each generation, for progress display.
+
+    Returns
+    -------
+    list of SeedResult, in seed order. A seed's result depends on its seed alone, not on
+    which other seeds run beside it.
+    """
+    enc = Encoding(np.asarray(lower, float), np.asarray(upper, float), np.asarray(integer, bool),
+                   opt.encoding == "log")
+    seeds = list(opt.seeds if seeds is None else seeds)
+    per_island = opt.population // opt.islands
+    island_cls = ENGINES[opt.engine]
+    runs = []
+    for s in seeds:
+        # Island streams derive from the seed alone, so a seed's result does not depend
+        # on the other seeds in the batch.
+        streams = np.random.SeedSequence(s).generate_state(opt.islands)
+        runs.append({
+            "seed": s, "islands": [island_cls(enc, opt, per_island, int(st)) for st in streams],
+            "best": [], "hist": [], "n_eval": 0, "stop": None, "t0": time.perf_counter(),
+            "x": None, "f": np.inf, "seconds": 0.0,
+        })
+    gen = 0
+    while any(r["stop"] is None for r in runs):
+        gen += 1
+        active = [r for r in runs if r["stop"] is None]
+        asked = [(r, isl, isl.ask()) for r in active for isl in r["islands"]]
+        U = np.concatenate([u for _, _, u in asked])
+        F = np.asarray(objective(enc.decode(U)), float)
+        start = 0
+        for r, isl, u in asked:
+            isl.tell(F[start:start + len(u)])
+            start += len(u)
+            r["n_eval"] += len(u)
+        for r in active:
+            if opt.islands > 1 and gen % opt.migration_interval == 0:
+                _migrate(r["islands"], opt.migration_fraction)
+            fs = np.concatenate([isl.F for isl in r["islands"]])
+            i_best = int(np.argmin(fs))
+            if fs[i_best] < r["f"]:
+                r["f"] = float(fs[i_best])
+                r["x"] = enc.decode(np.concatenate([isl.U for isl in r["islands"]])[i_best])
+            r["best"].append(r["f"])
+            r["hist"].append((gen, r["f"], float(np.mean(fs[np.isfinite(fs)]))))
+            r["stop"] = stop_reason(r["best"], opt.max_generations, opt.stall_generations,
+                                    opt.function_tolerance)
+            if r["stop"]:
+                r["seconds"] = time.perf_counter() - r["t0"]
+        if on_generation:
+            on_generation(sum(r["stop"] is None for r in runs), gen)
+    return [SeedResult(r["seed"], r["x"], r["f"], len(r["best"]), r["n_eval"], r["stop"], r["hist"],
+                       r["seconds"]) for r in runs]
