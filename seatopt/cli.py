@@ -97,8 +97,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-# Commands defined in other modules add themselves here (keeps this module thin).
-EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+def _register_experiment_commands(sub: argparse._SubParsersAction) -> None:
+    from .commands import register
+
+    register(sub)
+
+
+# Commands defined in other modules (keeps this module thin).
+EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_register_experiment_commands]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -97,6 +97,8 @@ def parse_coefficient(value: object) -> Monomial:
             raise ValueError(f"cannot parse coefficient {value!r}: missing * or / between terms")
         if m.group("num"):
             num = float(m.group("num"))
+            if not math.isfinite(num):
+                raise ValueError(f"coefficient {value!r}: {m.group('num')} is not a finite number")
             if op == "/" and num == 0:
                 raise ValueError(f"coefficient {value!r} divides by zero")
             factor = Monomial(num if op == "*" else 1.0 / num)

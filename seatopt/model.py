@@ -21,7 +21,7 @@ import scipy.linalg
 from scipy.sparse.csgraph import connected_components
 
 from . import paths, response
-from .errors import ModelError
+from .errors import ModelError, SeatoptError
 from .expr import Monomial, parse_coefficient
 from .schema import ModelSpec, ParameterKind, check_parameter_value, validate
 from .yamlio import load_yaml
@@ -56,7 +56,7 @@ def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
     else:
         try:
             base_path = paths.resolve(base_name, "models")
-        except ModelError as exc:
+        except SeatoptError as exc:
             raise ModelError(exc.message, file=path, field="extends",
                              line=lines.get(("extends",)), expected=exc.expected) from None
     base = _read_raw(base_path, chain + (path,))

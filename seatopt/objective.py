@@ -7,7 +7,6 @@ import numpy as np
 from .experiment import Resolved
 
 DIRECTIONS = ("horizontal", "vertical")
-PENALTY = 1e6  # objective of a design whose response is not finite (counted, never silent)
 
 
 class Objective:
@@ -27,7 +26,6 @@ class Objective:
         self.var_index = np.array([exp.model.param_index[n] for n in exp.names])
         self.bands = {d: exp.freq[exp.band_index[d]] for d in DIRECTIONS}
         self.outputs = {d: self.cfg.bands[d].output for d in DIRECTIONS}
-        self.n_penalised = 0
 
     def params(self, X: np.ndarray) -> np.ndarray:
         """Full parameter rows for design variables ``X`` (B, n_var)."""
@@ -57,7 +55,11 @@ class Objective:
         return sum(self.cfg.weight(d) * metrics[f"{agg}_{self.outputs[d]}"] for d in DIRECTIONS)
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        """Objective values (B,), computing only the directions with non-zero weight."""
+        """Objective values (B,), computing only the directions with non-zero weight.
+
+        A design whose response is not finite (a singular system) gets ``inf`` or ``nan``;
+        :func:`seatopt.optimize.run_ga` penalises and counts it.
+        """
         active = [d for d in DIRECTIONS if self.cfg.weight(d) > 0]
         mags = self.magnitudes(X, active)
         y = np.zeros(np.shape(X)[0])
@@ -65,8 +67,4 @@ class Objective:
             m = mags[d]
             agg = np.sqrt(np.mean(m**2, axis=1)) if self.cfg.aggregate == "rms" else m.max(axis=1)
             y += self.cfg.weight(d) * agg
-        bad = ~np.isfinite(y)
-        if bad.any():
-            self.n_penalised += int(bad.sum())
-            y[bad] = PENALTY
-        return y
+        return y  # non-finite values are penalised and counted by the optimiser

@@ -75,6 +75,9 @@ class _Snap(Repair):
         return self.enc.encode(self.enc.decode(X))
 
 
+PENALTY = 1e6  # objective given to a design whose response is not finite (counted, never silent)
+
+
 def stop_reason(best: list[float], max_generations: int, stall: int, tol: float) -> str | None:
     """Why a run with per-generation best values ``best`` stops now, or None.
 
@@ -102,6 +105,7 @@ class SeedResult:
     stop: str
     history: list[tuple[int, float, float]] = field(default_factory=list)  # gen, best, mean
     seconds: float = 0.0
+    n_penalised: int = 0  # evaluations whose objective was not finite
 
 
 class _PymooIsland:
@@ -243,8 +247,8 @@ def _migrate(islands: list, fraction: float) -> None:
 
 
 def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer, opt: Optimizer,
-           seeds: list[int] | None = None, *, on_generation: Callable[[int, int], None] | None = None
-           ) -> list[SeedResult]:
+           seeds: list[int] | None = None, *, on_generation: Callable[[int, int], None] | None = None,
+           on_seed_done: Callable[[SeedResult], None] | None = None) -> list[SeedResult]:
     """Minimise ``objective`` over integer designs, for several seeds in lockstep.
 
     Parameters
@@ -259,6 +263,8 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
         GA settings (``seeds`` used unless ``seeds`` is given).
     on_generation : callable, optional
         ``(seeds_running, generation)`` after each generation, for progress display.
+    on_seed_done : callable, optional
+        Called with each seed's result as soon as that seed stops (to save it at once).
 
     Returns
     -------
@@ -278,7 +284,7 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
         runs.append({
             "seed": s, "islands": [island_cls(enc, opt, per_island, int(st)) for st in streams],
             "best": [], "hist": [], "n_eval": 0, "stop": None, "t0": time.perf_counter(),
-            "x": None, "f": np.inf, "seconds": 0.0,
+            "x": None, "f": np.inf, "seconds": 0.0, "n_pen": 0,
         })
     gen = 0
     while any(r["stop"] is None for r in runs):
@@ -287,9 +293,12 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
         asked = [(r, isl, isl.ask()) for r in active for isl in r["islands"]]
         U = np.concatenate([u for _, _, u in asked])
         F = np.asarray(objective(enc.decode(U)), float)
+        bad = ~np.isfinite(F)
+        F[bad] = PENALTY
         start = 0
         for r, isl, u in asked:
             isl.tell(F[start:start + len(u)])
+            r["n_pen"] += int(bad[start:start + len(u)].sum())
             start += len(u)
             r["n_eval"] += len(u)
         for r in active:
@@ -306,7 +315,10 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                                     opt.function_tolerance)
             if r["stop"]:
                 r["seconds"] = time.perf_counter() - r["t0"]
+                r["result"] = SeedResult(r["seed"], r["x"], r["f"], len(r["best"]), r["n_eval"],
+                                         r["stop"], r["hist"], r["seconds"], r["n_pen"])
+                if on_seed_done:
+                    on_seed_done(r["result"])
         if on_generation:
             on_generation(sum(r["stop"] is None for r in runs), gen)
-    return [SeedResult(r["seed"], r["x"], r["f"], len(r["best"]), r["n_eval"], r["stop"], r["hist"],
-                       r["seconds"]) for r in runs]
+    return [r["result"] for r in runs]

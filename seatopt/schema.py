@@ -27,6 +27,14 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
+class Located(ValueError):
+    """A validation error raised by a model-level check, with the field path it is about."""
+
+    def __init__(self, loc: tuple, message: str) -> None:
+        super().__init__(message)
+        self.loc = loc
+
+
 def _check_name(name: str, what: str) -> str:
     if not NAME_RE.match(name):
         raise ValueError(f"{what} name {name!r} must be a letter or _ followed by letters, digits or _")
@@ -177,49 +185,42 @@ class ModelSpec(Strict):
     @model_validator(mode="after")
     def _references(self) -> ModelSpec:
         # Cross references: every name used must be defined, in the right namespace.
-        clash = (set(self.dofs) & set(self.inputs)) | (
-            (set(self.dofs) | set(self.inputs)) & set(self.parameters)
-        )
-        if clash:
-            raise ValueError(f"names used twice across dofs, inputs and parameters: {sorted(clash)}")
+        for a, b in (("dofs", "inputs"), ("dofs", "parameters"), ("inputs", "parameters")):
+            clash = sorted(set(getattr(self, a)) & set(getattr(self, b)))
+            if clash:
+                raise Located((b, clash[0]), f"name {clash[0]!r} is used in both {a} and {b}")
         params = set(self.parameters)
 
-        def coef_names(where: str, value: Any) -> None:
+        def coef_names(loc: tuple, value: Any) -> None:
             unknown = parse_coefficient(value).names() - params
             if unknown:
-                raise ValueError(
-                    f"{where} uses undefined parameter(s) {sorted(unknown)}; "
-                    f"defined: {sorted(params)}"
-                )
+                raise Located(loc, f"uses undefined parameter(s) {sorted(unknown)}; "
+                                   f"defined: {sorted(params)}")
 
-        def combo(where: str, comb: dict, allowed: set[str], what: str) -> None:
+        def combo(loc: tuple, comb: dict, allowed: set[str], what: str) -> None:
             for name, coef in comb.items():
                 if name not in allowed:
-                    raise ValueError(
-                        f"{where} names {name!r}, which is not a defined {what} "
-                        f"(defined: {sorted(allowed)})"
-                    )
-                coef_names(f"{where}.{name}", coef)
+                    raise Located(loc + (name,), f"{name!r} is not a defined {what} "
+                                                 f"(defined: {sorted(allowed)})")
+                coef_names(loc + (name,), coef)
 
         dofs, coords = set(self.dofs), set(self.dofs) | set(self.inputs)
         for section in ("inertia", "stiffness"):
             for name, term in getattr(self, section).items():
-                coef_names(f"{section}.{name}.coefficient", term.coefficient)
-                combo(f"{section}.{name}.of", term.of, dofs, "DOF")
+                coef_names((section, name, "coefficient"), term.coefficient)
+                combo((section, name, "of"), term.of, dofs, "DOF")
         for name, el in self.elements.items():
             for attr in ("k", "c"):
                 if getattr(el, attr) is not None:
-                    coef_names(f"elements.{name}.{attr}", getattr(el, attr))
-            combo(f"elements.{name}.delta", el.delta, coords, "DOF or input")
+                    coef_names(("elements", name, attr), getattr(el, attr))
+            combo(("elements", name, "delta"), el.delta, coords, "DOF or input")
             if not set(el.delta) & dofs:
-                raise ValueError(f"elements.{name}.delta moves no DOF")
+                raise Located(("elements", name, "delta"), "the element moves no DOF")
         for name, out in self.outputs.items():
-            combo(f"outputs.{name}.response", out.response, dofs, "DOF")
+            combo(("outputs", name, "response"), out.response, dofs, "DOF")
             if out.input not in self.inputs:
-                raise ValueError(
-                    f"outputs.{name}.input {out.input!r} is not a defined input "
-                    f"(defined: {sorted(self.inputs)})"
-                )
+                raise Located(("outputs", name, "input"), f"{out.input!r} is not a defined input "
+                                                          f"(defined: {sorted(self.inputs)})")
         return self
 
 
@@ -261,6 +262,9 @@ def validate(
                     ("float", "str", "int", "constrained-str", "function-after"))))
         msg = first["msg"].removeprefix("Value error, ")
         typ = first["type"]
+        located = first.get("ctx", {}).get("error")
+        if isinstance(located, Located):  # a model-level check that knows its field
+            loc, msg, typ = loc + located.loc, str(located), "located"
         if typ == "extra_forbidden":
             msg = "unknown key (misspelled?)"
             allowed = _allowed_keys(cls, loc[:-1])
@@ -269,7 +273,7 @@ def validate(
         elif typ == "missing":
             msg = "required key is missing"
         found = None
-        if typ not in ("extra_forbidden", "missing") and "input" in first:
+        if typ not in ("extra_forbidden", "missing", "located") and "input" in first:
             shown = repr(first["input"])
             found = shown if len(shown) < 80 else shown[:77] + "..."
         more = f" (and {len(errs) - 1} more error(s))" if len(errs) > 1 else ""
@@ -488,3 +492,60 @@ class Experiment(Strict):
         if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
             raise ValueError("name must be letters, digits, '_', '-' or '.', as it names a folder")
         return v
+
+
+# --------------------------------------------------------------------------- study files
+
+class PaperValues(Strict):
+    """A row of the paper's Table 11."""
+
+    harsha: float
+    headrest: float
+    improvement_pct: float
+
+
+class StudyRow(Strict):
+    """One Table 11 objective: the two experiments (one per model) and the paper's values."""
+
+    objective: str
+    w1: float
+    w2: float
+    aggregate: Literal["rms", "max"]
+    harsha: str
+    headrest: str
+    paper: PaperValues
+
+
+class PaperOptimum(Strict):
+    """A table of published optimal seat parameters, and the experiment it belongs to."""
+
+    table: str
+    experiment: str
+    values: dict[str, float]
+    note: str = ""
+
+
+class Figure(Strict):
+    """A figure of the study: nominal vs optimal curves of one or two experiments."""
+
+    number: int
+    title: str
+    experiments: list[str] = Field(min_length=1, max_length=2)
+
+
+class Study(Strict):
+    """A study file (``configs/studies/``): the cells to run and what to compare them with."""
+
+    name: str
+    description: str = ""
+    rows: list[StudyRow] = Field(min_length=1)
+    extra_experiments: list[str] = Field(default_factory=list)
+    paper_optima: list[PaperOptimum] = Field(default_factory=list)
+    paper_reported: dict[str, dict[str, float]] = Field(
+        default_factory=dict, description="experiment -> metrics the paper reports at its optimum")
+    figures: list[Figure] = Field(default_factory=list)
+
+    def experiments(self) -> list[str]:
+        names = [n for r in self.rows for n in (r.harsha, r.headrest)] + self.extra_experiments
+        names += [n for f in self.figures for n in f.experiments]
+        return list(dict.fromkeys(names))

@@ -1,0 +1,36 @@
+# Shared settings of the study's cells on the 9-DOF model: the 12 seat variables and
+# their bounds (paper Table 5), the GA (Table 6 defaults), the frequency grid.
+name: harsha9_base
+model: {name: harsha9}
+variables:
+  k1v: {lower: 1600, upper: 160000}
+  k1h: {lower: 1, upper: 150}
+  k2v: {lower: 15162, upper: 1516200}
+  k2h: {lower: 90, upper: 9000}
+  k4v: {lower: 1720, upper: 172000}
+  k4h: {lower: 230, upper: 23000}
+  c1v: {lower: 10, upper: 1050}
+  c1h: {lower: 1, upper: 140}
+  c2v: {lower: 4, upper: 470}
+  c2h: {lower: 1, upper: 150}
+  c4v: {lower: 33, upper: 3300}
+  c4h: {lower: 15, upper: 1500}
+objective:
+  w1: 0.5
+  w2: 0.5
+  bands:
+    horizontal: {output: sth_x, fmin: 1.0, fmax: 2.0}
+    vertical: {output: sth, fmin: 4.0, fmax: 8.0}
+  # 0.005 Hz: the band RMS and max move < 0.5% on a grid ten times finer (checked per
+  # optimum and stored as grid_rel_change in optima.parquet).
+  grid: {fmin: 0.5, fmax: 20.0, df: 0.005}
+optimizer:
+  population: 50
+  max_generations: 300
+  stall_generations: 50
+  function_tolerance: 1.0e-6
+  crossover_fraction: 0.8
+  elite_count: 3
+  migration_fraction: 0.2
+  encoding: log
+  seeds: [0, 1, 2, 3, 4]

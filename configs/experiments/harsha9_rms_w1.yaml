@@ -1,0 +1,5 @@
+# Eq. 7 horizontal only, Table 11 row 4 on harsha9: y = 1*RMS(STH_x) + 0*RMS(STH).
+extends: base/harsha9.yaml
+name: harsha9_rms_w1
+description: "Eq. 7 horizontal only, Table 11 row 4"
+objective: {aggregate: rms, w1: 1, w2: 0}

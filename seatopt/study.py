@@ -1,0 +1,224 @@
+"""Studies: run a set of experiments and compare them with the paper (``seatopt table11``).
+
+Outputs in the study folder (``runs/table11/`` by default):
+
+* ``table11.parquet``: one row per Table 11 objective, ours (best over seeds, with median
+  and worst) beside the paper's values.
+* ``optima.parquet``: the best optimal variables of every cell and model, beside the
+  paper's Tables 7–10 where it has them.
+* ``replay.parquet``: the paper's published optima evaluated through our model, beside
+  the transmissibility values the paper reports for them.
+* ``table11.md``: the comparison as text; ``fig3.png`` … ``fig8.png``: the figures.
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import paths, provenance
+from .errors import ConfigError
+from .experiment import Resolved
+from .objective import Objective
+from .plots import curves_figure
+from .runner import Job, run_jobs
+from .schema import Study, validate
+from .store import write_json, write_parquet, write_text
+from .yamlio import load_yaml
+
+SUCCESS_RTOL = 0.01  # a seed "finds the optimum" when within 1% of the best known value
+
+
+def load_study(name_or_path: str | Path) -> tuple[Study, Path]:
+    """Read and validate a study file (name in ``configs/studies`` or a path)."""
+    path = paths.resolve(name_or_path, "studies")
+    data, lines = load_yaml(path)
+    return validate(Study, data, file=path, lines=lines), path
+
+
+def _summary(exp: Resolved) -> dict:
+    optima = pd.read_parquet(exp.run_dir / "optima.parquet")
+    y = optima["objective"].to_numpy()
+    best = optima.loc[optima["objective"].idxmin()]
+    return {"exp": exp, "optima": optima, "best": best, "y": y,
+            "success": float(np.mean(y <= y.min() * (1 + SUCCESS_RTOL)))}
+
+
+def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/table11",
+              runs_root: str | Path | None = None, seeds: list[int] | None = None,
+              workers: int = 1, fresh: bool = False,
+              progress: Callable[[str], None] | None = print) -> Path:
+    """Run every experiment of a study, then write its tables, figures and report.
+
+    Parameters
+    ----------
+    study_name : str or Path
+        Study name (``table11``) or file.
+    out : path
+        Folder for the study's outputs.
+    runs_root : path, optional
+        Where the experiments' run folders go (default: each experiment's ``output``).
+    seeds : list of int, optional
+        Override every experiment's seeds.
+    workers : int
+        Processes.
+    fresh : bool
+        Delete the experiments' existing run folders first (no resume).
+    """
+    study, study_file = load_study(study_name)
+    out = Path(out)
+    overrides = {"output": str(runs_root)} if runs_root is not None else None
+    jobs = [Job(str(paths.resolve(n, "experiments")), overrides=overrides,
+                seeds=tuple(seeds) if seeds else None) for n in study.experiments()]
+    if fresh:
+        for j in jobs:
+            shutil.rmtree(j.resolve().run_dir, ignore_errors=True)
+    exps = run_jobs(jobs, workers=workers, progress=progress)
+    s = {e.config.name: _summary(e) for e in exps}
+
+    rows = []
+    for r in study.rows:
+        h, p = s[r.harsha], s[r.headrest]
+        for name, exp_ in (("harsha", h["exp"]), ("headrest", p["exp"])):
+            c = exp_.config.objective
+            if (c.w1, c.w2, c.aggregate) != (r.w1, r.w2, r.aggregate):
+                raise ConfigError(f"row {r.objective!r}: experiment {exp_.config.name} has "
+                                  f"w1={c.w1}, w2={c.w2}, {c.aggregate}", file=study_file,
+                                  field=f"rows.{name}")
+        hb, pb = float(h["y"].min()), float(p["y"].min())
+        rows.append({
+            "objective": r.objective, "w1": r.w1, "w2": r.w2, "aggregate": r.aggregate,
+            "harsha": hb, "headrest": pb, "improvement_pct": 100 * (hb - pb) / hb,
+            "paper_harsha": r.paper.harsha, "paper_headrest": r.paper.headrest,
+            "paper_improvement_pct": r.paper.improvement_pct,
+            "harsha_median": float(np.median(h["y"])), "harsha_worst": float(h["y"].max()),
+            "headrest_median": float(np.median(p["y"])), "headrest_worst": float(p["y"].max()),
+            "harsha_success": h["success"], "headrest_success": p["success"],
+            "n_seeds": len(h["y"]), "harsha_run": f"{r.harsha}/{h['exp'].hash}",
+            "headrest_run": f"{r.headrest}/{p['exp'].hash}",
+        })
+    table = pd.DataFrame(rows)
+
+    paper_by_exp = {po.experiment: po for po in study.paper_optima}
+    opt_rows = []
+    for name, info in s.items():
+        exp, best = info["exp"], info["best"]
+        po = paper_by_exp.get(name)
+        m = exp.model
+        for v in exp.names:
+            opt_rows.append({
+                "experiment": name, "model": m.name, "aggregate": exp.config.objective.aggregate,
+                "w1": exp.config.objective.w1, "w2": exp.config.objective.w2, "variable": v,
+                "unit": UNIT_OF(m, v), "nominal": float(m.nominal[m.param_index[v]]),
+                "lower": float(exp.lower[exp.names.index(v)]),
+                "upper": float(exp.upper[exp.names.index(v)]),
+                "ours": float(best[v]), "seed": int(best["seed"]),
+                "paper": float(po.values[v]) if po and v in po.values else np.nan,
+                "paper_table": po.table if po else None,
+            })
+    optima = pd.DataFrame(opt_rows)
+
+    replay = _replay(study, s)
+    meta = {"study": study.name, "study_file": str(study_file), **provenance.record(),
+            "runs": {n: str(i["exp"].run_dir) for n, i in s.items()},
+            "config_hashes": {n: i["exp"].hash for n, i in s.items()}}
+    out.mkdir(parents=True, exist_ok=True)
+    write_parquet(table, out / "table11.parquet", metadata=meta)
+    write_parquet(optima, out / "optima.parquet", metadata=meta)
+    write_parquet(replay, out / "replay.parquet", metadata=meta)
+    figs = _figures(study, s, out)
+    md = report(table, optima, replay, s)
+    write_text(out / "table11.md", md)
+    write_json(out / "study.json", meta | {"figures": [str(f) for f in figs]})
+    if progress:
+        progress("\n" + md)
+    return out
+
+
+def UNIT_OF(model, name: str) -> str:  # noqa: N802 - reads as a table lookup
+    from .schema import UNITS
+
+    return UNITS[model.kinds[model.param_index[name]]]
+
+
+def _replay(study: Study, s: dict) -> pd.DataFrame:
+    """The paper's published optima through our model, beside its reported values."""
+    rows = []
+    for po in study.paper_optima:
+        if po.experiment not in s:
+            continue
+        exp = s[po.experiment]["exp"]
+        obj = Objective(exp)
+        X = np.array([[po.values[n] for n in exp.names]], float)
+        ours = {k: float(v[0]) for k, v in obj.metrics(X).items()}
+        ours["objective"] = float(obj.combine(obj.metrics(X))[0])
+        reported = study.paper_reported.get(po.experiment, {})
+        for k, v in ours.items():
+            rep = reported.get(k, np.nan)
+            rows.append({"experiment": po.experiment, "table": po.table, "metric": k,
+                         "ours_at_paper_optimum": v, "paper_reported": rep,
+                         "rel_diff": (v - rep) / rep if np.isfinite(rep) else np.nan})
+    return pd.DataFrame(rows)
+
+
+def _figures(study: Study, s: dict, out: Path) -> list[Path]:
+    files = []
+    for fig in study.figures:
+        series = []
+        first = s[fig.experiments[0]]["exp"]
+        curves = {n: pd.read_parquet(s[n]["exp"].run_dir / "curves.parquet") for n in fig.experiments}
+        if len(fig.experiments) == 1:
+            c = curves[fig.experiments[0]]
+            series.append(("nominal", c[c.design == "nominal"], "k--"))
+            series.append(("optimal (best seed)", c[c.is_best & (c.design == "optimum")]
+                           .drop_duplicates("freq_hz"), "C3-"))
+        else:
+            for i, n in enumerate(fig.experiments):
+                c = curves[n]
+                series.append((f"{s[n]['exp'].model.name} optimal", c[c.is_best & (c.design == "optimum")]
+                               .drop_duplicates("freq_hz"), f"C{i}-"))
+        bands = {b.output: (b.fmin, b.fmax) for b in first.config.objective.bands.values()}
+        files.append(curves_figure(out / f"fig{fig.number}.png", f"Figure {fig.number}: {fig.title}",
+                                   series, bands))
+    return files
+
+
+def _fmt(v: float, nd: int = 3) -> str:
+    return "—" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.{nd}f}"
+
+
+def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: dict) -> str:
+    """Markdown comparison of our results with the paper's."""
+    L = ["# Table 11: ours against the paper", "",
+         "Best objective over seeds (median and worst in brackets); the improvement is the "
+         "headrest model's relative reduction of the optimum.", "",
+         "| objective | harsha9 (ours) | paper | headrest10 (ours) | paper | improvement % (ours) "
+         "| paper | seeds within 1% of best (h9 / h10) |",
+         "|---|---|---|---|---|---|---|---|"]
+    for _, r in table.iterrows():
+        L.append(f"| {r.objective} | {_fmt(r.harsha)} ({_fmt(r.harsha_median)}, {_fmt(r.harsha_worst)}) "
+                 f"| {_fmt(r.paper_harsha, 2)} | {_fmt(r.headrest)} ({_fmt(r.headrest_median)}, "
+                 f"{_fmt(r.headrest_worst)}) | {_fmt(r.paper_headrest, 2)} | {_fmt(r.improvement_pct, 1)} "
+                 f"| {_fmt(r.paper_improvement_pct, 1)} "
+                 f"| {r.harsha_success:.0%} / {r.headrest_success:.0%} |")
+    L += ["", "## The paper's published optima through our model", "",
+          "| experiment | table | metric | ours at the paper's optimum | paper reports | rel. diff |",
+          "|---|---|---|---|---|---|"]
+    for _, r in replay.iterrows():
+        L.append(f"| {r.experiment} | {r.table} | {r.metric} | {_fmt(r.ours_at_paper_optimum)} | "
+                 f"{_fmt(r.paper_reported, 2)} | {_fmt(100 * r.rel_diff, 1)}% |")
+    L += ["", "## Our optima beside the paper's (Tables 7–10)", ""]
+    for name, g in optima.groupby("experiment", sort=False):
+        if g["paper"].notna().any():
+            L.append(f"**{name}** (paper Table {g.paper_table.iloc[0]}): " + ", ".join(
+                f"{r.variable} {r.ours:g} vs {r.paper:g}" for r in g.itertuples()))
+            L.append("")
+    L += ["## Grid check", "",
+          "Largest relative change of the band RMS and max at the best optima when the grid "
+          "step is divided by ten: " + ", ".join(
+              f"{n} {i['optima']['grid_rel_change'].max():.2%}" for n, i in s.items()), ""]
+    return "\n".join(L)
