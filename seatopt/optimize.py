@@ -78,6 +78,44 @@ class _Snap(Repair):
 PENALTY = 1e6  # objective given to a design whose response is not finite (counted, never silent)
 
 
+def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.ndarray,
+           f0: np.ndarray, budget: int, step: float = 0.25) -> tuple[np.ndarray, np.ndarray, int]:
+    """Integer compass search from several designs at once.
+
+    Each iteration evaluates, for every design, the ``2 n`` neighbours one step up and
+    down each variable (in the encoded space, snapped to integers) in one vectorised call,
+    moves to the best improving neighbour, or halves the step when none improves. It
+    stops when the step no longer reaches a new integer or the budget is spent.
+
+    Returns
+    -------
+    X, f : the polished designs and values; n_eval : evaluations used per design.
+    """
+    X, f = np.array(X0, float), np.array(f0, float)
+    n_designs, n_var = X.shape
+    steps = np.full(n_designs, step)
+    used = 0
+    span = enc.xu - enc.xl
+    eye = np.eye(n_var)
+    while used + 2 * n_var <= budget and np.any(steps > 0):
+        U = enc.encode(X)
+        cand = U[:, None, :] + steps[:, None, None] * span * np.concatenate([eye, -eye])[None]
+        cand = enc.decode(cand.reshape(-1, n_var)).reshape(n_designs, 2 * n_var, n_var)
+        fc = np.asarray(objective(cand.reshape(-1, n_var)), float).reshape(n_designs, 2 * n_var)
+        fc[~np.isfinite(fc)] = np.inf
+        used += 2 * n_var
+        j = np.argmin(fc, axis=1)
+        best = fc[np.arange(n_designs), j]
+        better = best < f
+        X[better] = cand[better, j[better]]
+        f[better] = best[better]
+        moved = np.any(cand != X[:, None, :], axis=2).any(axis=1)  # does the step still reach anything?
+        steps[~better] /= 2
+        steps[~better & ~moved] = 0
+        steps[steps * span.min() < 1e-9] = 0
+    return X, f, used
+
+
 def stop_reason(best: list[float], max_generations: int, stall: int, tol: float) -> str | None:
     """Why a run with per-generation best values ``best`` stops now, or None.
 
@@ -106,6 +144,7 @@ class SeedResult:
     history: list[tuple[int, float, float]] = field(default_factory=list)  # gen, best, mean
     seconds: float = 0.0
     n_penalised: int = 0  # evaluations whose objective was not finite
+    restarts: int = 0
 
 
 class _PymooIsland:
@@ -284,7 +323,7 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
         runs.append({
             "seed": s, "islands": [island_cls(enc, opt, per_island, int(st)) for st in streams],
             "best": [], "hist": [], "n_eval": 0, "stop": None, "t0": time.perf_counter(),
-            "x": None, "f": np.inf, "seconds": 0.0, "n_pen": 0,
+            "x": None, "f": np.inf, "seconds": 0.0, "n_pen": 0, "local": [], "restarts": 0,
         })
     gen = 0
     while any(r["stop"] is None for r in runs):
@@ -311,12 +350,27 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 r["x"] = enc.decode(np.concatenate([isl.U for isl in r["islands"]])[i_best])
             r["best"].append(r["f"])
             r["hist"].append((gen, r["f"], float(np.mean(fs[np.isfinite(fs)]))))
-            r["stop"] = stop_reason(r["best"], opt.max_generations, opt.stall_generations,
+            # The stall test watches the current population's own best (elitist, so
+            # monotone), which restarts reset; the result is the best over all of them.
+            r["local"].append(float(fs[i_best]))
+            r["stop"] = stop_reason(r["local"], opt.max_generations, opt.stall_generations,
                                     opt.function_tolerance)
+            if len(r["best"]) >= opt.max_generations:
+                r["stop"] = "max_generations"
+            elif r["stop"] == "stall" and opt.restart_on_stall:
+                r["restarts"] += 1
+                r["local"], r["stop"] = [], None
+                streams = np.random.SeedSequence([r["seed"], r["restarts"]]).generate_state(opt.islands)
+                r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
+            if r["stop"] and opt.polish:
+                X, f, used = polish(objective, enc, r["x"][None, :], np.array([r["f"]]), opt.polish)
+                r["x"], r["f"], r["n_eval"] = X[0], float(f[0]), r["n_eval"] + used
+                r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
             if r["stop"]:
                 r["seconds"] = time.perf_counter() - r["t0"]
                 r["result"] = SeedResult(r["seed"], r["x"], r["f"], len(r["best"]), r["n_eval"],
-                                         r["stop"], r["hist"], r["seconds"], r["n_pen"])
+                                         r["stop"], r["hist"], r["seconds"], r["n_pen"],
+                                         r["restarts"])
                 if on_seed_done:
                     on_seed_done(r["result"])
         if on_generation:

@@ -451,6 +451,12 @@ class Optimizer(Strict):
     migration_fraction: float = Field(default=0.2, ge=0, le=1)
     migration_interval: int = Field(default=20, ge=1)
     islands: int = Field(default=1, ge=1)
+    polish: int = Field(
+        default=0, ge=0, description="evaluations of a final integer compass search from each "
+        "seed's best design (0: none); it refines the GA's answer, mostly for max objectives")
+    restart_on_stall: bool = Field(
+        default=False, description="on a stall, start a fresh population (keeping the best found "
+        "so far as the result) until max_generations is used up, instead of stopping")
     encoding: Literal["log", "linear"] = "log"
     eta_crossover: float = Field(default=15, gt=0)
     eta_mutation: float = Field(default=20, gt=0)
