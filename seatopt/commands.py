@@ -67,7 +67,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
               f"{exp.band_index[d].size} grid points (df = {c.objective.grid.df} Hz)")
     print(f"  variables  {len(exp.names)}:")
     for n, lo, hi, integer in zip(exp.names, exp.lower, exp.upper, exp.integer, strict=True):
-        print(f"    {n:6s} [{lo:g}, {hi:g}]{' integer' if integer else ''}")
+        print(f"    {n:6s} [{lo:.15g}, {hi:.15g}]{' integer' if integer else ''}")
     o = c.optimizer
     print(f"  optimizer  GA ({o.engine}), population {o.population}, <= {o.max_generations} "
           f"generations, stall {o.stall_generations}, tol {o.function_tolerance:g}, "

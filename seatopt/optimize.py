@@ -75,11 +75,14 @@ class _Snap(Repair):
         return self.enc.encode(self.enc.decode(X))
 
 
-PENALTY = 1e6  # objective given to a design whose response is not finite (counted, never silent)
+# A design whose objective is not finite (e.g. a singular system) is given +inf: it loses
+# every comparison whatever the objective's scale, and it is counted, never silent.
+PENALTY = np.inf
 
 
 def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.ndarray,
-           f0: np.ndarray, budget: int, step: float = 0.25) -> tuple[np.ndarray, np.ndarray, int]:
+           f0: np.ndarray, budget: int, step: float = 0.25
+           ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
     """Integer compass search from several designs at once.
 
     Each iteration evaluates, for every design, the ``2 n`` neighbours one step up and
@@ -89,12 +92,14 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
 
     Returns
     -------
-    X, f : the polished designs and values; n_eval : evaluations used per design.
+    X, f : the polished designs and values; n_eval : evaluations used per design;
+    n_penalised : per design, how many of its evaluations were not finite.
     """
     X, f = np.array(X0, float), np.array(f0, float)
     n_designs, n_var = X.shape
     steps = np.full(n_designs, step)
     used = 0
+    n_pen = np.zeros(n_designs, int)
     span = enc.xu - enc.xl
     eye = np.eye(n_var)
     while used + 2 * n_var <= budget and np.any(steps > 0):
@@ -102,7 +107,9 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
         cand = U[:, None, :] + steps[:, None, None] * span * np.concatenate([eye, -eye])[None]
         cand = enc.decode(cand.reshape(-1, n_var)).reshape(n_designs, 2 * n_var, n_var)
         fc = np.asarray(objective(cand.reshape(-1, n_var)), float).reshape(n_designs, 2 * n_var)
-        fc[~np.isfinite(fc)] = np.inf
+        bad = ~np.isfinite(fc)
+        n_pen += bad.sum(axis=1)
+        fc[bad] = PENALTY
         used += 2 * n_var
         j = np.argmin(fc, axis=1)
         best = fc[np.arange(n_designs), j]
@@ -113,7 +120,7 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
         steps[~better] /= 2
         steps[~better & ~moved] = 0
         steps[steps * span.min() < 1e-9] = 0
-    return X, f, used
+    return X, f, used, n_pen
 
 
 def stop_reason(best: list[float], max_generations: int, stall: int, tol: float) -> str | None:
@@ -345,11 +352,12 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 _migrate(r["islands"], opt.migration_fraction)
             fs = np.concatenate([isl.F for isl in r["islands"]])
             i_best = int(np.argmin(fs))
-            if fs[i_best] < r["f"]:
+            if fs[i_best] < r["f"] or r["x"] is None:
                 r["f"] = float(fs[i_best])
                 r["x"] = enc.decode(np.concatenate([isl.U for isl in r["islands"]])[i_best])
             r["best"].append(r["f"])
-            r["hist"].append((gen, r["f"], float(np.mean(fs[np.isfinite(fs)]))))
+            finite = fs[np.isfinite(fs)]
+            r["hist"].append((gen, r["f"], float(finite.mean()) if finite.size else float("nan")))
             # The stall test watches the current population's own best (elitist, so
             # monotone), which restarts reset; the result is the best over all of them.
             r["local"].append(float(fs[i_best]))
@@ -363,8 +371,10 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 streams = np.random.SeedSequence([r["seed"], r["restarts"]]).generate_state(opt.islands)
                 r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
             if r["stop"] and opt.polish:
-                X, f, used = polish(objective, enc, r["x"][None, :], np.array([r["f"]]), opt.polish)
+                X, f, used, pen = polish(objective, enc, r["x"][None, :], np.array([r["f"]]),
+                                         opt.polish)
                 r["x"], r["f"], r["n_eval"] = X[0], float(f[0]), r["n_eval"] + used
+                r["n_pen"] += int(pen[0])
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
             if r["stop"]:
                 r["seconds"] = time.perf_counter() - r["t0"]

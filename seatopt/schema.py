@@ -7,6 +7,7 @@ into :class:`~seatopt.errors.SeatoptError` naming the file, the field and the li
 
 from __future__ import annotations
 
+import json
 import math
 import typing
 from enum import StrEnum
@@ -252,7 +253,11 @@ def validate(
             found=type(data).__name__,
         )
     try:
-        return cls.model_validate(data, context=context)
+        # Strict validation of the JSON form: numbers must be numbers and integers integers
+        # (no silent "50" -> 50), while strings may still name enum members and YAML lists
+        # fill tuples, as they would in a JSON document.
+        text = json.dumps(data, default=str, allow_nan=True)
+        return cls.model_validate_json(text, strict=True, context=context)
     except pydantic.ValidationError as exc:
         errs = exc.errors(include_url=False)
         first = errs[0]
@@ -261,6 +266,8 @@ def validate(
         loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in
                     ("float", "str", "int", "constrained-str", "function-after"))))
         msg = first["msg"].removeprefix("Value error, ")
+        # pydantic's JSON-mode wording, in YAML terms
+        msg = msg.replace("an object", "a mapping (key: value)").replace("a valid array", "a list")
         typ = first["type"]
         located = first.get("ctx", {}).get("error")
         if isinstance(located, Located):  # a model-level check that knows its field

@@ -1,0 +1,329 @@
+"""Experiment files: the shipped cells are the paper's, a config round-trips through its
+own dump, the hash follows exactly what determines the numbers, overrides work and bad
+ones are located errors."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from seatopt.errors import ConfigError
+from seatopt.experiment import NominalOutsideBounds, load_experiment
+from seatopt.yamlio import load_yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ROOT / "configs" / "experiments"
+MODELS = ROOT / "configs" / "models"
+
+# The paper's Table 5 (base model, 12 variables) and Table 4 (headrest model, 16
+# variables): lower and upper bounds, N/m for k, N*s/m for c, copied from the paper.
+TABLE5 = {
+    "k1v": (1600, 160000), "k1h": (1, 150), "k2v": (15162, 1516200), "k2h": (90, 9000),
+    "k4v": (1720, 172000), "k4h": (230, 23000),
+    "c1v": (10, 1050), "c1h": (1, 140), "c2v": (4, 470), "c2h": (1, 150),
+    "c4v": (33, 3300), "c4h": (15, 1500),
+}
+TABLE4 = {
+    "k1v": (1600, 160000), "k1h": (1, 150), "k2v": (15162, 1516200), "k2h": (90, 9000),
+    "k4v": (1720, 172000), "k4h": (230, 23000), "k5v": (1500, 150000), "k5h": (400, 40000),
+    "c1v": (10, 1050), "c1h": (1, 140), "c2v": (4, 470), "c2h": (1, 150),
+    "c4v": (33, 3300), "c4h": (15, 1500), "c5v": (30, 3000), "c5h": (50, 5000),
+}
+CELLS = [f"{m}_{agg}_w{w}" for m in ("harsha9", "headrest10")
+         for agg, w in (("rms", "0.5"), ("rms", "0.3"), ("max", "0"), ("rms", "1"), ("max", "0.5"))]
+
+
+def bounds(exp) -> dict[str, tuple[float, float]]:
+    return {n: (lo, hi) for n, lo, hi in zip(exp.names, exp.lower, exp.upper, strict=True)}
+
+
+def same_resolution(a, b) -> None:
+    assert a.hash == b.hash
+    assert a.names == b.names
+    np.testing.assert_array_equal(a.lower, b.lower)
+    np.testing.assert_array_equal(a.upper, b.upper)
+    np.testing.assert_array_equal(a.integer, b.integer)
+    np.testing.assert_array_equal(a.freq, b.freq)
+    assert a.band_index.keys() == b.band_index.keys()
+    for d in a.band_index:
+        np.testing.assert_array_equal(a.band_index[d], b.band_index[d])
+    assert a.config == b.config
+
+
+# --------------------------------------------------------------------------- round trip
+
+@pytest.mark.parametrize("name", ["harsha9_rms_w0.5", "headrest10_max_w0"])
+def test_a_config_round_trips_through_its_dump(tmp_path, name):
+    exp = load_experiment(name)
+    dumped = exp.config.model_dump(mode="json")
+    path = tmp_path / "roundtrip.yaml"
+    path.write_text(yaml.safe_dump(dumped, sort_keys=False))
+    from_file = load_experiment(path)
+    same_resolution(exp, from_file)
+    from_dict = load_experiment(dumped)
+    same_resolution(exp, from_dict)
+    # ... and again: the dump of the reloaded config is the same mapping.
+    assert from_file.config.model_dump(mode="json") == dumped
+
+
+def test_load_experiment_does_not_modify_the_mapping_it_is_given():
+    data = load_experiment("harsha9_rms_w0.5").config.model_dump(mode="json")
+    before = yaml.safe_dump(data)
+    load_experiment(data, overrides={"objective.w1": 0.3, "objective.w2": 0.7, "model.parameters.k21": 1})
+    assert yaml.safe_dump(data) == before
+
+
+# --------------------------------------------------------------------------- shipped experiments
+
+def test_the_ten_cells_are_shipped():
+    assert sorted(p.stem for p in EXPERIMENTS.glob("*.yaml")) == sorted(CELLS)
+
+
+@pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.yaml")) + sorted(EXPERIMENTS.glob("base/*.yaml")),
+                         ids=lambda p: p.relative_to(EXPERIMENTS).as_posix())
+def test_every_shipped_experiment_validates(path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", NominalOutsideBounds)  # nominal seats lie inside the bounds
+        exp = load_experiment(path)
+    assert exp.source == path
+    assert len(exp.names) == (16 if exp.model.name == "headrest10" else 12)
+    assert np.all(exp.lower < exp.upper)
+    assert exp.integer.all()  # the paper's GA uses integer variables
+    if "base" not in path.parts:
+        assert exp.config.name == path.stem  # names a run folder: must match the file
+
+
+@pytest.mark.parametrize("name", CELLS)
+def test_cell_bounds_are_the_papers_tables_4_and_5(name):
+    exp = load_experiment(name)
+    table = TABLE4 if name.startswith("headrest10") else TABLE5
+    assert bounds(exp) == {k: (float(lo), float(hi)) for k, (lo, hi) in table.items()}
+
+
+@pytest.mark.parametrize("name", CELLS)
+def test_cell_weights_aggregate_and_model_match_the_name(name):
+    model, agg, w = re.fullmatch(r"(harsha9|headrest10)_(rms|max)_w([0-9.]+)", name).groups()
+    exp = load_experiment(name)
+    c = exp.config
+    assert c.name == name
+    assert exp.model.name == model and c.model.name == model
+    assert c.model.parameters == {}
+    assert c.objective.aggregate == agg
+    assert c.objective.w1 == pytest.approx(float(w), abs=1e-12)  # w1: horizontal (STH_x)
+    assert c.objective.w2 == pytest.approx(1 - float(w), abs=1e-12)  # w2: vertical (STH)
+
+
+@pytest.mark.parametrize("name", CELLS)
+def test_cells_share_the_papers_ga_bands_and_grid(name):
+    c = load_experiment(name).config
+    o = c.optimizer  # Table 6
+    assert (o.population, o.max_generations, o.stall_generations) == (50, 300, 50)
+    assert (o.function_tolerance, o.crossover_fraction, o.elite_count, o.migration_fraction) == (
+        1e-6, 0.8, 3, 0.2)
+    assert o.seeds == [0, 1, 2, 3, 4]
+    b = c.objective.bands
+    assert (b["horizontal"].output, b["horizontal"].fmin, b["horizontal"].fmax) == ("sth_x", 1.0, 2.0)
+    assert (b["vertical"].output, b["vertical"].fmin, b["vertical"].fmax) == ("sth", 4.0, 8.0)
+    g = c.objective.grid
+    assert (g.fmin, g.fmax, g.df) == (0.5, 20.0, 0.005)
+
+
+def test_band_indices_are_the_grid_points_inside_each_band():
+    exp = load_experiment("harsha9_rms_w0.5")
+    assert exp.freq[0] == 0.5 and exp.freq[-1] == pytest.approx(20.0, abs=1e-12)
+    assert exp.freq.size == 3901
+    for d, (lo, hi, n) in {"horizontal": (1.0, 2.0, 201), "vertical": (4.0, 8.0, 801)}.items():
+        f = exp.freq[exp.band_index[d]]
+        assert f.size == n
+        assert f[0] == pytest.approx(lo, abs=1e-12) and f[-1] == pytest.approx(hi, abs=1e-12)
+        outside = np.delete(exp.freq, exp.band_index[d])
+        assert not np.any((outside > lo + 1e-9) & (outside < hi - 1e-9))
+
+
+def test_the_study_rows_name_cells_with_their_weights():
+    study, _ = load_yaml(ROOT / "configs" / "studies" / "table11.yaml")
+    for row in study["rows"]:
+        for key in ("harsha", "headrest"):
+            c = load_experiment(row[key]).config
+            assert (c.objective.w1, c.objective.w2, c.objective.aggregate) == pytest.approx(
+                (row["w1"], row["w2"], row["aggregate"]))
+
+
+def test_extends_merges_the_base_files():
+    base9 = load_experiment(EXPERIMENTS / "base" / "harsha9.yaml")
+    base10 = load_experiment(EXPERIMENTS / "base" / "headrest10.yaml")
+    assert len(base9.names) == 12 and len(base10.names) == 16
+    assert base10.model.name == "headrest10" and base9.model.name == "harsha9"
+    assert base10.names[:12] == base9.names  # inherited, then the headrest's four added
+    assert set(base10.names[12:]) == {"k5v", "k5h", "c5v", "c5h"}
+    assert base10.config.optimizer == base9.config.optimizer
+    assert base10.config.objective.grid == base9.config.objective.grid
+    cell = load_experiment("headrest10_rms_w0.3")
+    assert cell.names == base10.names
+    assert cell.config.objective.w1 == 0.3 and cell.config.objective.bands == base10.config.objective.bands
+
+
+def test_extends_from_a_user_file_merges_recursively_and_the_extending_file_wins(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text("extends: harsha9_max_w0.5\nname: mine\n"
+                    "variables: {k1v: {upper: 100000}}\n"
+                    "objective: {grid: {df: 0.01}}\n"
+                    "optimizer: {seeds: [9], population: 20}\n")
+    exp = load_experiment(path)
+    ref = load_experiment("harsha9_max_w0.5")
+    assert exp.config.name == "mine"
+    assert bounds(exp)["k1v"] == (1600.0, 100000.0)
+    assert {k: v for k, v in bounds(exp).items() if k != "k1v"} == {
+        k: v for k, v in bounds(ref).items() if k != "k1v"}
+    assert exp.config.objective.aggregate == "max" and exp.config.objective.w1 == 0.5
+    assert exp.config.objective.grid.df == 0.01 and exp.config.objective.grid.fmax == 20.0
+    assert exp.band_index["horizontal"].size == 101
+    assert exp.config.optimizer.seeds == [9] and exp.config.optimizer.population == 20
+    assert exp.config.optimizer.max_generations == 300
+
+
+def test_an_extends_cycle_is_a_located_error(tmp_path):
+    (tmp_path / "a.yaml").write_text("extends: b.yaml\nname: a\n")
+    (tmp_path / "b.yaml").write_text("extends: a.yaml\nname: b\n")
+    with pytest.raises(ConfigError) as err:
+        load_experiment(tmp_path / "a.yaml")
+    assert err.value.field == "extends" and "cycle" in err.value.message
+
+
+# --------------------------------------------------------------------------- hash
+
+CHANGES_NUMBERS = {
+    "weights": {"objective.w1": 0.3, "objective.w2": 0.7},
+    "aggregate": {"objective.aggregate": "max"},
+    "bound": {"variables.k1v.upper": 150000},
+    "integer": {"variables.c1v.integer": False},
+    "df": {"objective.grid.df": 0.01},
+    "band": {"objective.bands.vertical.fmax": 7.5},
+    "model parameter": {"model.parameters.k21": 2400},
+    "population": {"optimizer.population": 40},
+    "max_generations": {"optimizer.max_generations": 100},
+    "tolerance": {"optimizer.function_tolerance": 1e-8},
+    "encoding": {"optimizer.encoding": "linear"},
+    "engine": {"optimizer.engine": "pymoo"},
+    "islands": {"optimizer.islands": 2},
+    "restart": {"optimizer.restart_on_stall": True},
+    "model": {"model.name": "harsha9_table7"},
+}
+
+
+def test_the_hash_changes_with_everything_that_determines_the_numbers():
+    base = load_experiment("harsha9_rms_w0.5").hash
+    hashes = {k: load_experiment("harsha9_rms_w0.5", overrides=ov).hash for k, ov in CHANGES_NUMBERS.items()}
+    assert all(h != base for h in hashes.values()), [k for k, h in hashes.items() if h == base]
+    assert len(set(hashes.values())) == len(hashes)  # and each change gives its own
+
+
+@pytest.mark.parametrize("override", [{"optimizer.seeds": [7, 8, 9]}, {"optimizer.seeds": [0]},
+                                      {"output": "/somewhere/else"}, {"description": "another text"}],
+                         ids=["seeds", "one seed", "output", "description"])
+def test_the_hash_ignores_seeds_output_and_description(override):
+    base = load_experiment("harsha9_rms_w0.5")
+    other = load_experiment("harsha9_rms_w0.5", overrides=override)
+    assert other.hash == base.hash
+    assert other.run_dir.name == base.hash
+    assert other.run_dir.parent.name == "harsha9_rms_w0.5"
+
+
+def test_run_dir_is_output_experiment_hash(tmp_path):
+    exp = load_experiment("headrest10_rms_w1", overrides={"output": str(tmp_path / "r")})
+    assert exp.run_dir == tmp_path / "r" / "headrest10_rms_w1" / exp.hash
+    assert re.fullmatch(r"[0-9a-f]{16}", exp.hash)
+
+
+def test_the_hash_follows_the_model_file_content(tmp_path):
+    model = tmp_path / "seat.yaml"
+    shutil.copy(MODELS / "harsha9.yaml", model)
+    exp_file = tmp_path / "exp.yaml"
+    exp_file.write_text("extends: harsha9_rms_w0.5\nname: copied\nmodel: {name: seat.yaml}\n")
+    h0 = load_experiment(exp_file).hash
+    assert load_experiment(exp_file).model.source == model.resolve()
+    text = model.read_text()
+
+    model.write_text("# a comment does not change any number\n" + text)
+    assert load_experiment(exp_file).hash == h0
+
+    assert "k21: {value: 2300," in text
+    model.write_text(text.replace("k21: {value: 2300,", "k21: {value: 2301,"))
+    h1 = load_experiment(exp_file).hash
+    assert h1 != h0
+
+    model.write_text(text.replace("m5: {value: 6.04,", "m5: {value: 6.05,"))
+    h2 = load_experiment(exp_file).hash
+    assert h2 not in (h0, h1)
+
+    model.write_text(text)  # back to the original: back to the original hash
+    assert load_experiment(exp_file).hash == h0
+
+    # The same through a mapping naming the model file by absolute path.
+    data = load_experiment(exp_file).config.model_dump(mode="json")
+    data["model"]["name"] = str(model)
+    g0 = load_experiment(data).hash
+    model.write_text(text.replace("k21: {value: 2300,", "k21: {value: 2301,"))
+    assert load_experiment(data).hash != g0
+
+
+# --------------------------------------------------------------------------- overrides
+
+def test_overrides_set_dotted_fields():
+    exp = load_experiment("harsha9_rms_w0.5", overrides={"objective.w1": 0.3, "objective.w2": 0.7})
+    assert (exp.config.objective.w1, exp.config.objective.w2) == (0.3, 0.7)
+    assert exp.config.objective.aggregate == "rms"
+    assert load_experiment("harsha9_rms_w0.5").config.objective.w1 == 0.5  # the file is untouched
+    # Overriding a cell into another gives that cell's hash (the name is part of it).
+    same = load_experiment("harsha9_rms_w0.5", overrides={
+        "name": "harsha9_rms_w0.3", "objective.w1": 0.3, "objective.w2": 0.7})
+    assert same.hash == load_experiment("harsha9_rms_w0.3").hash
+
+
+def test_overrides_reach_the_arrays():
+    with pytest.warns(NominalOutsideBounds, match="k1v"):  # nominal k1v = 16000
+        exp = load_experiment("harsha9_rms_w0.5", overrides={
+            "variables.k1v.lower": 2000, "variables.k1v.upper": 3000.7, "objective.grid.df": 0.01,
+            "model.parameters.k21": 2500})
+    assert bounds(exp)["k1v"] == (2000.0, 3000.0)  # integer: the upper bound is floored
+    assert exp.band_index["vertical"].size == 401
+    assert exp.model.params(exp.config.model.parameters)[0, exp.model.param_index["k21"]] == 2500
+
+
+@pytest.mark.parametrize("override, field", [
+    ({"objective.w1": 0.3}, "objective"),  # w1 + w2 = 0.8
+    ({"objective.w3": 0.1}, "objective.w3"),
+    ({"optimizer.population": 1}, "optimizer.population"),
+    ({"optimizer.encoding": "binary"}, "optimizer.encoding"),
+    ({"optimizer.seeds": [1, 1]}, "optimizer.seeds"),
+    ({"optimizer.popsize": 50}, "optimizer.popsize"),
+    ({"objective.grid.df": 0}, "objective.grid.df"),
+    ({"objective.bands.vertical.output": "sth_z"}, "objective.bands.vertical.output"),
+    ({"variables.k1v.lower": -5}, "variables.k1v"),
+    ({"variables.k1v.upper": 1000}, "variables.k1v"),
+    ({"variables.k9v": {"lower": 1, "upper": 2}}, "variables.k9v"),
+    ({"model.parameters.k21": -1}, "model.parameters"),
+    ({"model.parameters.zz": 1}, "model.parameters"),
+    ({"model.name": "no_such_model"}, "model.name"),
+    ({"name": "a/b"}, "name"),
+    ({"name.x": 1}, "name.x"),
+])
+def test_invalid_overrides_are_config_errors_naming_the_field(override, field):
+    with pytest.raises(ConfigError) as err:
+        load_experiment("harsha9_rms_w0.5", overrides=override)
+    assert err.value.field == field
+    assert field in str(err.value)
+
+
+@pytest.mark.parametrize("override", [{"optimizer.population": "50"},
+                                      {"objective.w1": "0.3", "objective.w2": "0.7"},
+                                      {"variables.k1v.integer": "yes"}])
+def test_quoted_values_are_not_silently_coerced(override):
+    with pytest.raises(ConfigError):
+        load_experiment("harsha9_rms_w0.5", overrides=override)
