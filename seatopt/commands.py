@@ -45,7 +45,11 @@ def _overrides(items: list[str]) -> dict:
         if not sep or not key:
             raise ConfigError("--set takes FIELD=VALUE (e.g. objective.w1=0.3)", field="--set",
                               found=repr(item))
-        out[key.strip()] = yaml.safe_load(value)
+        try:
+            out[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"--set {key}: the value is not valid YAML ({exc.__class__.__name__})",
+                              field="--set", found=repr(value)) from None
     return out
 
 

@@ -18,7 +18,7 @@ from . import paths, provenance
 from .errors import ConfigError, SeatoptError
 from .model import Model, load_model
 from .schema import Experiment, validate
-from .yamlio import Lines, load_yaml, parse_yaml
+from .yamlio import Lines, load_yaml, locate, parse_yaml, tag_lines
 
 
 class NominalOutsideBounds(UserWarning):
@@ -32,31 +32,38 @@ def _deep_merge(base: dict, patch: dict) -> dict:
     return out
 
 
-def _read(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, Lines]:
+def _read(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, dict]:
+    """Read an experiment file, resolving ``extends``.
+
+    Returns the merged mapping and, for every field, ``(file, line)`` of where it was
+    written, so an error in a base file is reported against the base file.
+    """
     path = path.resolve()
     if path in chain:
         raise ConfigError("'extends' forms a cycle", file=path, field="extends")
-    data, lines = load_yaml(path)
+    data, own = load_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError("an experiment file must be a YAML mapping", file=path,
                           expected="a mapping", found=type(data).__name__)
+    lines = tag_lines(own, path)
     base_name = data.pop("extends", None)
     if base_name is None:
         return data, lines
+    where = {"file": path, "field": "extends", "line": own.get(("extends",))}
     if not isinstance(base_name, str):
-        raise ConfigError("'extends' names an experiment file", file=path, field="extends",
-                          line=lines.get(("extends",)), found=repr(base_name))
-    sibling = path.parent / base_name
-    if sibling.is_file():
-        base_path = sibling
+        raise ConfigError("'extends' names an experiment file", **where, found=repr(base_name))
+    if paths.looks_like_path(base_name):
+        base_path = path.parent / base_name  # relative to the extending file, never the cwd
+        if not base_path.is_file():
+            raise ConfigError(f"the file it extends does not exist: {base_path}", **where,
+                              expected="an experiment file (path relative to this file)")
     else:
         try:
             base_path = paths.resolve(base_name, "experiments")
         except SeatoptError as exc:
-            raise ConfigError(exc.message, file=path, field="extends",
-                              line=lines.get(("extends",)), expected=exc.expected) from None
-    base, _ = _read(base_path, chain + (path,))
-    return _deep_merge(base, data), lines
+            raise ConfigError(exc.message, **where, expected=exc.expected) from None
+    base, base_lines = _read(base_path, chain + (path,))
+    return _deep_merge(base, data), {**base_lines, **lines}
 
 
 @dataclass
@@ -92,11 +99,16 @@ class Resolved:
         return Path(self.config.output) / self.config.name / self.hash
 
 
-def _err(resolved_file, lines, loc: tuple, message: str, **kw) -> ConfigError:
-    from .yamlio import line_of
+def _origin(lines: dict, loc: tuple, file: Path | None) -> Path | None:
+    """The file that wrote the field at ``loc`` (a base file, for an inherited field)."""
+    where = locate(lines, loc)
+    return Path(where[0]) if where and where[0] else file
 
-    return ConfigError(message, file=resolved_file, field=".".join(map(str, loc)),
-                       line=line_of(lines, loc), **kw)
+
+def _err(resolved_file, lines, loc: tuple, message: str, **kw) -> ConfigError:
+    where = locate(lines, loc)
+    return ConfigError(message, file=(where[0] if where and where[0] else resolved_file),
+                       field=".".join(map(str, loc)), line=where[1] if where else None, **kw)
 
 
 def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | None = None) -> Resolved:
@@ -126,6 +138,10 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         file = paths.resolve(source, "experiments")
         data, lines = _read(file)
     for dotted, value in (overrides or {}).items():
+        # A value from the command line was not written in any file: no line for it.
+        path = tuple(dotted.split("."))
+        lines = {k: v for k, v in lines.items() if tuple(k[:len(path)]) != path}
+        lines[path] = (str(file) if file else None, None)
         node = data
         keys = dotted.split(".")
         for k in keys[:-1]:
@@ -135,8 +151,15 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         node[keys[-1]] = value
     cfg: Experiment = validate(Experiment, data, file=file, lines=lines)
     model_name = cfg.model.name
-    if file is not None and paths.looks_like_path(model_name) and (file.parent / model_name).exists():
-        model_name = str(file.parent / model_name)  # a model path is relative to the experiment file
+    if paths.looks_like_path(model_name):
+        # A model path is relative to the experiment file that names it (never the cwd).
+        origin = _origin(lines, ("model", "name"), file)
+        p = Path(model_name)
+        p = p if p.is_absolute() or origin is None else origin.parent / p
+        if not p.is_file():
+            raise _err(file, lines, ("model", "name"), f"the model file does not exist: {p}",
+                       expected="a model name or a path relative to this file")
+        model_name = str(p)
     try:
         model = load_model(model_name)
     except SeatoptError as exc:

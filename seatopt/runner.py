@@ -26,7 +26,6 @@ import numpy as np
 import pandas as pd
 
 from . import provenance
-from .errors import ConfigError
 from .experiment import Resolved, load_experiment
 from .objective import Objective
 from .optimize import SeedResult, run_ga
@@ -65,7 +64,8 @@ def finished_seeds(exp: Resolved) -> dict[int, Path]:
         p = _seed_path(exp.run_dir, s)
         if p.is_file() and p.with_suffix(".history.parquet").is_file():
             try:
-                ok = read_metadata(p).get("config_hash") == exp.hash
+                meta = read_metadata(p)
+                ok = meta.get("config_hash") == exp.hash and meta.get("seed") == s
             except Exception:  # an unreadable file is treated as not finished
                 ok = False
             if ok:
@@ -78,19 +78,18 @@ def _units(exp: Resolved) -> dict[str, str]:
     return {**METRIC_UNITS, **{n: UNITS[m.kinds[m.param_index[n]]] for n in exp.names}}
 
 
-def _seed_row(exp: Resolved, obj: Objective, r: SeedResult) -> dict[str, Any]:
+def _seed_row(exp: Resolved, obj: Objective, fine: Objective, r: SeedResult) -> dict[str, Any]:
     X = r.x[None, :]
     metrics = {k: float(v[0]) for k, v in obj.metrics(X).items()}
     # Grid check: the same metrics on a grid ten times finer (MODEL.md: must move < 0.5%).
-    fine = _finer(exp)
-    fine_metrics = Objective(fine).metrics(X)
+    fine_metrics = fine.metrics(X)
     change = max(abs(float(fine_metrics[k][0]) - metrics[k]) / max(abs(metrics[k]), 1e-300)
                  for k in metrics)
     return {
         "experiment": exp.config.name, "run_id": exp.hash, "model": exp.model.name, "seed": r.seed,
         "objective": r.f, **metrics, **dict(zip(exp.names, r.x.tolist(), strict=True)),
-        "n_gen": r.n_gen, "n_eval": r.n_eval, "n_penalised": r.n_penalised, "stop": r.stop,
-        "wall_s": r.seconds, "grid_rel_change": change,
+        "n_gen": r.n_gen, "n_eval": r.n_eval, "n_penalised": r.n_penalised, "restarts": r.restarts,
+        "stop": r.stop, "wall_s": r.seconds, "grid_rel_change": change,
     }
 
 
@@ -102,7 +101,7 @@ def _finer(exp: Resolved) -> Resolved:
     return load_experiment(data)
 
 
-def _save_seed(exp: Resolved, obj: Objective, r: SeedResult) -> dict[str, Any]:
+def _save_seed(exp: Resolved, obj: Objective, fine: Objective, r: SeedResult) -> dict[str, Any]:
     meta = {"config_hash": exp.hash, "experiment": exp.config.name, "seed": r.seed,
             **provenance.record()}
     hist = pd.DataFrame(r.history, columns=["generation", "best", "mean"])
@@ -110,33 +109,49 @@ def _save_seed(exp: Resolved, obj: Objective, r: SeedResult) -> dict[str, Any]:
     p = _seed_path(exp.run_dir, r.seed)
     write_parquet(hist, p.with_suffix(".history.parquet"), metadata=meta,
                   units={"best": "1", "mean": "1"})
-    row = _seed_row(exp, obj, r)
+    row = _seed_row(exp, obj, fine, r)
     write_parquet(pd.DataFrame([row]), p, metadata=meta, units=_units(exp))
     return row
 
 
-def run_seeds(job: Job, progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
+              on_generation: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
     """Run the unfinished seeds of ``job`` in this process (lockstep), saving each at once."""
     exp = job.resolve()
     done = finished_seeds(exp)
     todo = [s for s in exp.config.optimizer.seeds if s not in done]
     if not todo:
         return []
-    obj = Objective(exp)
+    obj, fine = Objective(exp), Objective(_finer(exp))
     rows = []
 
     def saved(r: SeedResult) -> None:
-        rows.append(_save_seed(exp, obj, r))
+        rows.append(_save_seed(exp, obj, fine, r))
         if progress:
             progress(f"{exp.config.name} seed {r.seed}: y = {r.f:.5g} after {r.n_gen} generations "
                      f"({r.stop}, {r.seconds:.1f} s)")
 
-    run_ga(obj, exp.lower, exp.upper, exp.integer, exp.config.optimizer, todo, on_seed_done=saved)
+    run_ga(obj, exp.lower, exp.upper, exp.integer, exp.config.optimizer, todo, on_seed_done=saved,
+           on_generation=on_generation)
     return rows
 
 
-def _worker(job: Job) -> list[dict[str, Any]]:
-    return run_seeds(job, progress=lambda msg: print(f"  {msg}", flush=True))
+def _ignore_sigint() -> None:
+    """Workers leave Ctrl-C to the parent, which stops them (no traceback per worker)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _exit_if_orphaned(parent: int) -> None:
+    """A worker whose parent died (killed, out of memory) stops instead of running on."""
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+def _worker(job: Job, parent: int) -> list[dict[str, Any]]:
+    return run_seeds(job, progress=lambda msg: print(f"  {msg}", flush=True),
+                     on_generation=lambda *_: _exit_if_orphaned(parent))
 
 
 def assemble(exp: Resolved, started: str | None = None) -> Path:
@@ -187,16 +202,23 @@ def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def check_writable(folder: Path) -> None:
-    """Fail early, before any work, if ``folder`` cannot be created or written."""
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".write-test-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"the output folder cannot be written ({exc.strerror})", file=folder,
-                          field="output") from None
+def check_writable(exp: Resolved) -> None:
+    """Fail early, before any work and without creating anything, if the run folder of
+    ``exp`` could not be created and written."""
+    folder = exp.run_dir.absolute()
+    probe = folder
+    while not probe.exists():
+        probe = probe.parent
+    problem = None
+    if not probe.is_dir():
+        problem = f"{probe} is a file, not a folder"
+    elif not os.access(probe, os.W_OK | os.X_OK):
+        problem = f"{probe} is not writable"
+    if problem:
+        from .experiment import _err
+
+        raise _err(exp.source, exp.lines, ("output",), f"the output folder cannot be written: {problem}",
+                   found=str(exp.config.output))
 
 
 def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
@@ -217,7 +239,7 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
     """
     exps = [j.resolve() for j in jobs]  # validate everything before starting anything
     for e in exps:
-        check_writable(e.run_dir)
+        check_writable(e)
     started = provenance.now()
     todo = [(j, e) for j, e in zip(jobs, exps, strict=True)
             if len(finished_seeds(e)) < len(e.config.optimizer.seeds)]
@@ -229,17 +251,21 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
         for j, _ in todo:
             run_seeds(j, progress=(lambda m: progress("  " + m)) if progress else None)
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            pending = {pool.submit(_worker, j) for j, _ in todo}
-            try:
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        fut.result()
-            except BaseException:
-                for fut in pending:
-                    fut.cancel()
-                raise
+        pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+        try:
+            pending = {pool.submit(_worker, j, os.getpid()) for j, _ in todo}
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    fut.result()
+        except BaseException:
+            # Ctrl-C or an error: stop the workers now. Finished seeds are already saved
+            # atomically; a seed in progress is simply run again next time.
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
     for e in exps:
         assemble(e, started)
     if progress and n_seeds:

@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from .errors import ConfigError, ModelError, SeatoptError
 from .expr import NAME_RE, parse_coefficient
-from .yamlio import Lines, line_of
+from .yamlio import Lines, locate
 
 
 class Strict(BaseModel):
@@ -284,11 +284,12 @@ def validate(
             shown = repr(first["input"])
             found = shown if len(shown) < 80 else shown[:77] + "..."
         more = f" (and {len(errs) - 1} more error(s))" if len(errs) > 1 else ""
+        where = locate(lines or {}, loc)
         raise error(
             msg + more,
-            file=file,
+            file=(where[0] or file) if where else file,
             field=_loc_text(loc) or None,
-            line=line_of(lines or {}, loc),
+            line=where[1] if where else None,
             found=found if found and "found" not in msg else None,
         ) from None
 

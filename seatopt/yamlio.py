@@ -16,7 +16,17 @@ from .errors import ConfigError
 Lines = dict[tuple, int]
 
 
-def _index_lines(node: yaml.Node, path: tuple, lines: Lines, file: str) -> None:
+def _index_lines(node: yaml.Node, path: tuple, lines: Lines, file: str,
+                 visited: set | None = None) -> None:
+    visited = set() if visited is None else visited
+    if id(node) in visited:
+        # An alias: refusing it keeps reading linear (no "billion laughs" expansion);
+        # seatopt's own reuse mechanism is `extends`.
+        raise ConfigError("YAML anchors and aliases (&name / *name) are not supported; use 'extends'",
+                          file=file, field=".".join(map(str, path)) or None,
+                          line=node.start_mark.line + 1)
+    if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        visited.add(id(node))
     lines.setdefault(path, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
         seen: dict[Any, int] = {}
@@ -32,11 +42,11 @@ def _index_lines(node: yaml.Node, path: tuple, lines: Lines, file: str) -> None:
                 )
             seen[key] = line
             lines[path + (key,)] = line
-            _index_lines(vnode, path + (key,), lines, file)
+            _index_lines(vnode, path + (key,), lines, file, visited)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             lines[path + (i,)] = item.start_mark.line + 1
-            _index_lines(item, path + (i,), lines, file)
+            _index_lines(item, path + (i,), lines, file, visited)
 
 
 def load_yaml(path: str | Path) -> tuple[Any, Lines]:
@@ -96,7 +106,23 @@ def parse_yaml(text: str, file: str | Path = "<string>") -> tuple[Any, Lines]:
 
 def line_of(lines: Lines, loc: tuple) -> int | None:
     """The line of the longest prefix of ``loc`` that the file wrote."""
+    hit = locate(lines, loc)
+    return hit[1] if hit else None
+
+
+def locate(lines: dict, loc: tuple) -> tuple[str | None, int] | None:
+    """``(file, line)`` of the longest prefix of ``loc`` found in ``lines``.
+
+    ``lines`` maps field paths to a line number, or to ``(file, line)`` where a merged
+    document (``extends``) took fields from several files; ``file`` is None for the former.
+    """
     for n in range(len(loc), -1, -1):
-        if tuple(loc[:n]) in lines:
-            return lines[tuple(loc[:n])]
+        hit = lines.get(tuple(loc[:n]))
+        if hit is not None:
+            return hit if isinstance(hit, tuple) else (None, hit)
     return None
+
+
+def tag_lines(lines: Lines, file: str | Path) -> dict:
+    """``lines`` with each entry tagged by its file, for merging documents."""
+    return {k: (str(file), v) for k, v in lines.items()}
