@@ -92,6 +92,17 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("model")
     d.set_defaults(func=cmd_describe)
 
+    def run_bench(args: argparse.Namespace) -> int:
+        from . import bench  # lazy: it may re-execute itself to pin BLAS to one thread
+
+        return bench.main(args.args)
+
+    # Its options belong to seatopt.bench's own parser: prefix_chars="\0" passes them on.
+    b = sub.add_parser("bench", add_help=False, prefix_chars="\0",
+                       help="print evaluation-speed figures (options: seatopt bench --help)")
+    b.add_argument("args", nargs="*")
+    b.set_defaults(func=run_bench)
+
     for register in EXTRA_COMMANDS:
         register(sub)
     return p

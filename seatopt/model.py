@@ -158,7 +158,8 @@ class _Terms:
         if not len(self.const):
             return np.zeros((pext.shape[0], *self.shape))
         vals = self.const * pext[:, self.factors].prod(axis=-1)
-        return (vals @ self.scatter).reshape(pext.shape[0], *self.shape)
+        # rows_matmul: a design's matrices must not depend on the size of its batch.
+        return response.rows_matmul(vals, self.scatter).reshape(pext.shape[0], *self.shape)
 
 
 def _compile_terms(entries: list[tuple[int, int, Monomial]], shape: tuple[int, int],
@@ -349,8 +350,17 @@ class Model:
             Output names (default: all, in model order); only these are computed.
         method : {"fast", "direct"}
             ``"direct"``: the reference, a complex solve of the full system at every
-            frequency. ``"fast"``: the decoupled blocks each output needs, by the
-            pole–residue sum with a direct-solve fallback at ``rtol``.
+            frequency. ``"fast"``: only the decoupled blocks the outputs need, each by
+            barycentric interpolation from exact node values
+            (:func:`seatopt.response.fast_response`), falling back to the pole–residue
+            form and then to the direct solve wherever the error bound exceeds ``rtol``.
+        rtol : float
+            Relative accuracy the fast path guarantees, to first order, at every point.
+
+        Returns
+        -------
+        ndarray, shape (B, len(outputs), F), complex
+            Output per unit input amplitude (``|H|`` is the transmissibility).
         """
         omega = 2 * np.pi * np.asarray(freq_hz, float).ravel()
         names = self.outputs if outputs is None else list(outputs)
@@ -371,15 +381,66 @@ class Model:
             return H
         if method != "fast":
             raise ValueError(f"method must be 'fast' or 'direct', not {method!r}")
+        # Blocks of one size (and output count) go through the fast path stacked as one
+        # batch: half the numpy calls for the two 5-DOF blocks of the seat models.
+        stacks: dict[tuple[int, int], list] = {}
         for dofs, u, outs in self._output_groups:
             pos = np.flatnonzero(np.isin(want, outs))
-            if not pos.size:
-                continue
-            ix = np.ix_(np.arange(B), dofs, dofs)
-            H[:, pos], _ = response.modal_response(
-                mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
-                mats.R[:, want[pos]][:, :, dofs], omega, rtol=rtol)
+            if pos.size:
+                stacks.setdefault((dofs.size, pos.size), []).append((dofs, u, pos))
+        for items in stacks.values():
+            parts = []
+            for dofs, u, pos in items:
+                ix = np.ix_(np.arange(B), dofs, dofs)
+                parts.append((mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u],
+                              mats.Cb[:, dofs, u], mats.R[:, want[pos]][:, :, dofs]))
+            args = [np.concatenate(a) if len(items) > 1 else a[0] for a in zip(*parts, strict=True)]
+            Hs, _ = response.fast_response(*args, omega, rtol=rtol)
+            for i, (_, _, pos) in enumerate(items):
+                H[:, pos] = Hs[i * B:(i + 1) * B]
         return H
+
+    def band_magnitudes(self, bands: dict[str, Any], P: np.ndarray | None = None, *,
+                        rtol: float = 1e-10) -> dict[str, np.ndarray]:
+        """Transmissibility ``|H|`` of each output on its own frequency grid, for a batch.
+
+        What the objective needs (paper Eq. 6–8: each output over its own band) in one
+        call: the matrices are assembled once, and each output solves only its own
+        uncoupled block, on its own grid, by the fast path of :meth:`frf` without forming
+        the complex response.
+
+        Parameters
+        ----------
+        bands : dict
+            ``{output name: frequencies [Hz]}``, e.g. ``{"sth": f_4_8, "sth_x": f_1_2}``.
+        P : ndarray, shape (B, P), optional
+            Parameter rows (:meth:`params`); nominal if omitted.
+        rtol : float
+            Relative accuracy, as in :meth:`frf`.
+
+        Returns
+        -------
+        dict
+            ``{output name: ndarray (B, F_output)}``, dimensionless; equal to
+            ``np.abs(frf(f, P, outputs=[name])[:, 0])`` within ``rtol``.
+        """
+        unknown = [o for o in bands if o not in self.outputs]
+        if unknown:
+            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
+                             expected=f"one of {', '.join(self.outputs)}")
+        mats = self.assemble(P)
+        B = mats.M.shape[0]
+        out = {}
+        for name, freq_hz in bands.items():
+            o = self.outputs.index(name)
+            dofs, u, _ = next(g for g in self._output_groups if o in g[2])
+            ix = np.ix_(np.arange(B), dofs, dofs)
+            mag, _ = response.fast_response(
+                mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
+                mats.R[:, [o]][:, :, dofs], 2 * np.pi * np.asarray(freq_hz, float).ravel(),
+                rtol=rtol, magnitude=True)
+            out[name] = mag[:, 0]
+        return out
 
     def transmissibility(self, freq_hz, params: dict[str, Any] | None = None,
                          *, method: str = "fast") -> pd.DataFrame:

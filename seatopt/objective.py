@@ -36,8 +36,8 @@ class Objective:
     def magnitudes(self, X: np.ndarray, directions=DIRECTIONS) -> dict[str, np.ndarray]:
         """|H| on each direction's band, ``{direction: (B, F_band)}``."""
         P = self.params(np.asarray(X, float))
-        return {d: np.abs(self.model.frf(self.bands[d], P, outputs=[self.outputs[d]])[:, 0])
-                for d in directions}
+        mags = self.model.band_magnitudes({self.outputs[d]: self.bands[d] for d in directions}, P)
+        return {d: mags[self.outputs[d]] for d in directions}
 
     def metrics(self, X: np.ndarray) -> dict[str, np.ndarray]:
         """RMS (Eq. 6) and max of both outputs in their bands, per design."""

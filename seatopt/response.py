@@ -3,21 +3,65 @@
 Pure, vectorised numpy functions over a leading batch axis of designs. Units: matrices
 in SI (kg, N*s/m, N/m and their rotational counterparts), angular frequency in rad/s.
 
-Two evaluators compute the same thing:
+Three evaluators compute the same thing:
 
 * :func:`direct_response`, the reference: a batched complex ``numpy.linalg.solve`` of the
   full system at every frequency (Eq. 2).
-* :func:`modal_response`, the fast path: one real eigen-decomposition of the first-order
-  (state-space) form per design, then the pole–residue sum
-  ``H(jw) = sum_k R_k / (jw - p_k)`` at every frequency. Designs whose eigenvector basis
-  is too ill-conditioned for the requested accuracy are recomputed by the direct solve.
+* :func:`fast_response`, the fast path (:func:`barycentric_response`): ``H = N / D`` is
+  a rational function of ``s = jw`` with ``deg N < deg D = 2n``, so it is fixed exactly by
+  its values at ``2n + 1`` nodes. Per design, solve the system at a few complex nodes
+  next to the frequency grid (one bordered elimination each, for ``D = det Z`` and
+  ``N = H D``), then evaluate the barycentric formula
+  ``H(s) = sum_j a_j / (s - t_j) / sum_j b_j / (s - t_j)`` at every frequency. The nodes
+  do not depend on the design, so the two sums for all designs are one matrix product
+  with a precomputed kernel: BLAS does the per-frequency work. No eigen-decomposition.
+* :func:`modal_response`, its fallback: one real eigen-decomposition of the first-order
+  (state-space) form per design (:func:`modal_form`), then the pole–residue sum
+  evaluated in real arithmetic, one pair of poles (conjugate, or two real) at a time
+  (:func:`evaluate_modal`): ``H(jw) = sum_k (a_k jw + b_k) / (d_k - w^2 + j c_k w)``.
+
+The fast evaluators carry a first-order bound on their relative rounding error; where it
+exceeds the requested accuracy, the design falls back from the barycentric form to the
+modal one, and single points of the modal one to the direct solve. Every design's result
+is bit for bit the same whatever other designs share its batch (the GA's reproducibility
+depends on it): all work is elementwise or per matrix, and the BLAS products go through
+:func:`rows_matmul`, whose calls have a fixed shape.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 EPS = np.finfo(float).eps
+
+# Elements per temporary array in the modal pair loop: large enough to amortise numpy's
+# per-call overhead, small enough to stay in the L2 cache (2**15 .. 2**17 equally fast).
+_CHUNK = 1 << 16
+
+
+def solve_or_nan(Z: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """Batched ``numpy.linalg.solve``; a singular system gives NaN instead of an exception.
+
+    A design can be exactly singular at a grid frequency (undamped, on a resonance). Its
+    response is then not finite: NaN marks it for the optimiser to penalise and count,
+    while the other designs of the batch keep their values.
+    """
+    try:
+        return np.linalg.solve(Z, rhs)
+    except np.linalg.LinAlgError:
+        out = np.full(np.broadcast_shapes(Z.shape[:-2], rhs.shape[:-2]) + rhs.shape[-2:], np.nan,
+                      dtype=np.result_type(Z, rhs))
+        Zf = Z.reshape(-1, *Z.shape[-2:])
+        rf = np.broadcast_to(rhs, out.shape).reshape(-1, *rhs.shape[-2:])
+        of = out.reshape(-1, *rhs.shape[-2:])
+        for i in range(Zf.shape[0]):  # rare: only on a singular batch
+            try:
+                of[i] = np.linalg.solve(Zf[i], rf[i])
+            except np.linalg.LinAlgError:
+                pass
+        return out
 
 
 def direct_response(M, C, K, fk, fc, r, omega):
@@ -43,35 +87,50 @@ def direct_response(M, C, K, fk, fc, r, omega):
     w = np.asarray(omega, float)[None, :, None, None]
     Z = K[:, None] - w**2 * M[:, None] + 1j * w * C[:, None]
     rhs = fk[:, None, :, None] + 1j * w * fc[:, None, :, None]
-    q = np.linalg.solve(Z, rhs)[..., 0]  # (B, F, n)
+    q = solve_or_nan(Z, rhs)[..., 0]  # (B, F, n)
     return np.einsum("bon,bfn->bof", r, q)
 
 
-def state_space(M, C, K, fk, fc):
-    """First-order form ``x' = A x + b u`` with ``x = (q, q' - M^-1 fc u)``.
+def state_space(M, C, K, fk, fc, r):
+    """Balanced first-order form ``x' = A x + b u``, ``y = c x`` of the outputs ``r @ q``.
 
-    The shifted velocity absorbs the input's derivative, so ``u'`` is not needed and the
-    output ``r @ q`` has no direct feed-through.
+    Coordinates: mass-normalised ``p = L^T q`` (``M = L L^T``), so that the stiffness and
+    damping blocks ``L^-1 K L^-T``, ``L^-1 C L^-T`` are symmetric, and the state
+    ``x = (p, (p' - L^-1 fc u) / w0)`` with ``w0 = sqrt(||L^-1 K L^-T||_F)`` [rad/s],
+    about the highest natural frequency. The shifted velocity absorbs the input's
+    derivative (no ``u'`` and no feed-through); the symmetric blocks and the scaling by
+    ``w0`` balance ``A``, which keeps both its norm and the condition of its eigenvectors,
+    and so the fast path's error bound, small. Poles and residues do not depend on the
+    coordinates.
 
     Returns
     -------
     A : ndarray, shape (B, 2n, 2n)
+        State matrix [1/s].
     b : ndarray, shape (B, 2n)
+        Input vector, per unit input.
+    c : ndarray, shape (B, o, 2n)
+        Output rows.
     """
     B, n, _ = M.shape
-    MK = np.linalg.solve(M, K)
-    MC = np.linalg.solve(M, C)
-    b1 = np.linalg.solve(M, fc[..., None])[..., 0]
-    b2 = np.linalg.solve(M, fk[..., None])[..., 0] - np.einsum("bij,bj->bi", MC, b1)
+    Li = np.linalg.inv(np.linalg.cholesky(M))
+    LiT = np.swapaxes(Li, 1, 2)
+    Kt, Ct = Li @ K @ LiT, Li @ C @ LiT
+    w0 = np.sqrt(np.sqrt(np.sum(Kt**2, axis=(1, 2))))
+    w0 = np.where(w0 > 0, w0, 1.0)[:, None]
+    b1 = np.einsum("bij,bj->bi", Li, fc)
+    b2 = np.einsum("bij,bj->bi", Li, fk) - np.einsum("bij,bj->bi", Ct, b1)
     A = np.zeros((B, 2 * n, 2 * n))
-    A[:, :n, n:] = np.eye(n)
-    A[:, n:, :n] = -MK
-    A[:, n:, n:] = -MC
-    return A, np.concatenate([b1, b2], axis=1)
+    A[:, :n, n:] = w0[:, :, None] * np.eye(n)
+    A[:, n:, :n] = -Kt / w0[:, :, None]
+    A[:, n:, n:] = -Ct
+    c = np.zeros((B, r.shape[1], 2 * n))
+    c[:, :, :n] = r @ LiT
+    return A, np.concatenate([b1, b2 / w0], axis=1), c
 
 
 def poles_residues(M, C, K, fk, fc, r):
-    """Poles and residues of every output.
+    """Poles and residues of every output, with what the error bound needs.
 
     Returns
     -------
@@ -80,42 +139,533 @@ def poles_residues(M, C, K, fk, fc, r):
     residues : ndarray, shape (B, o, 2n), complex
         ``H_j(s) = sum_k residues[:, j, k] / (s - poles[:, k])``.
     cond : ndarray, shape (B,)
-        2-norm condition number of the eigenvector matrix, for error control.
+        Upper bound on the 2-norm condition number of the eigenvector matrix,
+        ``sqrt(2n) ||V^-1||_F`` (the eigenvectors have unit norm): no SVD needed.
+    kappa : ndarray, shape (B, 2n)
+        Condition number of each eigenvalue, ``||y_k|| ||v_k||`` with ``y_k`` the rows
+        of ``V^-1``.
+    norm_a : ndarray, shape (B,)
+        Frobenius norm of the (balanced) state matrix [rad/s].
     """
     n = M.shape[-1]
-    A, b = state_space(M, C, K, fk, fc)
+    A, b, c = state_space(M, C, K, fk, fc, r)
     poles, V = np.linalg.eig(A)
     poles = poles.astype(complex)
-    V = V.astype(complex)
-    w = np.linalg.solve(V, b.astype(complex)[..., None])[..., 0]  # (B, 2n)
-    rv = np.einsum("bon,bnk->bok", r.astype(complex), V[:, :n, :])
-    cond = np.linalg.cond(V)
-    return poles, rv * w[:, None, :], cond
+    Vi = np.linalg.inv(V.astype(complex))
+    w = np.einsum("bkn,bn->bk", Vi, b)
+    rv = np.einsum("bon,bnk->bok", c[:, :, :n], V[:, :n, :])
+    kappa = np.sqrt(np.sum(Vi.real**2 + Vi.imag**2, axis=2))
+    cond = np.sqrt(2 * n) * np.sqrt(np.sum(kappa**2, axis=1))
+    return poles, rv * w[:, None, :], cond, kappa, np.sqrt(np.sum(A**2, axis=(1, 2)))
 
 
-def evaluate_poles(poles, residues, omega):
-    """``sum_k residues_k / (j*omega - poles_k)``, shape (B, o, F)."""
-    s = 1j * np.asarray(omega, float)
-    terms = residues[:, :, None, :] / (s[None, None, :, None] - poles[:, None, None, :])
-    return terms.sum(-1), np.abs(terms).sum(-1)
+@dataclass(frozen=True)
+class ModalForm:
+    """Pole–residue form of a batch of designs, one real quadratic per pair of poles.
 
-
-def modal_response(M, C, K, fk, fc, r, omega, rtol=1e-10):
-    """Fast response by the pole–residue sum, with a direct-solve fallback.
-
-    The relative error of the modal sum is bounded, to first order, by
-    ``eps * cond(V) * sum_k |R_k / (jw - p_k)| / |H|``: rounding in the eigenvectors,
-    amplified by cancellation between modes. Designs where that bound exceeds ``rtol``
-    at any frequency are recomputed with :func:`direct_response`.
-
-    Parameters and return value as in :func:`direct_response`; also returns the number of
-    designs that fell back to the direct solve.
+    ``H_j(s) = sum_k (a[:, j, k] s + b[:, j, k]) / (s^2 + c[:, k] s + d[:, k])``; each pair
+    is a complex-conjugate pair or two real poles, so every coefficient is real.
+    The error-bound weights enter as ``(alpha x + beta) / Q`` and ``(gamma x + eta) / Q``
+    with ``x = w^2`` and ``Q = |(jw - p1)(jw - p2)|^2``.
     """
-    poles, res, cond = poles_residues(M, C, K, fk, fc, r)
-    H, mag = evaluate_poles(poles, res, omega)
-    scale = np.maximum(np.abs(H), 1e-300)
-    bound = 16 * EPS * (1 + cond[:, None, None]) * mag / scale
-    bad = ~np.all(bound <= rtol, axis=(1, 2)) | ~np.all(np.isfinite(H), axis=(1, 2))
+
+    c: np.ndarray  # (B, P) [rad/s]
+    d: np.ndarray  # (B, P) [rad^2/s^2]
+    a: np.ndarray  # (B, o, P) output per unit input [rad/s]
+    b: np.ndarray  # (B, o, P) [rad^2/s^2]
+    alpha: np.ndarray  # (B, o, P) |R1|^2 + |R2|^2
+    beta: np.ndarray  # (B, o, P) |R1|^2 |p2|^2 + |R2|^2 |p1|^2
+    gamma: np.ndarray  # (B, o, P) |R1| dp1 + |R2| dp2, dp = bound on a pole's error
+    eta: np.ndarray  # (B, o, P) |R1| dp1 |p2|^2 + |R2| dp2 |p1|^2
+    res_err: np.ndarray  # (B,) relative error of each residue (first order)
+    ok: np.ndarray  # (B,) bool: decomposition usable (finite, pairs well formed)
+
+
+def modal_form(M, C, K, fk, fc, r) -> ModalForm:
+    """Eigen-decompose each design's state-space form into real pole pairs.
+
+    Parameters as in :func:`direct_response` (without ``omega``).
+
+    Notes
+    -----
+    Error model, first order, for the term ``t_k = R_k / (jw - p_k)``: the residue is off
+    by ``e_R = 16 eps (1 + cond(V))`` relative (eigenvector rounding, amplified by their
+    conditioning), the pole by ``dp_k = 16 eps kappa_k ||A||`` absolute (LAPACK's backward
+    error ``~eps ||A||`` times the eigenvalue's condition number: small, slow poles are
+    only known to an absolute accuracy). So
+
+    ``|dH| <= e_R sum_k |t_k| + sum_k |R_k| dp_k / |jw - p_k|^2
+    <= e_R sqrt(2n S) + T``,  ``S = sum_k |t_k|^2``, ``T = sum_k |R_k| dp_k / |jw - p_k|^2``
+
+    (Cauchy–Schwarz for the first sum). Per pair of poles both sums are rational in
+    ``w^2`` with the pair's own denominator, so :func:`evaluate_modal` accumulates them
+    with no square roots. This replaces a bound with ``np.linalg.cond`` (an SVD per
+    design): ``cond(V) <= sqrt(2n) ||V^-1||_F``, and ``V^-1`` is needed for the residues.
+    """
+    B, n, _ = M.shape
+    try:
+        poles, res, cond, kappa, norm_a = poles_residues(M, C, K, fk, fc, r)
+        ok = np.ones(B, bool)
+    except np.linalg.LinAlgError:  # some design is defective or failed to converge
+        poles = np.zeros((B, 2 * n), complex)
+        res = np.zeros((B, r.shape[1], 2 * n), complex)
+        cond, kappa, norm_a = np.full(B, np.inf), np.ones((B, 2 * n)), np.ones(B)
+        ok = np.zeros(B, bool)
+        for i in range(B):
+            try:
+                one = poles_residues(M[i:i + 1], C[i:i + 1], K[i:i + 1], fk[i:i + 1],
+                                     fc[i:i + 1], r[i:i + 1])
+            except np.linalg.LinAlgError:
+                continue
+            poles[i], res[i], cond[i], kappa[i], norm_a[i] = (x[0] for x in one)
+            ok[i] = True
+    # Pair poles: complex pairs first (conjugates share their real part exactly, LAPACK
+    # returns them as exact conjugates), then the real poles in ascending order.
+    order = np.lexsort((np.abs(poles.imag), poles.real, poles.imag == 0), axis=-1)
+    p = np.take_along_axis(poles, order, axis=1)
+    R = np.take_along_axis(res, order[:, None, :], axis=2)
+    dp = 16 * EPS * np.take_along_axis(kappa, order, axis=1) * norm_a[:, None]
+    p1, p2 = p[:, None, 0::2], p[:, None, 1::2]
+    R1, R2 = R[..., 0::2], R[..., 1::2]
+    dp1, dp2 = dp[:, None, 0::2], dp[:, None, 1::2]
+    paired = (p1 == p2.conj()) | ((p1.imag == 0) & (p2.imag == 0))
+    ok &= paired.all(axis=(1, 2))
+    A1, A2, P1, P2 = np.abs(R1), np.abs(R2), np.abs(p1) ** 2, np.abs(p2) ** 2
+    res_err = 16 * EPS * (1 + cond)
+    ok &= np.isfinite(res_err) & np.all(np.isfinite(R), axis=(1, 2)) & np.isfinite(norm_a)
+    return ModalForm(
+        c=-(p1 + p2).real[:, 0], d=(p1 * p2).real[:, 0],
+        a=(R1 + R2).real, b=-(R1 * p2 + R2 * p1).real,
+        alpha=A1**2 + A2**2, beta=A1**2 * P2 + A2**2 * P1,
+        gamma=A1 * dp1 + A2 * dp2, eta=A1 * dp1 * P2 + A2 * dp2 * P1,
+        res_err=res_err, ok=ok)
+
+
+def evaluate_modal(form: ModalForm, omega, *, magnitude: bool = False):
+    """Evaluate a :class:`ModalForm` at angular frequencies ``omega`` [rad/s].
+
+    Per pair and frequency: ``t = d - w^2``, ``Q = t^2 + c^2 w^2 = |den|^2``, then
+    ``Re H += (b t + a c w^2)/Q`` and ``Im H / w += (a t - b c)/Q``, plus the two error
+    sums of :func:`modal_form`: about 22 real operations and no complex division.
+
+    Returns
+    -------
+    H : ndarray, shape (B, o, F)
+        Complex response, or ``|H|`` if ``magnitude``.
+    bound : ndarray, shape (B, o, F)
+        First-order bound on the relative error at each frequency (``inf`` where the
+        decomposition is unusable).
+    """
+    omega = np.asarray(omega, float).ravel()
+    B, o, P = form.a.shape
+    F = omega.size
+    H = np.empty((B, o, F), float if magnitude else complex)
+    bound = np.empty((B, o, F))
+    # Per-pair coefficients as (B, 1) columns: 2-D broadcasting against (B, Fc) rows is
+    # about twice as fast in numpy as the same operation on 3-D arrays.
+    col = {k: np.ascontiguousarray(np.moveaxis(v, -1, 0))[..., None] for k, v in {
+        "c2": form.c**2, "d": form.d}.items()}
+    per = {k: np.ascontiguousarray(np.moveaxis(v, (1, 2), (0, 1)))[..., None] for k, v in {
+        "a": form.a, "b": form.b, "ac": form.a * form.c[:, None], "bc": form.b * form.c[:, None],
+        "al": form.alpha, "be": form.beta, "ga": form.gamma, "et": form.eta}.items()}
+    cs = (4 * P * form.res_err**2)[:, None]  # 2 (e_R sqrt(2n S))^2, see modal_form
+    step = max(8, _CHUNK // max(1, B * o))
+    for lo in range(0, F, step):
+        w = omega[lo:lo + step]
+        x = w * w
+        shape = (B, w.size)
+        q, t = np.empty(shape), np.empty(shape)
+        tmp, tmp2 = np.empty(shape), np.empty(shape)
+        acc = np.zeros((o, 4, *shape))  # re, im / w, S, T per output
+        for k in range(P):
+            np.subtract(col["d"][k], x, out=t)
+            np.multiply(t, t, out=q)
+            np.multiply(col["c2"][k], x, out=tmp)
+            q += tmp
+            np.reciprocal(q, out=q)
+            for j in range(o):
+                re, im, ssq, tsum = acc[j]
+                np.multiply(per["b"][j, k], t, out=tmp)
+                np.multiply(per["ac"][j, k], x, out=tmp2)
+                tmp += tmp2
+                tmp *= q
+                re += tmp
+                np.multiply(per["a"][j, k], t, out=tmp)
+                tmp -= per["bc"][j, k]
+                tmp *= q
+                im += tmp
+                np.multiply(per["al"][j, k], x, out=tmp)
+                tmp += per["be"][j, k]
+                tmp *= q
+                ssq += tmp
+                np.multiply(per["ga"][j, k], x, out=tmp)
+                tmp += per["et"][j, k]
+                tmp *= q
+                tsum += tmp
+        for j in range(o):
+            re, im, ssq, tsum = acc[j]
+            im *= w
+            np.multiply(re, re, out=q)
+            np.multiply(im, im, out=tmp)
+            q += tmp  # |H|^2
+            ssq *= cs
+            tsum *= tsum
+            tsum *= 2
+            ssq += tsum
+            with np.errstate(divide="ignore", invalid="ignore"):
+                np.divide(ssq, q, out=bound[:, j, lo:lo + step])
+            if magnitude:
+                np.sqrt(q, out=H[:, j, lo:lo + step])
+            else:
+                H.real[:, j, lo:lo + step] = re
+                H.imag[:, j, lo:lo + step] = im
+    np.sqrt(bound, out=bound)
+    bound[~form.ok] = np.inf
+    bound[np.isnan(bound)] = np.inf
+    return H, bound
+
+
+def modal_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = False):
+    """Fast response by the pole–residue sum, with a direct-solve fallback per point.
+
+    Points (design, frequency) whose first-order error bound (:func:`modal_form`) exceeds
+    ``rtol``, or whose result is not finite, are recomputed with a direct solve of that
+    design at that frequency only: typically a few points next to a slow, lightly damped
+    pole, whose position LAPACK only guarantees to ``eps ||A||``.
+
+    Parameters and return value as in :func:`direct_response` (``|H|`` if ``magnitude``);
+    also returns the number of points recomputed by the direct solve.
+    """
+    omega = np.asarray(omega, float).ravel()
+    form = modal_form(M, C, K, fk, fc, r)
+    H, bound = evaluate_modal(form, omega, magnitude=magnitude)
+    bad = ~(bound <= rtol).all(axis=1)
+    bad |= ~np.isfinite(H).all(axis=1)
+    ib, jf = np.nonzero(bad)
+    if ib.size:
+        w = omega[jf][:, None, None]
+        Z = K[ib] - w**2 * M[ib] + 1j * w * C[ib]
+        q = solve_or_nan(Z, (fk[ib] + 1j * w[:, 0] * fc[ib])[..., None])[..., 0]
+        Hd = np.einsum("kon,kn->ko", r[ib], q)
+        H[ib, :, jf] = np.abs(Hd) if magnitude else Hd
+    return H, int(ib.size)
+
+
+# --------------------------------------------------------------------------- barycentric
+
+# Frequencies per evaluation step: every design's numerator and denominator for that
+# many points stay in cache (2x faster than whole sub-bands on an 801-point band). Fixed,
+# not derived from the batch size: a design's result must not depend on its batch.
+_COLUMNS = 128
+
+
+# Rows per BLAS call in :func:`rows_matmul`.
+_ROWS = 16
+
+
+def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` for real 2-D arrays, with every row's result independent of ``a``'s height.
+
+    OpenBLAS picks its kernel from the shapes (a small-matrix kernel, a vector kernel for
+    one row, ...) and kernels round differently, so a design's row of ``a @ b`` could
+    change with the number of designs in the batch. Here every BLAS call gets exactly
+    ``_ROWS`` rows (``a`` zero-padded, one stacked ``matmul``), and rows in equal calls
+    come out the same wherever they sit.
+    """
+    m, k = a.shape
+    pad = -m % _ROWS
+    if pad:
+        a = np.concatenate([a, np.zeros((pad, k))])
+    return (a.reshape(-1, _ROWS, k) @ b).reshape(-1, b.shape[1])[:m]
+
+
+def _as_slice(idx: np.ndarray) -> np.ndarray | slice:
+    """``idx`` as a slice when it is a run of consecutive indices (write, don't scatter)."""
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
+
+
+# Sub-band layout of a frequency grid. Rounding in the barycentric sums grows with the
+# dynamic range of D = det Z over a sub-band (a lightly damped pole inside it), so wide
+# grids are split: each sub-band at most twice as high as it starts and at most
+# _BAND_MAX wide, but not narrower than _BAND_MIN [rad/s]. Measured on 1000 random seat
+# designs over 0.5-20 Hz (5 sub-bands): 0.15 % (headrest10) and 0.35 % (harsha9) of the
+# designs then exceed rtol = 1e-10 and fall back to the modal form; one 19.5 Hz band
+# would send 7 % of harsha9's there, 6 narrower sub-bands 0.05-0.1 % but cost 10 % more.
+# The optimiser's bands (4-8 Hz, 1-2 Hz) are one sub-band each.
+_BAND_MAX = 2 * np.pi * 6.5
+_BAND_MIN = 2 * np.pi * 1.5
+_PLANS: dict[tuple, BarycentricPlan] = {}
+
+
+@dataclass(frozen=True)
+class _Segment:
+    idx: np.ndarray | slice  # the sub-band's points in the frequency grid
+    lw: np.ndarray  # (J,) complex, 1 / prod_{i != j} (t_j - t_i), scaled to max 1
+    # Per column chunk: where its points go, k = 1 / (jw - t_j) as a real (2J, 2 F_c) matrix
+    # that does the complex product as one real one, and |k| (J, F_c).
+    chunks: tuple[tuple[np.ndarray | slice, np.ndarray, np.ndarray], ...]
+
+
+@dataclass(frozen=True)
+class BarycentricPlan:
+    """Design-independent part of the barycentric evaluation on one frequency grid."""
+
+    segments: tuple[_Segment, ...]
+    direct: np.ndarray  # indices of points in sub-bands too small for nodes (solved directly)
+    T: np.ndarray  # (3, 2 * n_nodes) [1, t, t^2] at all nodes, real and imaginary parts interleaved
+    n_nodes: int
+
+
+def barycentric_plan(omega, degree: int) -> BarycentricPlan:
+    """Sub-bands, nodes and kernels for angular frequencies ``omega`` [rad/s].
+
+    Parameters
+    ----------
+    omega : array_like, shape (F,)
+        The grid, in any order.
+    degree : int
+        Degree ``2n`` of ``D = det(K + s C + s^2 M)``; each sub-band gets ``2n + 1``
+        nodes.
+
+    Notes
+    -----
+    Nodes: Chebyshev points of each sub-band, shifted ``1e-3`` of their spacing into the
+    right half-plane so they never coincide with a grid point or, for a stable design,
+    with a pole. Plans are cached by grid and degree (the optimiser reuses its grids).
+    """
+    omega = np.asarray(omega, float).ravel()
+    key = (omega.tobytes(), int(degree))
+    if key in _PLANS:
+        return _PLANS[key]
+    J = int(degree) + 1
+    finite = np.isfinite(omega)
+    if not finite.any():
+        plan = BarycentricPlan((), np.arange(omega.size), np.zeros((3, 0)), 0)
+        _PLANS[key] = plan
+        return plan
+    lo, hi = float(omega[finite].min()), float(omega[finite].max())
+    edges = [lo]
+    while edges[-1] < hi:
+        e = edges[-1]
+        edges.append(min(hi, max(2 * e, e + _BAND_MIN), e + _BAND_MAX))
+    edges = np.array(edges if len(edges) > 1 else [lo, hi])
+    which = np.clip(np.searchsorted(edges[1:-1], omega, side="right"), 0, len(edges) - 2)
+    which[~finite] = -1  # inf or nan: left to the direct solve, as the reference treats it
+    k = np.arange(J)
+    segments, direct, nodes = [], [np.flatnonzero(~finite)], []
+    for i in range(len(edges) - 1):
+        idx = np.flatnonzero(which == i)
+        a, b = (omega[idx].min(), omega[idx].max()) if idx.size else (0.0, 0.0)
+        if idx.size <= J or b - a <= 1e-9 * max(b, 1.0):
+            direct.append(idx)  # fewer points than nodes, or one frequency: solve directly
+            continue
+        w = (a + b) / 2 - (b - a) / 2 * np.cos(np.pi * (k + 0.5) / J)
+        t = 1e-3 * (b - a) / J + 1j * w
+        diff = t[:, None] - t[None, :]
+        np.fill_diagonal(diff, 1.0)
+        lw = 1.0 / np.prod(diff, axis=1)
+        kern = 1.0 / (1j * omega[idx][None, :] - t[:, None])
+        chunks = []
+        for cols in np.array_split(np.arange(idx.size), -(-idx.size // _COLUMNS)):
+            kc = kern[:, cols]
+            # [Re a, Im a] @ real = (a @ kc) with real and imaginary parts interleaved,
+            # i.e. a complex array once viewed as one
+            real = np.empty((2 * J, 2 * cols.size))
+            real[:J, 0::2], real[:J, 1::2] = kc.real, kc.imag
+            real[J:, 0::2], real[J:, 1::2] = -kc.imag, kc.real
+            chunks.append((_as_slice(idx[cols]), real, np.abs(kc)))
+        segments.append(_Segment(_as_slice(idx), lw / np.abs(lw).max(), tuple(chunks)))
+        nodes.append(t)
+    t = np.concatenate(nodes) if nodes else np.zeros(0, complex)
+    T = np.empty((3, 2 * t.size))
+    for row, v in enumerate((np.ones_like(t), t, t * t)):
+        T[row, 0::2], T[row, 1::2] = v.real, v.imag
+    plan = BarycentricPlan(tuple(segments), np.sort(np.concatenate(direct)), T, t.size)
+    if len(_PLANS) >= 16:
+        _PLANS.pop(next(iter(_PLANS)))
+    _PLANS[key] = plan
+    return plan
+
+
+_SYMBOLIC: dict[bytes, tuple] = {}
+
+
+def _symbolic(pattern: np.ndarray, n: int) -> tuple:
+    """Elimination schedule of a bordered ``(n + o, n + 1)`` sparsity pattern.
+
+    Returns ``(entries, steps)``: ``entries`` lists every position that is non-zero or
+    fills in; each step ``(k, rows, cols)`` eliminates column ``k`` (natural order, no
+    pivoting) from the non-zero ``rows`` below it, updating their non-zero ``cols``.
+    Cached by pattern.
+    """
+    key = pattern.tobytes() + bytes([n])
+    if key not in _SYMBOLIC:
+        P = pattern.copy()
+        steps = []
+        for k in range(n):
+            rows = [i for i in range(k + 1, P.shape[0]) if P[i, k]]
+            cols = [j for j in range(k + 1, P.shape[1]) if P[k, j]]
+            for i in rows:
+                P[i, cols] = True
+            steps.append((k, rows, cols))
+        _SYMBOLIC[key] = (list(zip(*np.nonzero(P), strict=True)), steps)
+    return _SYMBOLIC[key]
+
+
+def node_values(M, C, K, fk, fc, r, T):
+    """``D = det Z(t)``, ``H(t)`` and a condition estimate at every node, every design.
+
+    One Gaussian elimination of the bordered matrix ``[[Z, f], [r, 0]]`` per node and
+    design: its pivots multiply to ``det Z``, and what is left in the border corner is
+    ``-r Z^-1 f = -H``. Only the entries that are non-zero in some design of the batch
+    (or fill in) are stored, each as one array over all designs and nodes, so every
+    update is one long vectorised operation and the seat models' sparse blocks cost a
+    fraction of a dense elimination. No pivoting: ``Z(t) = K + t C + t^2 M`` at nodes
+    just right of the imaginary axis has an imaginary part ``w C`` that keeps every
+    pivot away from zero; the ratio of the largest diagonal entry to the smallest pivot,
+    returned as a condition estimate, enters the error bound and catches the rest.
+
+    Parameters
+    ----------
+    M, C, K, fk, fc, r
+        As in :func:`direct_response`.
+    T : ndarray, shape (3, 2 J)
+        ``[1, t, t^2]`` at the nodes, real and imaginary parts interleaved
+        (:attr:`BarycentricPlan.T`).
+
+    Returns
+    -------
+    D : ndarray, shape (B, J), complex
+    Hn : ndarray, shape (B, o, J), complex
+    kappa : ndarray, shape (B,)
+        Largest condition estimate over the nodes.
+    """
+    B, n, _ = M.shape
+    o = r.shape[1]
+    J = T.shape[1] // 2
+    X = np.zeros((n + o, n + 1, B, 3))
+    for c, mat in enumerate((K, C, M)):
+        X[:n, :n, :, c] = mat.transpose(1, 2, 0)
+    X[:n, n, :, 0], X[:n, n, :, 1] = fk.T, fc.T
+    X[n:, :n, :, 0] = r.transpose(1, 2, 0)
+    entries, steps = _symbolic(np.any(X != 0, axis=(2, 3)), n)
+    pos = {e: i for i, e in enumerate(entries)}
+    rows, cols = np.array(entries).T
+    # K + t C + t^2 M (and f, r) at every node for every design: one real matrix product.
+    E = rows_matmul(X[rows, cols].reshape(-1, 3), T).view(complex).reshape(len(entries), B * J)
+    det = np.ones(B * J, complex)
+    pmin = np.full(B * J, np.inf)  # squared magnitudes until the end
+    dmax = np.zeros(B * J)
+    for i in range(n):
+        d = E[pos[i, i]]
+        np.maximum(dmax, d.real**2 + d.imag**2, out=dmax)
+    tmp = np.empty(B * J, complex)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for k, below, right in steps:
+            piv = E[pos[k, k]]
+            det *= piv
+            mag2 = piv.real**2
+            mag2 += piv.imag**2
+            np.minimum(pmin, mag2, out=pmin)
+            inv = piv.conj()
+            inv *= 1.0 / mag2  # 1/piv without numpy's slow complex division
+            for i in below:
+                ell = E[pos[i, k]] * inv
+                for j in right:
+                    np.multiply(ell, E[pos[k, j]], out=tmp)
+                    E[pos[i, j]] -= tmp
+        kappa = np.sqrt((dmax / pmin).reshape(B, J).max(axis=1))
+    corner = [pos.get((n + j, n)) for j in range(o)]  # absent: the output ignores the input
+    Hn = np.stack([-E[c] if c is not None else np.zeros(B * J, complex) for c in corner])
+    return det.reshape(B, J), Hn.reshape(o, B, J).transpose(1, 0, 2), kappa
+
+
+def barycentric_response(M, C, K, fk, fc, r, omega, plan: BarycentricPlan | None = None, *,
+                         magnitude: bool = False):
+    """Response by barycentric interpolation of ``N / D`` from exact node values.
+
+    Parameters
+    ----------
+    M, C, K, fk, fc, r, omega
+        As in :func:`direct_response`.
+    plan : BarycentricPlan, optional
+        From :func:`barycentric_plan` (made and cached if omitted).
+    magnitude : bool
+        Return ``|H|`` (cheaper: ``|num| / |den|`` needs no complex product).
+
+    Returns
+    -------
+    H : ndarray, shape (B, o, F)
+        Complex, or ``|H|`` if ``magnitude``.
+    bound : ndarray, shape (B, o)
+        First-order bound on the relative error, the maximum over the frequencies: the
+        barycentric sums lose ``(J + 2) eps`` times ``sum |a_j / (s - t_j)| / |num| +
+        sum |b_j / (s - t_j)| / |den|`` (their Lebesgue-type amplification), and node
+        values with condition estimate ``kappa`` are off by ``~kappa eps``.
+    """
+    omega = np.asarray(omega, float).ravel()
+    B, n, _ = M.shape
+    o = r.shape[1]
+    plan = barycentric_plan(omega, 2 * n) if plan is None else plan
+    H = np.empty((B, o, omega.size), float if magnitude else complex)
+    amp = np.zeros((B, o))
+    kappa = np.zeros(B)
+    if plan.n_nodes:
+        D, Hn, kappa = node_values(M, C, K, fk, fc, r, plan.T)
+        rows = B * o
+        j0 = 0
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            for seg in plan.segments:
+                J = seg.lw.size
+                b = D[:, j0:j0 + J] * seg.lw
+                b /= np.max(np.abs(b), axis=1, keepdims=True)  # scale-free: keep O(1)
+                a = Hn[:, :, j0:j0 + J] * b[:, None, :]
+                j0 += J
+                ab = np.concatenate([a.reshape(rows, J), b])  # numerators, then denominators
+                abr = np.concatenate([ab.real, ab.imag], axis=1)
+                aab = np.abs(ab)
+                for at, kern, akern in seg.chunks:
+                    # real products of fixed height: a design's rounding ignores its batch
+                    nd = rows_matmul(abr, kern).view(complex)
+                    q2 = nd.real**2
+                    q2 += nd.imag**2
+                    g = rows_matmul(aab, akern)
+                    g *= g
+                    g /= q2  # (sum |a_j / (s - t_j)| / |num|)^2, the same for den
+                    g = g[:rows].reshape(B, o, -1) + g[rows:, None, :]
+                    np.maximum(amp, np.max(g, axis=2), out=amp)
+                    np.reciprocal(q2[rows:], out=q2[rows:])
+                    if magnitude:
+                        h = q2[:rows].reshape(B, o, -1) * q2[rows:, None, :]
+                        H[:, :, at] = np.sqrt(h, out=h)
+                    else:
+                        inv = nd[rows:].conj()
+                        inv *= q2[rows:]  # 1/den, avoiding numpy's slow complex division
+                        H[:, :, at] = nd[:rows].reshape(B, o, -1) * inv[:, None, :]
+    if plan.direct.size:
+        Hd = direct_response(M, C, K, fk, fc, r, omega[plan.direct])
+        H[:, :, plan.direct] = np.abs(Hd) if magnitude else Hd
+    J = max((s.lw.size for s in plan.segments), default=0)
+    with np.errstate(invalid="ignore", over="ignore"):
+        bound = (8 * (J + 2) + 16 * kappa[:, None]) * EPS * np.sqrt(2 * amp)
+    bound[~np.isfinite(bound)] = np.inf
+    return H, bound
+
+
+def fast_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = False):
+    """The fast path: barycentric, falling back per design to the modal form.
+
+    Parameters and return value as in :func:`direct_response` (``|H|`` if ``magnitude``);
+    also returns the number of designs that left the barycentric form.
+    """
+    omega = np.asarray(omega, float).ravel()
+    if M.shape[0] == 0:  # an empty batch (e.g. no new designs this generation)
+        return np.zeros((0, r.shape[1], omega.size), float if magnitude else complex), 0
+    H, bound = barycentric_response(M, C, K, fk, fc, r, omega, magnitude=magnitude)
+    bad = ~np.all(bound <= rtol, axis=1) | ~np.all(np.isfinite(H), axis=(1, 2))
     if bad.any():
-        H[bad] = direct_response(M[bad], C[bad], K[bad], fk[bad], fc[bad], r[bad], omega)
+        H[bad], _ = modal_response(M[bad], C[bad], K[bad], fk[bad], fc[bad], r[bad], omega,
+                                   rtol, magnitude=magnitude)
     return H, int(bad.sum())

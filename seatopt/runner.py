@@ -137,10 +137,15 @@ def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
 
 
 def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them (no traceback per worker)."""
+    """Worker set-up: Ctrl-C is left to the parent, which stops the workers (no traceback
+    per worker), and BLAS runs one thread per process (the batches are small; several
+    threads per process only compete with the other workers)."""
     import signal
 
+    from threadpoolctl import threadpool_limits
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threadpool_limits(limits=1)
 
 
 def _exit_if_orphaned(parent: int) -> None:
@@ -248,8 +253,11 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
         progress(f"running {n_seeds} seed(s) of {len(todo)} experiment(s) on {workers} process(es)")
     t0 = time.perf_counter()
     if workers <= 1 or len(todo) <= 1:
-        for j, _ in todo:
-            run_seeds(j, progress=(lambda m: progress("  " + m)) if progress else None)
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1):
+            for j, _ in todo:
+                run_seeds(j, progress=(lambda m: progress("  " + m)) if progress else None)
     else:
         pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
         try:

@@ -203,10 +203,6 @@ def test_the_resonant_system_is_finite_when_damped(resonant):
     assert np.isfinite(y).all() and y[0] > 1
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: a design whose dynamic stiffness is exactly singular at a grid "
-                   "frequency (undamped, at resonance) makes Objective raise numpy.linalg.LinAlgError "
-                   "('Singular matrix', from response.direct_response, the fallback of modal_response) "
-                   "instead of returning inf/NaN for that design for run_ga to penalise and count")
 def test_a_singular_design_gives_a_non_finite_objective_not_an_exception(resonant):
     obj = Objective(load_experiment(resonant))
     X = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0], [1.0, 1.0]])
@@ -219,9 +215,6 @@ def test_a_singular_design_gives_a_non_finite_objective_not_an_exception(resonan
     assert np.isfinite(metrics["rms_sth"][3])
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: `seatopt run` on an experiment whose bounds admit an exactly "
-                   "singular design (zero damping at resonance) crashes with a LinAlgError traceback "
-                   "(exit status 1) instead of penalising the design and counting it in n_penalised")
 def test_run_penalises_and_counts_singular_designs(resonant, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     rc = main(["run", str(resonant), "--workers", "1"])

@@ -1,0 +1,214 @@
+"""``seatopt bench``: frequency-response throughput on one core (figures in BENCHMARKS.md).
+
+For each model, on the same random seat designs (springs and dampers log-uniform in
+0.1x–10x nominal, the optimiser's bounds) and in one process:
+
+* evaluations per second of the fast evaluator (``Model.frf(method="fast")``) and of
+  the reference (``method="direct"``) on ``--points`` frequencies over 0.5–20 Hz; one
+  evaluation is one design at one frequency, every output. The two are timed in
+  alternating rounds; each figure is the best round, in CPU time of this process
+  (``time.process_time``: time other processes took from the core does not count;
+  wall-clock rates are printed too), so figures and ratio are robust to a busy machine;
+* designs per second on the optimiser's grid: ``sth`` on 4–8 Hz and ``sth_x`` on 1–2 Hz
+  at step ``--df``, with one ``frf`` call per band as :mod:`seatopt.objective` makes them,
+  and with one :meth:`~seatopt.model.Model.band_magnitudes` call;
+* the largest relative difference between the two evaluators on those designs;
+* the wall time of one GA run: a hook (:func:`ga_run_seconds`), not measured yet.
+
+One core: BLAS/OpenMP thread pools are limited to one thread, with ``threadpoolctl`` if
+it is installed, otherwise by setting ``OMP_NUM_THREADS`` etc. to 1 and re-executing
+``python -m seatopt.bench`` (the pools read them when numpy loads), and the process is
+pinned to one CPU (``os.sched_setaffinity``). The last line is machine-readable:
+``bench headrest10 grid400 evals_per_s=<n> ratio_vs_reference=<r>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+               "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+_CHILD = "SEATOPT_BENCH_CHILD"
+
+# The optimiser's seat variables (paper Tables 4-5), where the model has them.
+SEAT_VARIABLES = ["k1v", "k1h", "k2v", "k2h", "k4v", "k4h", "k5v", "k5h",
+                  "c1v", "c1h", "c2v", "c2h", "c4v", "c4h", "c5v", "c5h"]
+BANDS = {"sth": (4.0, 8.0), "sth_x": (1.0, 2.0)}  # the objective's bands [Hz]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="seatopt bench", description=__doc__.splitlines()[0])
+    p.add_argument("--models", nargs="+", default=["harsha9", "headrest10"], metavar="MODEL")
+    p.add_argument("--designs", type=int, default=50, help="designs per call, a GA population (50)")
+    p.add_argument("--points", type=int, default=400, help="frequencies on 0.5-20 Hz (400)")
+    p.add_argument("--df", type=float, default=0.005, help="optimiser grid step [Hz] (0.005)")
+    p.add_argument("--rounds", type=int, default=7, help="alternating timing rounds (7)")
+    p.add_argument("--seed", type=int, default=0, help="random designs' seed (0)")
+    p.add_argument("--no-pin", action="store_true",
+                   help="do not limit BLAS threads or pin the CPU (measures the machine as is)")
+    return p
+
+
+def pin_one_core(argv: Sequence[str]) -> str:
+    """Limit thread pools to one thread and the process to one CPU; say how.
+
+    May re-execute the interpreter (``python -m seatopt.bench argv``) with the thread
+    variables set, when ``threadpoolctl`` is not installed.
+    """
+    how = []
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+        how.append("BLAS/OpenMP limited to 1 thread by threadpoolctl")
+    except ImportError:
+        if any(os.environ.get(v) != "1" for v in THREAD_VARS) and not os.environ.get(_CHILD):
+            env = {**os.environ, **dict.fromkeys(THREAD_VARS, "1"), _CHILD: "1"}
+            sys.stdout.flush()
+            os.execve(sys.executable, [sys.executable, "-m", "seatopt.bench", *argv], env)
+        how.append("BLAS/OpenMP limited to 1 thread by " + ",".join(THREAD_VARS[:2]) + "=1"
+                   + (" (re-executed)" if os.environ.get(_CHILD) else ""))
+    if hasattr(os, "sched_setaffinity"):
+        cpu = min(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cpu})
+        how.append(f"pinned to CPU {cpu}")
+    return "; ".join(how)
+
+
+def machine() -> dict[str, str]:
+    """CPU model, core count, numpy version and BLAS."""
+    cpu = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    blas = "unknown"
+    try:
+        from numpy import show_config
+
+        info = show_config(mode="dicts")["Build Dependencies"]["blas"]
+        blas = f"{info.get('name')} {info.get('version')}"
+    except Exception:  # the config layout is numpy's, not ours
+        pass
+    return {"cpu": cpu, "nproc": str(os.cpu_count()), "numpy": np.__version__, "blas": blas,
+            "python": platform.python_version()}
+
+
+def random_designs(model, n: int, seed: int) -> np.ndarray:
+    """``n`` parameter rows, seat variables log-uniform in [0.1, 10] x nominal."""
+    names = [v for v in SEAT_VARIABLES if v in model.param_index]
+    rng = np.random.default_rng(seed)
+    nominal = np.array([model.nominal[model.param_index[v]] for v in names])
+    scale = 10.0 ** rng.uniform(-1, 1, (n, len(names)))
+    return model.params({v: nominal[i] * scale[:, i] for i, v in enumerate(names)})
+
+
+def band_grid(lo: float, hi: float, df: float) -> np.ndarray:
+    """Inclusive grid ``lo, lo+df, ..., hi`` [Hz]."""
+    return np.linspace(lo, hi, int(round((hi - lo) / df)) + 1)
+
+
+def _timed(fn) -> tuple[float, float]:
+    """(wall, CPU) seconds of one call; CPU time excludes time other processes had the core."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
+def ga_run_seconds(model_name: str) -> float | None:
+    """HOOK: wall time [s] of one GA run on ``model_name``; ``None`` = not measured.
+
+    To be wired to the optimiser's entry point once the lead names it (for instance one
+    seed of a Table 11 cell through :func:`seatopt.optimize.run_ga`).
+    """
+    return None
+
+
+def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
+    """All figures for one model; see the module docstring."""
+    from . import load_model
+
+    model = load_model(name)
+    P = random_designs(model, args.designs, args.seed)
+    f = np.linspace(0.5, 20.0, args.points)
+    bands = {o: band_grid(*BANDS[o], args.df) for o in BANDS if o in model.outputs}
+    n_eval = P.shape[0] * f.size
+
+    def optimiser(method: str):
+        return [np.abs(model.frf(g, P, outputs=[o], method=method))[:, 0] for o, g in bands.items()]
+
+    fast = model.frf(f, P)  # warm-up: plan caches, page faults
+    ref = model.frf(f, P, method="direct")
+    diff = float(np.max(np.abs(fast - ref) / np.abs(ref)))
+    ref_bands = optimiser("direct")
+    mags = model.band_magnitudes(bands, P)
+    diff = max(diff, *(float(np.max(np.abs(a - b) / b))
+                       for a, b in zip(optimiser("fast") + list(mags.values()), ref_bands * 2,
+                                       strict=True)))
+    t = {k: [] for k in ("fast", "ref", "opt", "bm", "opt_ref")}
+    for r in range(args.rounds):
+        t["fast"] += [_timed(lambda: model.frf(f, P)) for _ in range(5)]
+        t["ref"].append(_timed(lambda: model.frf(f, P, method="direct")))
+        t["opt"] += [_timed(lambda: optimiser("fast")) for _ in range(5)]
+        t["bm"] += [_timed(lambda: model.band_magnitudes(bands, P)) for _ in range(5)]
+        if r < 2:
+            t["opt_ref"].append(_timed(lambda: optimiser("direct")))
+    wall = {k: min(v[0] for v in x) for k, x in t.items()}
+    cpu = {k: min(v[1] for v in x) for k, x in t.items()}
+    med = {k: float(np.median([v[1] for v in x])) for k, x in t.items()}
+    return {
+        "fast": n_eval / cpu["fast"], "ref": n_eval / cpu["ref"], "ratio": cpu["ref"] / cpu["fast"],
+        "ratio_median": med["ref"] / med["fast"],
+        "fast_wall": n_eval / wall["fast"], "ref_wall": n_eval / wall["ref"],
+        "ratio_wall": wall["ref"] / wall["fast"],
+        "opt": P.shape[0] / cpu["opt"], "opt_bm": P.shape[0] / cpu["bm"],
+        "opt_ref": P.shape[0] / cpu["opt_ref"], "opt_wall": P.shape[0] / wall["opt"],
+        "diff": diff, "points_opt": sum(g.size for g in bands.values()),
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the benchmark; print one table and the machine-readable last line."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    pinning = "not pinned (--no-pin)" if args.no_pin else pin_one_core(argv)
+    info = machine()
+    print(f"seatopt bench: {info['cpu']}, nproc {info['nproc']}, python {info['python']}, "
+          f"numpy {info['numpy']}, BLAS {info['blas']}")
+    print(f"  {pinning}; {args.designs} designs (seed {args.seed}), best of {args.rounds} "
+          "alternating rounds")
+    print(f"  grid400: {args.points} points on 0.5-20 Hz; optimiser grid: sth on 4-8 Hz and "
+          f"sth_x on 1-2 Hz at df = {args.df:g} Hz")
+    print("  rates per CPU-second of this process (best round; wall-clock rates in brackets)")
+    print(f"{'':12s} {'grid400 [evaluations/s]':^46s}  {'optimiser grid [designs/s]':^36s}")
+    print(f"{'model':12s} {'fast':>11s} {'reference':>11s} {'ratio':>7s} {'(median)':>8s} "
+          f"{'(wall)':>6s}  {'frf x2':>11s} {'band_mags':>11s} {'reference':>11s}  "
+          f"{'max rel diff':>12s}")
+    results = {}
+    for name in args.models:
+        r = results[name] = bench_model(name, args)
+        print(f"{name:12s} {r['fast']:11.4g} {r['ref']:11.4g} {r['ratio']:7.1f} "
+              f"{r['ratio_median']:8.1f} {r['ratio_wall']:6.1f}  {r['opt']:11.4g} "
+              f"{r['opt_bm']:11.4g} {r['opt_ref']:11.4g}  {r['diff']:12.2e}")
+        print(f"{'':12s} [{r['fast_wall']:9.4g}] [{r['ref_wall']:9.4g}] {'':25s}[{r['opt_wall']:9.4g}]")
+    for name in args.models:
+        seconds = ga_run_seconds(name)
+        print(f"ga run {name}: " + (f"{seconds:.2f} s" if seconds is not None else
+                                     "not measured (hook: seatopt.bench.ga_run_seconds)"))
+    last = results.get("headrest10") or results[args.models[-1]]
+    label = "headrest10" if "headrest10" in results else args.models[-1]
+    print(f"bench {label} grid{args.points} evals_per_s={last['fast']:.0f} "
+          f"ratio_vs_reference={last['ratio']:.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
