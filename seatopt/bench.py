@@ -13,7 +13,8 @@ For each model, on the same random seat designs (springs and dampers log-uniform
   at step ``--df``, with one ``frf`` call per band as :mod:`seatopt.objective` makes them,
   and with one :meth:`~seatopt.model.Model.band_magnitudes` call;
 * the largest relative difference between the two evaluators on those designs;
-* the wall time of one GA run: a hook (:func:`ga_run_seconds`), not measured yet.
+* the wall time of one GA run (population 50, 300 generations), split into evaluation
+  and optimiser overhead (:func:`ga_run_seconds`).
 
 One core: BLAS/OpenMP thread pools are limited to one thread, with ``threadpoolctl`` if
 it is installed, otherwise by setting ``OMP_NUM_THREADS`` etc. to 1 and re-executing
@@ -123,13 +124,38 @@ def _timed(fn) -> tuple[float, float]:
     return time.perf_counter() - w0, time.process_time() - c0
 
 
-def ga_run_seconds(model_name: str) -> float | None:
-    """HOOK: wall time [s] of one GA run on ``model_name``; ``None`` = not measured.
+def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
+    """One full GA run of the study: population 50, 300 generations (no stall stop).
 
-    To be wired to the optimiser's entry point once the lead names it (for instance one
-    seed of a Table 11 cell through :func:`seatopt.optimize.run_ga`).
+    Runs the ``<model>_rms_w0.5`` cell's objective and bounds for one seed with
+    ``stall_generations`` set beyond the budget, timing the objective calls apart.
+
+    Returns
+    -------
+    (total wall [s], of which evaluation [s], generations, evaluations), or None if the
+    model has no such study cell.
     """
-    return None
+    from .experiment import load_experiment
+    from .objective import Objective
+    from .optimize import run_ga
+    from .paths import available
+
+    name = f"{model_name}_rms_w0.5"
+    if name not in available("experiments"):
+        return None
+    exp = load_experiment(name, overrides={"optimizer.seeds": [0], "optimizer.stall_generations": 1000})
+    obj = Objective(exp)
+    spent = [0.0]
+
+    def timed(X):
+        t = time.perf_counter()
+        y = obj(X)
+        spent[0] += time.perf_counter() - t
+        return y
+
+    t0 = time.perf_counter()
+    (res,) = run_ga(timed, exp.lower, exp.upper, exp.integer, exp.config.optimizer)
+    return time.perf_counter() - t0, spent[0], res.n_gen, res.n_eval
 
 
 def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
@@ -200,9 +226,14 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{r['opt_bm']:11.4g} {r['opt_ref']:11.4g}  {r['diff']:12.2e}")
         print(f"{'':12s} [{r['fast_wall']:9.4g}] [{r['ref_wall']:9.4g}] {'':25s}[{r['opt_wall']:9.4g}]")
     for name in args.models:
-        seconds = ga_run_seconds(name)
-        print(f"ga run {name}: " + (f"{seconds:.2f} s" if seconds is not None else
-                                     "not measured (hook: seatopt.bench.ga_run_seconds)"))
+        ga = ga_run_seconds(name)
+        if ga is None:
+            print(f"ga run {name}: no study cell to time")
+        else:
+            total, ev, gens, n = ga
+            print(f"ga run {name}: {total:.2f} s wall for {gens} generations, {n} evaluations: "
+                  f"evaluation {ev:.2f} s ({ev / total:.0%}), optimiser {total - ev:.2f} s "
+                  f"({(total - ev) / total:.0%})")
     last = results.get("headrest10") or results[args.models[-1]]
     label = "headrest10" if "headrest10" in results else args.models[-1]
     print(f"bench {label} grid{args.points} evals_per_s={last['fast']:.0f} "
