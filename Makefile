@@ -30,7 +30,8 @@ bench: $(STAMP)  ## print evaluation-speed figures (see BENCHMARKS.md)
 	$(VENV)/bin/seatopt bench
 
 refresh-reference: $(STAMP)  ## regenerate runs/reference/ deliberately (see README)
-	$(VENV)/bin/seatopt table11 --out runs/reference --fresh
+	rm -rf runs/reference
+	$(VENV)/bin/seatopt table11 --out runs/reference --runs-root runs/reference/runs --fresh
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

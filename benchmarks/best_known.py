@@ -46,7 +46,9 @@ def best_known(name: str, maxiter: int, popsize: int, seed: int) -> tuple[float,
                                  updating="deferred", init="sobol", mutation=(0.5, 1.0),
                                  recombination=0.9)
     x = np.clip(np.round(np.exp(res.x)), exp.lower, exp.upper)
-    return float(obj(x[None])[0]), x.tolist(), int(res.nfev), time.perf_counter() - t
+    # With vectorized=True scipy counts calls (generations); each call is a population.
+    n_eval = int(res.nfev) * popsize * len(exp.names)
+    return float(obj(x[None])[0]), x.tolist(), n_eval, time.perf_counter() - t
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -67,8 +69,8 @@ def main(argv: list[str] | None = None) -> None:
             old = known.get(name)
             if old is None or y < old["value"]:
                 known[name] = {"value": y, "method": f"scipy differential_evolution, popsize {a.popsize}"
-                               f" per variable, maxiter {a.maxiter}, seed {seed}, {nfev} evaluations",
-                               "config_hash": exp.hash, "x": dict(zip(exp.names, x, strict=True))}
+                               f" per variable, maxiter {a.maxiter}, seed {seed}, about {nfev} evaluations",
+                               "problem_hash": exp.problem_hash, "x": dict(zip(exp.names, x, strict=True))}
         OUT.write_text("# Best-known objective values (benchmarks/best_known.py); lower replaces higher.\n"
                        + yaml.safe_dump(known, sort_keys=True))
 

@@ -143,7 +143,8 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     name = f"{model_name}_rms_w0.5"
     if name not in available("experiments"):
         return None
-    exp = load_experiment(name, overrides={"optimizer.seeds": [0], "optimizer.stall_generations": 1000})
+    exp = load_experiment(name, overrides={"optimizer.seeds": [0], "optimizer.stall_generations": 1000,
+                                           "optimizer.population": 50, "optimizer.max_generations": 300})
     obj = Objective(exp)
     spent = [0.0]
 

@@ -95,6 +95,15 @@ class Resolved:
         return cfg
 
     @property
+    def problem_hash(self) -> str:
+        """Hash of the optimisation problem alone (model, variables, objective): what a
+        best-known value belongs to, whatever optimiser found it."""
+        ident = self.identity()
+        ident.pop("optimizer")
+        ident.pop("name")
+        return provenance.config_hash(ident)
+
+    @property
     def run_dir(self) -> Path:
         return Path(self.config.output) / self.config.name / self.hash
 

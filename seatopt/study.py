@@ -40,12 +40,27 @@ def load_study(name_or_path: str | Path) -> tuple[Study, Path]:
     return validate(Study, data, file=path, lines=lines), path
 
 
-def _summary(exp: Resolved) -> dict:
+def load_best_known(study_file: Path) -> dict[str, dict]:
+    """Best-known objective values (``best_known.yaml`` beside the study file), written by
+    ``benchmarks/best_known.py`` with an independent optimiser and a large budget."""
+    path = study_file.parent / "best_known.yaml"
+    if not path.is_file():
+        return {}
+    data, _ = load_yaml(path)
+    return data or {}
+
+
+def _summary(exp: Resolved, known: dict[str, dict]) -> dict:
     optima = pd.read_parquet(exp.run_dir / "optima.parquet")
     y = optima["objective"].to_numpy()
     best = optima.loc[optima["objective"].idxmin()]
-    return {"exp": exp, "optima": optima, "best": best, "y": y,
-            "success": float(np.mean(y <= y.min() * (1 + SUCCESS_RTOL)))}
+    entry = known.get(exp.config.name)
+    # Only a value computed for this very config (same hash) counts as known.
+    ref = float(entry["value"]) if entry and entry.get("problem_hash") == exp.problem_hash else np.inf
+    best_known = min(ref, float(y.min()))
+    return {"exp": exp, "optima": optima, "best": best, "y": y, "best_known": best_known,
+            "best_known_source": "independent optimiser" if ref <= y.min() else "this run",
+            "success": float(np.mean(y <= best_known * (1 + SUCCESS_RTOL)))}
 
 
 def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/table11",
@@ -78,7 +93,8 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
         for j in jobs:
             shutil.rmtree(j.resolve().run_dir, ignore_errors=True)
     exps = run_jobs(jobs, workers=workers, progress=progress)
-    s = {e.config.name: _summary(e) for e in exps}
+    known = load_best_known(study_file)
+    s = {e.config.name: _summary(e, known) for e in exps}
 
     rows = []
     for r in study.rows:
@@ -98,6 +114,7 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
             "harsha_median": float(np.median(h["y"])), "harsha_worst": float(h["y"].max()),
             "headrest_median": float(np.median(p["y"])), "headrest_worst": float(p["y"].max()),
             "harsha_success": h["success"], "headrest_success": p["success"],
+            "harsha_best_known": h["best_known"], "headrest_best_known": p["best_known"],
             "n_seeds": len(h["y"]), "harsha_run": f"{r.harsha}/{h['exp'].hash}",
             "headrest_run": f"{r.headrest}/{p['exp'].hash}",
         })
@@ -195,9 +212,12 @@ def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: d
     """Markdown comparison of our results with the paper's."""
     L = ["# Table 11: ours against the paper", "",
          "Best objective over seeds (median and worst in brackets); the improvement is the "
-         "headrest model's relative reduction of the optimum.", "",
+         "headrest model's relative reduction of the optimum. The last column is the fraction "
+         "of seeds within 1% of the best value known for the cell: the lower of an independent "
+         "optimiser's (scipy differential evolution with a large budget, "
+         "`benchmarks/best_known.py`) and ours.", "",
          "| objective | harsha9 (ours) | paper | headrest10 (ours) | paper | improvement % (ours) "
-         "| paper | seeds within 1% of best (h9 / h10) |",
+         "| paper | seeds within 1% of best known (h9 / h10) |",
          "|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         L.append(f"| {r.objective} | {_fmt(r.harsha)} ({_fmt(r.harsha_median)}, {_fmt(r.harsha_worst)}) "
@@ -205,7 +225,12 @@ def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: d
                  f"{_fmt(r.headrest_worst)}) | {_fmt(r.paper_headrest, 2)} | {_fmt(r.improvement_pct, 1)} "
                  f"| {_fmt(r.paper_improvement_pct, 1)} "
                  f"| {r.harsha_success:.0%} / {r.headrest_success:.0%} |")
+    L += ["", "Best known per cell: " + ", ".join(
+        f"{n} {i['best_known']:.5f} ({i['best_known_source']})" for n, i in s.items()) + ".", ""]
+    rel = replay["rel_diff"].abs().dropna() if len(replay) else pd.Series(dtype=float)
     L += ["", "## The paper's published optima through our model", "",
+          f"Median relative difference from the values the paper reports: "
+          f"{100 * rel.median():.1f}% over {rel.size} values." if rel.size else "", "",
           "| experiment | table | metric | ours at the paper's optimum | paper reports | rel. diff |",
           "|---|---|---|---|---|---|"]
     for _, r in replay.iterrows():

@@ -21,12 +21,16 @@ objective:
   bands:
     horizontal: {output: sth_x, fmin: 1.0, fmax: 2.0}
     vertical: {output: sth, fmin: 4.0, fmax: 8.0}
-  # 0.005 Hz: the band RMS and max move < 0.5% on a grid ten times finer (checked per
+  # 0.0025 Hz: the band RMS and max move < 0.5% on a grid ten times finer (checked per
   # optimum and stored as grid_rel_change in optima.parquet).
-  grid: {fmin: 0.5, fmax: 20.0, df: 0.005}
+  grid: {fmin: 0.5, fmax: 20.0, df: 0.0025}
+# The paper's budget (Table 6: population 50 x 300 generations = 15000 evaluations per
+# seed), shaped as 100 x 150: at the same budget the wider population ends within 1% of
+# the best known value for far more seeds on the headrest cells (measured; see the
+# README). For the paper's exact shape set population: 50 and max_generations: 300.
 optimizer:
-  population: 50
-  max_generations: 300
+  population: 100
+  max_generations: 150
   stall_generations: 50
   function_tolerance: 1.0e-6
   crossover_fraction: 0.8
