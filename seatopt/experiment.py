@@ -181,7 +181,9 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
 
     names, lower, upper, integer = [], [], [], []
-    for name, var in cfg.variables.items():
+    # Variables in name order: the GA's numbers then depend on the config's content, not
+    # on the order its keys were written in (the config hash ignores key order too).
+    for name, var in sorted(cfg.variables.items()):
         if name not in model.param_index:
             raise _err(file, lines, ("variables", name),
                        f"variable {name!r} is not a parameter of model {model.name!r}",

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from . import provenance
 from .experiment import Resolved, load_experiment
@@ -131,8 +132,11 @@ def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
             progress(f"{exp.config.name} seed {r.seed}: y = {r.f:.5g} after {r.n_gen} generations "
                      f"({r.stop}, {r.seconds:.1f} s)")
 
-    run_ga(obj, exp.lower, exp.upper, exp.integer, exp.config.optimizer, todo, on_seed_done=saved,
-           on_generation=on_generation)
+    # One BLAS thread, always: a multi-threaded BLAS may round differently, and a seed's
+    # result must not depend on how (or beside what) it was run.
+    with threadpool_limits(limits=1):
+        run_ga(obj, exp.lower, exp.upper, exp.integer, exp.config.optimizer, todo,
+               on_seed_done=saved, on_generation=on_generation)
     return rows
 
 
@@ -141,8 +145,6 @@ def _ignore_sigint() -> None:
     per worker), and BLAS runs one thread per process (the batches are small; several
     threads per process only compete with the other workers)."""
     import signal
-
-    from threadpoolctl import threadpool_limits
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     threadpool_limits(limits=1)
@@ -253,11 +255,8 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
         progress(f"running {n_seeds} seed(s) of {len(todo)} experiment(s) on {workers} process(es)")
     t0 = time.perf_counter()
     if workers <= 1 or len(todo) <= 1:
-        from threadpoolctl import threadpool_limits
-
-        with threadpool_limits(limits=1):
-            for j, _ in todo:
-                run_seeds(j, progress=(lambda m: progress("  " + m)) if progress else None)
+        for j, _ in todo:
+            run_seeds(j, progress=(lambda m: progress("  " + m)) if progress else None)
     else:
         pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
         try:

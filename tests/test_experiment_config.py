@@ -123,7 +123,9 @@ def test_cell_weights_aggregate_and_model_match_the_name(name):
 def test_cells_share_the_papers_ga_bands_and_grid(name):
     c = load_experiment(name).config
     o = c.optimizer  # Table 6
-    assert (o.population, o.max_generations, o.stall_generations) == (50, 300, 50)
+    # The paper's budget of 50 x 300 evaluations per seed, shaped 100 x 150 (README).
+    assert o.population * o.max_generations == 50 * 300
+    assert (o.population, o.max_generations, o.stall_generations) == (100, 150, 50)
     assert (o.function_tolerance, o.crossover_fraction, o.elite_count, o.migration_fraction) == (
         1e-6, 0.8, 3, 0.2)
     assert o.seeds == [0, 1, 2, 3, 4]
@@ -131,14 +133,14 @@ def test_cells_share_the_papers_ga_bands_and_grid(name):
     assert (b["horizontal"].output, b["horizontal"].fmin, b["horizontal"].fmax) == ("sth_x", 1.0, 2.0)
     assert (b["vertical"].output, b["vertical"].fmin, b["vertical"].fmax) == ("sth", 4.0, 8.0)
     g = c.objective.grid
-    assert (g.fmin, g.fmax, g.df) == (0.5, 20.0, 0.005)
+    assert (g.fmin, g.fmax, g.df) == (0.5, 20.0, 0.0025)
 
 
 def test_band_indices_are_the_grid_points_inside_each_band():
     exp = load_experiment("harsha9_rms_w0.5")
     assert exp.freq[0] == 0.5 and exp.freq[-1] == pytest.approx(20.0, abs=1e-12)
-    assert exp.freq.size == 3901
-    for d, (lo, hi, n) in {"horizontal": (1.0, 2.0, 201), "vertical": (4.0, 8.0, 801)}.items():
+    assert exp.freq.size == 7801
+    for d, (lo, hi, n) in {"horizontal": (1.0, 2.0, 401), "vertical": (4.0, 8.0, 1601)}.items():
         f = exp.freq[exp.band_index[d]]
         assert f.size == n
         assert f[0] == pytest.approx(lo, abs=1e-12) and f[-1] == pytest.approx(hi, abs=1e-12)
@@ -160,8 +162,10 @@ def test_extends_merges_the_base_files():
     base10 = load_experiment(EXPERIMENTS / "base" / "headrest10.yaml")
     assert len(base9.names) == 12 and len(base10.names) == 16
     assert base10.model.name == "headrest10" and base9.model.name == "harsha9"
-    assert base10.names[:12] == base9.names  # inherited, then the headrest's four added
-    assert set(base10.names[12:]) == {"k5v", "k5h", "c5v", "c5h"}
+    # inherited, plus the headrest's four (the GA takes variables in name order)
+    assert set(base10.names) - set(base9.names) == {"k5v", "k5h", "c5v", "c5h"}
+    assert base10.names == sorted(base10.names) and base9.names == sorted(base9.names)
+    assert list(base10.config.variables)[:12] == list(base9.config.variables)
     assert base10.config.optimizer == base9.config.optimizer
     assert base10.config.objective.grid == base9.config.objective.grid
     cell = load_experiment("headrest10_rms_w0.3")
@@ -185,7 +189,7 @@ def test_extends_from_a_user_file_merges_recursively_and_the_extending_file_wins
     assert exp.config.objective.grid.df == 0.01 and exp.config.objective.grid.fmax == 20.0
     assert exp.band_index["horizontal"].size == 101
     assert exp.config.optimizer.seeds == [9] and exp.config.optimizer.population == 20
-    assert exp.config.optimizer.max_generations == 300
+    assert exp.config.optimizer.max_generations == 150
 
 
 def test_an_extends_cycle_is_a_located_error(tmp_path):

@@ -46,9 +46,9 @@ def optima(run):
 
 
 def band_rms_and_max(model, x: dict, fmin: float, fmax: float, output: str, method="fast"):
-    """Paper Eq. 6, RMS = sqrt(1/n * sum STH_i^2), over the grid points 0.5 + 0.005 k Hz in
+    """Paper Eq. 6, RMS = sqrt(1/n * sum STH_i^2), over the grid points 0.5 + 0.0025 k Hz in
     [fmin, fmax], and the max, computed from the model's transmissibility."""
-    grid = 0.5 + 0.005 * np.arange(3901)
+    grid = 0.5 + 0.0025 * np.arange(7801)
     f = grid[(grid >= fmin - 1e-9) & (grid <= fmax + 1e-9)]
     sth = model.transmissibility(f, params=x, method=method)[output].to_numpy()
     return np.sqrt(np.sum(sth**2) / sth.size), sth.max()
@@ -114,12 +114,12 @@ def test_objective_column_against_an_independent_recomputation(run, optima, meth
 
 def test_grid_rel_change_is_the_change_on_a_ten_times_finer_grid(run, optima):
     exp = run[0]
-    fine = load_experiment(CELL, overrides={"objective.grid.df": 0.0005})
+    fine = load_experiment(CELL, overrides={"objective.grid.df": 0.00025})
     X = optima[exp.names].to_numpy(float)
     coarse_m, fine_m = Objective(exp).metrics(X), Objective(fine).metrics(X)
     change = np.max([np.abs(fine_m[k] - coarse_m[k]) / np.abs(coarse_m[k]) for k in METRICS], axis=0)
     np.testing.assert_allclose(optima["grid_rel_change"], change, rtol=1e-9)
-    assert np.all(change < 0.005)  # the README's promise for df = 0.005 Hz
+    assert np.all(change < 0.005)  # the README's promise for df = 0.0025 Hz
 
 
 def test_history(run, optima):
@@ -278,7 +278,7 @@ def test_cli_validate_prints_the_resolved_bounds(capsys):
     shown = {n: (float(lo), float(hi)) for n, lo, hi in rows}
     assert len(rows) == 12
     assert shown == {n: (lo, hi) for n, lo, hi in zip(exp.names, exp.lower, exp.upper, strict=True)}
-    assert "201 grid points" in text and "801 grid points" in text
+    assert "401 grid points" in text and "1601 grid points" in text
     assert exp.hash in text
 
 
