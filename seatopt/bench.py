@@ -49,7 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--models", nargs="+", default=["harsha9", "headrest10"], metavar="MODEL")
     p.add_argument("--designs", type=int, default=50, help="designs per call, a GA population (50)")
     p.add_argument("--points", type=int, default=400, help="frequencies on 0.5-20 Hz (400)")
-    p.add_argument("--df", type=float, default=0.005, help="optimiser grid step [Hz] (0.005)")
+    p.add_argument("--df", type=float, default=None,
+                   help="optimiser grid step [Hz] (default: the study cells' grid, 0.0025)")
     p.add_argument("--rounds", type=int, default=7, help="alternating timing rounds (7)")
     p.add_argument("--seed", type=int, default=0, help="random designs' seed (0)")
     p.add_argument("--no-pin", action="store_true",
@@ -206,6 +207,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the benchmark; print one table and the machine-readable last line."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    if args.df is None:  # the grid `make table11` uses
+        from .experiment import load_experiment
+
+        args.df = load_experiment("harsha9_rms_w0.5").config.objective.grid.df
     pinning = "not pinned (--no-pin)" if args.no_pin else pin_one_core(argv)
     info = machine()
     print(f"seatopt bench: {info['cpu']}, nproc {info['nproc']}, python {info['python']}, "
