@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -19,17 +20,29 @@ import pyarrow.parquet as pq
 from .errors import ConfigError
 
 
-def _atomic_target(path: Path) -> tuple[int, Path]:
+@contextmanager
+def atomic_open(path: str | Path, mode: str = "wb"):
+    """Open a temporary file beside ``path``; on success fsync and rename it to ``path``.
+
+    On any error (or Ctrl-C) the temporary file is removed and ``path`` is untouched, so a
+    file under its final name is always complete.
+    """
+    path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
         raise ConfigError(f"cannot write output ({exc.strerror})", file=path) from None
-    return fd, Path(tmp)
-
-
-def _commit(tmp: Path, path: Path) -> None:
-    os.replace(tmp, path)
+    tmp = Path(tmp)
+    try:
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def write_parquet(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | None = None,
@@ -47,16 +60,8 @@ def write_parquet(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] |
     meta = dict(table.schema.metadata or {})
     meta[b"seatopt"] = json.dumps({"units": units, **(metadata or {})}, default=str).encode()
     table = pa.Table.from_arrays(table.columns, schema=pa.schema(fields, metadata=meta))
-    fd, tmp = _atomic_target(path)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            pq.write_table(table, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        _commit(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_open(path, "wb") as fh:
+        pq.write_table(table, fh)
     return path
 
 
@@ -69,16 +74,8 @@ def read_metadata(path: str | Path) -> dict[str, Any]:
 def write_text(path: str | Path, text: str) -> Path:
     """Write text atomically."""
     path = Path(path)
-    fd, tmp = _atomic_target(path)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        _commit(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_open(path, "w") as fh:
+        fh.write(text)
     return path
 
 

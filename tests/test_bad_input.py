@@ -9,13 +9,12 @@ subprocesses of the console script, end to end.
 
 from __future__ import annotations
 
-import shutil
 import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from helpers import seatopt_exe
 
 import seatopt
 from seatopt.cli import main
@@ -285,15 +284,6 @@ def test_there_are_at_least_30_distinct_cases():
     assert len(set(ids)) == len(ids)
     assert len(ids) >= 30
     assert len({(c.body, c.model, c.args, c.files, c.config) for c in CASES}) == len(CASES)
-
-
-def seatopt_exe() -> str:
-    exe = Path(sys.executable).parent / "seatopt"
-    if exe.exists():
-        return str(exe)
-    found = shutil.which("seatopt")
-    assert found, "the seatopt console script is not installed"
-    return found
 
 
 # Five cases end to end, through the console script, one command each.

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,18 +11,10 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 import scipy.linalg
+from helpers import seatopt_exe
 
 from seatopt import load_model
 from seatopt.cli import main
-
-
-def seatopt_exe() -> str:
-    exe = Path(sys.executable).parent / "seatopt"
-    if exe.exists():
-        return str(exe)
-    found = shutil.which("seatopt")
-    assert found, "the seatopt console script is not installed"
-    return found
 
 
 def default_grid() -> np.ndarray:

@@ -16,7 +16,6 @@ import random
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -24,6 +23,7 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from helpers import seatopt_exe
 
 import seatopt
 from seatopt.experiment import load_experiment
@@ -42,15 +42,6 @@ CELLS = {  # name -> objective: different cells of a multi-cell job (the first t
     "cell_c": "objective: {aggregate: max, w1: 0.5, w2: 0.5}\n",
 }
 CELL_SEEDS = (0, 2)  # they stop after 60 and 46 generations
-
-
-def seatopt_exe() -> str:
-    exe = Path(sys.executable).parent / "seatopt"
-    if exe.exists():
-        return str(exe)
-    found = shutil.which("seatopt")
-    assert found, "the seatopt console script is not installed"
-    return found
 
 
 def write_experiment(folder: Path, name: str, output: Path, objective: str = "",

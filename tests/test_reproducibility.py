@@ -4,14 +4,13 @@ column of optima.parquet but wall_s, and the history), in one process or another
 
 from __future__ import annotations
 
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import seatopt_exe
 
 import seatopt
 from seatopt.cli import main
@@ -22,15 +21,6 @@ from seatopt.runner import Job, run_jobs
 
 BASES = Path(seatopt.__file__).resolve().parent.parent / "configs" / "experiments" / "base"
 TINY = {"optimizer.population": 12, "optimizer.max_generations": 25}
-
-
-def seatopt_exe() -> str:
-    exe = Path(sys.executable).parent / "seatopt"
-    if exe.exists():
-        return str(exe)
-    found = shutil.which("seatopt")
-    assert found, "the seatopt console script is not installed"
-    return found
 
 
 def assert_frames_bitwise_equal(a: pd.DataFrame, b: pd.DataFrame, ignore=()) -> None:

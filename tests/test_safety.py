@@ -5,14 +5,13 @@ looked up and never evaluated, and outputs stay inside the chosen output folder.
 from __future__ import annotations
 
 import builtins
-import shutil
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import seatopt_exe
 
 import seatopt
 from seatopt import ModelError, load_model
@@ -22,15 +21,6 @@ from seatopt.expr import parse_coefficient
 CONFIGS = Path(seatopt.__file__).resolve().parent.parent / "configs"
 BASE9 = CONFIGS / "experiments" / "base" / "harsha9.yaml"
 HARSHA9 = CONFIGS / "models" / "harsha9.yaml"
-
-
-def seatopt_exe() -> str:
-    exe = Path(sys.executable).parent / "seatopt"
-    if exe.exists():
-        return str(exe)
-    found = shutil.which("seatopt")
-    assert found, "the seatopt console script is not installed"
-    return found
 
 
 def snapshot(root: Path) -> set[str]:
