@@ -19,6 +19,9 @@ import pyarrow.parquet as pq
 
 from .errors import ConfigError
 
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
+
 
 @contextmanager
 def atomic_open(path: str | Path, mode: str = "wb"):
@@ -35,6 +38,7 @@ def atomic_open(path: str | Path, mode: str = "wb"):
         raise ConfigError(f"cannot write output ({exc.strerror})", file=path) from None
     tmp = Path(tmp)
     try:
+        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the usual mode
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
             yield fh
             fh.flush()
