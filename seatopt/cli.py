@@ -7,6 +7,7 @@ User errors (:class:`~seatopt.errors.SeatoptError`) print one line and exit with
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 
@@ -127,6 +128,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SeatoptError as err:
         print(f"seatopt: error: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except KeyboardInterrupt:
         print("seatopt: interrupted; finished results are kept, run again to resume",
               file=sys.stderr)
