@@ -55,10 +55,12 @@ def _overrides(items: list[str]) -> dict:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     from .experiment import load_experiment
+    from .runner import check_writable
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         exp = load_experiment(args.config, overrides=_overrides(args.set))
+    check_writable(exp)  # what `run` would refuse, `validate` refuses too (creating nothing)
     for w in caught:
         print(f"warning: {w.message}")
     c = exp.config

@@ -351,3 +351,17 @@ def test_nominal_outside_bounds_does_not_stop_a_run(tmp_path, capsys):
     with pytest.warns(UserWarning, match="outside the bounds"):
         assert main(["run", str(exp), "--workers", "1"]) == 0
     assert len(list((tmp_path / "out" / "bad").glob("*/optima.parquet"))) == 1
+
+
+def test_validate_refuses_an_output_folder_that_run_would_refuse(tmp_path, capsys):
+    """`validate` checks the output folder as `run` does, and creates nothing."""
+    blocker = tmp_path / "afile"
+    blocker.write_text("not a folder")
+    configs = Path(seatopt.__file__).resolve().parent.parent / "configs"
+    base = configs / "experiments" / "base" / "harsha9.yaml"
+    exp = tmp_path / "exp.yaml"
+    exp.write_text(f"extends: {base}\nname: blocked\noutput: {blocker}/sub\n")
+    assert main(["validate", str(exp)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("seatopt: error:") and "exp.yaml:3: output" in err and "is a file" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "exp.yaml"]
