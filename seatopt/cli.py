@@ -43,8 +43,9 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
         raise ConfigError("fmin must be below fmax", field="--fmin", found=f"{fmin} >= {fmax}")
     if df <= 0:
         raise ConfigError("df must be > 0", field="--df", found=str(df))
-    n = int(round((fmax - fmin) / df)) + 1
-    return np.linspace(fmin, fmin + (n - 1) * df, n)
+    from .schema import Grid
+
+    return Grid(fmin=fmin, fmax=fmax, df=df).points()
 
 
 def cmd_curves(args: argparse.Namespace) -> int:

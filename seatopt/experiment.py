@@ -80,6 +80,7 @@ class Resolved:
     freq: np.ndarray  # the full grid [Hz]
     band_index: dict[str, np.ndarray]  # direction -> indices into freq
     lines: Lines
+    base: np.ndarray  # the model's full parameter row with the config's overrides
 
     @property
     def hash(self) -> str:
@@ -152,12 +153,11 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         lines = {k: v for k, v in lines.items() if tuple(k[:len(path)]) != path}
         lines[path] = (str(file) if file else None, None)
         node = data
-        keys = dotted.split(".")
-        for k in keys[:-1]:
+        for k in path[:-1]:
             node = node.setdefault(k, {})
             if not isinstance(node, dict):
                 raise ConfigError("cannot set a field inside a non-mapping", field=dotted)
-        node[keys[-1]] = value
+        node[path[-1]] = value
     cfg: Experiment = validate(Experiment, data, file=file, lines=lines)
     model_name = cfg.model.name
     if paths.looks_like_path(model_name):
@@ -176,7 +176,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
             raise _err(file, lines, ("model", "name"), exc.message, expected=exc.expected) from None
         raise
     try:
-        model.params(cfg.model.parameters)
+        base = model.params(cfg.model.parameters)[0]
     except SeatoptError as exc:
         raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
 
@@ -188,7 +188,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
             raise _err(file, lines, ("variables", name),
                        f"variable {name!r} is not a parameter of model {model.name!r}",
                        expected=f"one of {', '.join(model.param_names)}")
-        nominal = model.params(cfg.model.parameters)[0, model.param_index[name]]
+        nominal = base[model.param_index[name]]
         lo, hi = (var.lower, var.upper) if var.scale is None else (var.scale[0] * nominal,
                                                                    var.scale[1] * nominal)
         if var.integer:
@@ -208,8 +208,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         integer.append(var.integer)
 
     g = cfg.objective.grid
-    n = int(np.floor((g.fmax - g.fmin) / g.df + 1e-9)) + 1
-    freq = g.fmin + g.df * np.arange(n)
+    freq = g.points()
     band_index = {}
     for direction, band in cfg.objective.bands.items():
         if band.output not in model.outputs:
@@ -224,7 +223,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
                        f"(fmin {g.fmin}, df {g.df})")
         band_index[direction] = idx
     return Resolved(cfg, file, model, names, np.array(lower), np.array(upper), np.array(integer),
-                    freq, band_index, lines)
+                    freq, band_index, lines, base)
 
 
 def parse_experiment_text(text: str, file: str = "<string>") -> Resolved:

@@ -31,8 +31,11 @@ _ITEM_SECTIONS = ("dofs", "inputs", "inertia", "elements", "stiffness", "outputs
 
 # --------------------------------------------------------------------------- loading
 
-def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
-    """Read a model file and resolve ``extends`` / ``remove`` into one plain mapping."""
+def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, dict]:
+    """Read a model file and resolve ``extends`` / ``remove`` into one plain mapping.
+
+    Returns the mapping and the field lines of ``path`` itself (for error messages).
+    """
     path = path.resolve()
     if path in chain:
         cycle = " -> ".join(p.name for p in chain + (path,))
@@ -44,7 +47,7 @@ def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
         if "remove" in data:
             raise ModelError("'remove' needs 'extends'", file=path, field="remove",
                              line=lines.get(("remove",)))
-        return data
+        return data, lines
     base_name = data["extends"]
     if not isinstance(base_name, str):
         raise ModelError("'extends' names a model", file=path, field="extends",
@@ -59,8 +62,8 @@ def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> dict:
         except SeatoptError as exc:
             raise ModelError(exc.message, file=path, field="extends",
                              line=lines.get(("extends",)), expected=exc.expected) from None
-    base = _read_raw(base_path, chain + (path,))
-    return _merge(base, data, path, lines)
+    base, _ = _read_raw(base_path, chain + (path,))
+    return _merge(base, data, path, lines), lines
 
 
 def _merge(base: dict, patch: dict, file: Path, lines: dict) -> dict:
@@ -120,15 +123,10 @@ def load_model(name_or_path: str | Path) -> Model:
     """
     try:
         path = paths.resolve(name_or_path, "models")
-    except ModelError:
-        raise
-    except ValueError as exc:  # ConfigError from resolve, re-typed as a model error
-        raise ModelError(exc.message if hasattr(exc, "message") else str(exc),
-                         expected=getattr(exc, "expected", None)) from None
-    raw = _read_raw(path)
-    _, lines = load_yaml(path)
-    spec = validate(ModelSpec, raw, file=path, lines=lines if "extends" not in raw else
-                    {k: v for k, v in lines.items()}, error=ModelError)
+    except SeatoptError as exc:  # an unknown name, re-typed as a model error
+        raise ModelError(exc.message, expected=exc.expected) from None
+    raw, lines = _read_raw(path)
+    spec = validate(ModelSpec, raw, file=path, lines=lines, error=ModelError)
     return Model(spec, source=path.resolve())
 
 

@@ -7,6 +7,11 @@ import numpy as np
 from .experiment import Resolved
 
 DIRECTIONS = ("horizontal", "vertical")
+# Band aggregates per design, over the band's points (axis 1): Eq. 6 and the max of Eq. 8.
+AGGREGATES = {
+    "rms": lambda m: np.sqrt(np.mean(m**2, axis=1)),
+    "max": lambda m: m.max(axis=1),
+}
 
 
 class Objective:
@@ -22,7 +27,7 @@ class Objective:
         self.exp = exp
         self.model = exp.model
         self.cfg = exp.config.objective
-        self.base = exp.model.params(exp.config.model.parameters)[0]
+        self.base = exp.base
         self.var_index = np.array([exp.model.param_index[n] for n in exp.names])
         self.bands = {d: exp.freq[exp.band_index[d]] for d in DIRECTIONS}
         self.outputs = {d: self.cfg.bands[d].output for d in DIRECTIONS}
@@ -44,9 +49,8 @@ class Objective:
         mags = self.magnitudes(X)
         out = {}
         for d in DIRECTIONS:
-            o = self.outputs[d]
-            out[f"rms_{o}"] = np.sqrt(np.mean(mags[d] ** 2, axis=1))
-            out[f"max_{o}"] = mags[d].max(axis=1)
+            for agg, f in AGGREGATES.items():
+                out[f"{agg}_{self.outputs[d]}"] = f(mags[d])
         return out
 
     def combine(self, metrics: dict[str, np.ndarray]) -> np.ndarray:
@@ -64,7 +68,5 @@ class Objective:
         mags = self.magnitudes(X, active)
         y = np.zeros(np.shape(X)[0])
         for d in active:
-            m = mags[d]
-            agg = np.sqrt(np.mean(m**2, axis=1)) if self.cfg.aggregate == "rms" else m.max(axis=1)
-            y += self.cfg.weight(d) * agg
+            y += self.cfg.weight(d) * AGGREGATES[self.cfg.aggregate](mags[d])
         return y  # non-finite values are penalised and counted by the optimiser

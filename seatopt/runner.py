@@ -30,10 +30,10 @@ from . import provenance
 from .experiment import Resolved, load_experiment
 from .objective import Objective
 from .optimize import SeedResult, run_ga
-from .schema import UNITS
+from .schema import UNITS, Grid
 from .store import read_metadata, write_json, write_parquet
 
-CURVE_GRID = (0.5, 20.0, 0.01)  # Hz: the curves stored with every run (paper Figs. 3-8)
+CURVE_GRID = Grid(fmin=0.5, fmax=20.0, df=0.01)  # the curves stored with every run (Figs. 3-8)
 METRIC_UNITS = {"objective": "1", "rms_sth": "1", "max_sth": "1", "rms_sth_x": "1", "max_sth_x": "1",
                 "wall_s": "s", "grid_rel_change": "1"}
 
@@ -194,7 +194,7 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
 
 def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
     """STH and STH_x on 0.5–20 Hz for the nominal seat and every seed's optimum."""
-    f = np.arange(round((CURVE_GRID[1] - CURVE_GRID[0]) / CURVE_GRID[2]) + 1) * CURVE_GRID[2] + CURVE_GRID[0]
+    f = CURVE_GRID.points()
     obj = Objective(exp)
     X = np.vstack([obj.base[obj.var_index], optima[exp.names].to_numpy(float)])
     H = np.abs(exp.model.frf(f, obj.params(X)))
@@ -248,9 +248,9 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
     for e in exps:
         check_writable(e)
     started = provenance.now()
-    todo = [(j, e) for j, e in zip(jobs, exps, strict=True)
-            if len(finished_seeds(e)) < len(e.config.optimizer.seeds)]
-    n_seeds = sum(len(e.config.optimizer.seeds) - len(finished_seeds(e)) for _, e in todo)
+    left = [len(e.config.optimizer.seeds) - len(finished_seeds(e)) for e in exps]
+    todo = [(j, e) for j, e, n in zip(jobs, exps, left, strict=True) if n]
+    n_seeds = sum(left)
     if progress and n_seeds:
         progress(f"running {n_seeds} seed(s) of {len(todo)} experiment(s) on {workers} process(es)")
     t0 = time.perf_counter()

@@ -14,6 +14,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -402,6 +403,11 @@ class Grid(Strict):
         if self.fmin >= self.fmax:
             raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
         return self
+
+    def points(self) -> np.ndarray:
+        """The grid's frequencies [Hz], ``fmin + k * df`` up to ``fmax`` inclusive."""
+        n = int(np.floor((self.fmax - self.fmin) / self.df + 1e-9)) + 1
+        return self.fmin + self.df * np.arange(n)
 
 
 def _default_bands() -> dict[str, Band]:

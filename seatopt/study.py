@@ -171,8 +171,9 @@ def _replay(study: Study, s: dict) -> pd.DataFrame:
         exp = s[po.experiment]["exp"]
         obj = Objective(exp)
         X = np.array([[po.values[n] for n in exp.names]], float)
-        ours = {k: float(v[0]) for k, v in obj.metrics(X).items()}
-        ours["objective"] = float(obj.combine(obj.metrics(X))[0])
+        metrics = obj.metrics(X)
+        ours = {k: float(v[0]) for k, v in metrics.items()}
+        ours["objective"] = float(obj.combine(metrics)[0])
         reported = study.paper_reported.get(po.experiment, {})
         for k, v in ours.items():
             rep = reported.get(k, np.nan)
