@@ -238,9 +238,9 @@ def test_sigkill_after_some_seeds_then_resume(tmp_path, runs, reference):
 
 
 def test_sigkill_at_a_random_early_moment_then_resume(tmp_path, runs, reference):
-    # Early: within the subprocess's start-up and first seeds (the whole run lasts 1.3-1.5 s
-    # on this machine, so a later moment would often find it finished).
-    delay = random.uniform(0.05, 1.0)
+    # Early: within the subprocess's start-up and first seeds. The whole run lasts only
+    # 1.3-1.5 s on this machine, so a later moment may find it finished; 0.7 s keeps a margin.
+    delay = random.uniform(0.05, 0.7)
     print(f"killing after {delay:.3f} s")  # shown on failure, to reproduce
     config = write_experiment(tmp_path, "small", tmp_path / "out")
     rdir = run_dir(config)
