@@ -23,16 +23,16 @@ import numpy as np
 import yaml
 from scipy.optimize import differential_evolution
 
-from seatopt.experiment import load_experiment
-from seatopt.objective import Objective
-from seatopt.study import load_study
+from seatopt.design.experiment import load_experiment
+from seatopt.design.problem import Problem
+from seatopt.studies.table11 import load_study
 
 OUT = Path(__file__).resolve().parent.parent / "configs" / "studies" / "best_known.yaml"
 
 
 def best_known(name: str, maxiter: int, popsize: int, seed: int) -> tuple[float, list[float], int, float]:
     exp = load_experiment(name)
-    obj = Objective(exp)
+    obj = Problem(exp)
     lo, hi = np.log(exp.lower), np.log(exp.upper)
 
     def f(U: np.ndarray) -> np.ndarray:  # scipy passes (n_var, S) when vectorized

@@ -1,8 +1,8 @@
 """seatopt: vehicle seat design on lumped-parameter seated-occupant models."""
 
-from .errors import ConfigError, ModelError, SeatoptError
-from .experiment import load_experiment
-from .model import Model, load_model
+from seatopt.design.experiment import load_experiment
+from seatopt.errors import ConfigError, ModelError, SeatoptError
+from seatopt.model import Model, load_model
 
 __version__ = "0.1.0"
 

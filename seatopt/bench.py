@@ -10,8 +10,8 @@ For each model, on the same random seat designs (springs and dampers log-uniform
   (``time.process_time``: time other processes took from the core does not count;
   wall-clock rates are printed too), so figures and ratio are robust to a busy machine;
 * designs per second on the optimiser's grid: ``sth`` on 4–8 Hz and ``sth_x`` on 1–2 Hz
-  at step ``--df``, with one ``frf`` call per band as :mod:`seatopt.objective` makes them,
-  and with one :meth:`~seatopt.model.Model.band_magnitudes` call;
+  at step ``--df``, with one ``frf`` call per band as :mod:`seatopt.design.problem` makes them,
+  and with one :meth:`~seatopt.model.core.Model.band_magnitudes` call;
 * the largest relative difference between the two evaluators on those designs;
 * the wall time of one GA run (population 50, 300 generations), split into evaluation
   and optimiser overhead (:func:`ga_run_seconds`).
@@ -136,17 +136,17 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     (total wall [s], of which evaluation [s], generations, evaluations), or None if the
     model has no such study cell.
     """
-    from .experiment import load_experiment
-    from .objective import Objective
-    from .optimize import run_ga
-    from .paths import available
+    from seatopt.config.paths import available
+    from seatopt.design.experiment import load_experiment
+    from seatopt.design.problem import Problem
+    from seatopt.optimize.ga import run_ga
 
     name = f"{model_name}_rms_w0.5"
     if name not in available("experiments"):
         return None
     exp = load_experiment(name, overrides={"optimizer.seeds": [0], "optimizer.stall_generations": 1000,
                                            "optimizer.population": 50, "optimizer.max_generations": 300})
-    obj = Objective(exp)
+    obj = Problem(exp)
     spent = [0.0]
 
     def timed(X):
@@ -162,7 +162,7 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
 
 def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
     """All figures for one model; see the module docstring."""
-    from . import load_model
+    from seatopt import load_model
 
     model = load_model(name)
     P = random_designs(model, args.designs, args.seed)
@@ -208,7 +208,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     if args.df is None:  # the grid `make table11` uses
-        from .experiment import load_experiment
+        from seatopt.design.experiment import load_experiment
 
         args.df = load_experiment("harsha9_rms_w0.5").config.objective.grid.df
     pinning = "not pinned (--no-pin)" if args.no_pin else pin_one_core(argv)

@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from .errors import ConfigError, SeatoptError
+from seatopt.errors import ConfigError, SeatoptError
 
 
 def _parse_set(items: Sequence[str]) -> dict[str, float]:
@@ -43,14 +43,15 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
         raise ConfigError("fmin must be below fmax", field="--fmin", found=f"{fmin} >= {fmax}")
     if df <= 0:
         raise ConfigError("df must be > 0", field="--df", found=str(df))
-    from .schema import Grid
+    from seatopt.config.schema import Grid
 
     return Grid(fmin=fmin, fmax=fmax, df=df).points()
 
 
 def cmd_curves(args: argparse.Namespace) -> int:
-    from . import load_model, provenance
-    from .store import write_parquet
+    from seatopt import load_model
+    from seatopt.run import provenance
+    from seatopt.run.store import write_parquet
 
     model = load_model(args.model)
     params = _parse_set(args.set)
@@ -67,14 +68,14 @@ def cmd_curves(args: argparse.Namespace) -> int:
 
 
 def cmd_describe(args: argparse.Namespace) -> int:
-    from . import load_model
+    from seatopt import load_model
 
     print(load_model(args.model).describe())
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from seatopt import __version__
 
     p = argparse.ArgumentParser(prog="seatopt", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"seatopt {__version__}")
@@ -95,7 +96,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=cmd_describe)
 
     def run_bench(args: argparse.Namespace) -> int:
-        from . import bench  # lazy: it may re-execute itself to pin BLAS to one thread
+        from seatopt import bench  # lazy: it may re-execute itself to pin BLAS to one thread
 
         return bench.main(args.args)
 
@@ -111,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _register_experiment_commands(sub: argparse._SubParsersAction) -> None:
-    from .commands import register
+    from seatopt.commands import register
 
     register(sub)
 

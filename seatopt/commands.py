@@ -6,7 +6,7 @@ import argparse
 import os
 import warnings
 
-from .errors import ConfigError
+from seatopt.errors import ConfigError
 
 
 def default_workers() -> int:
@@ -54,8 +54,8 @@ def _overrides(items: list[str]) -> dict:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from .experiment import load_experiment
-    from .runner import check_writable
+    from seatopt.design.experiment import load_experiment
+    from seatopt.run.runner import check_writable
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -85,7 +85,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     import pandas as pd
 
-    from .runner import Job, run_jobs
+    from seatopt.run.runner import Job, run_jobs
 
     seeds = _seeds(args.seeds)
     jobs = [Job(c, overrides=_overrides(args.set), seeds=tuple(seeds) if seeds else None)
@@ -99,7 +99,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_table11(args: argparse.Namespace) -> int:
-    from .study import run_study
+    from seatopt.studies.table11 import run_study
 
     run_study(args.study, out=args.out, runs_root=args.runs_root, seeds=_seeds(args.seeds),
               workers=args.workers, fresh=args.fresh)

@@ -10,7 +10,7 @@ matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .store import atomic_open  # noqa: E402
+from seatopt.run.store import atomic_open  # noqa: E402
 
 LABELS = {"sth_x": "horizontal STH$_x$ = |(X8 + l\u0398)/Xb|", "sth": "vertical STH = |X9/Z0|"}
 

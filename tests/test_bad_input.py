@@ -265,7 +265,7 @@ def check_message(case: Case, rc: int, out: str, err: str) -> str:
     return msg
 
 
-@pytest.mark.filterwarnings("ignore::seatopt.experiment.NominalOutsideBounds")
+@pytest.mark.filterwarnings("ignore::seatopt.design.experiment.NominalOutsideBounds")
 @pytest.mark.parametrize("case", [pytest.param(c, id=c.id, marks=c.marks) for c in CASES])
 def test_bad_input_in_process(case: Case, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)  # a relative `runs/` would land here, and be seen
@@ -335,7 +335,7 @@ def test_nominal_outside_bounds_is_a_warning_in_validate(tmp_path, capsys):
 
 
 def test_nominal_outside_bounds_warns_from_the_api(tmp_path):
-    from seatopt.experiment import NominalOutsideBounds, load_experiment
+    from seatopt.design.experiment import NominalOutsideBounds, load_experiment
 
     exp = tmp_path / "exp.yaml"
     exp.write_text(fill(HEAD, tmp_path) + NOMINAL_OUTSIDE)

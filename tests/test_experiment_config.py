@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import yaml
 
+from seatopt.config.yamlio import load_yaml
+from seatopt.design.experiment import NominalOutsideBounds, load_experiment
 from seatopt.errors import ConfigError
-from seatopt.experiment import NominalOutsideBounds, load_experiment
-from seatopt.yamlio import load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / "configs" / "experiments"

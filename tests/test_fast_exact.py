@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from seatopt import load_model, response
+from seatopt import load_model
+from seatopt.model import response
 
 SEAT9 = ["k1v", "k1h", "k2v", "k2h", "k4v", "k4h", "c1v", "c1h", "c2v", "c2h", "c4v", "c4h"]
 SEAT10 = SEAT9 + ["k5v", "k5h", "c5v", "c5h"]

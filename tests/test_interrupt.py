@@ -26,8 +26,8 @@ import pytest
 from helpers import seatopt_exe
 
 import seatopt
-from seatopt.experiment import load_experiment
-from seatopt.runner import Job, finished_seeds, run_jobs
+from seatopt.design.experiment import load_experiment
+from seatopt.run.runner import Job, finished_seeds, run_jobs
 
 BASE9 = Path(seatopt.__file__).resolve().parent.parent / "configs" / "experiments" / "base" / "harsha9.yaml"
 SEEDS = (0, 1, 2, 3)

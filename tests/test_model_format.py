@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from seatopt import ConfigError, ModelError, SeatoptError, load_model
-from seatopt.expr import parse_coefficient
+from seatopt.config.expr import parse_coefficient
 
 BASE = """\
 name: chain2

@@ -1,4 +1,4 @@
-"""The integer GA (seatopt.optimize): it finds known optima, stops when and only when the
+"""The integer GA (seatopt.optimize.ga): it finds known optima, stops when and only when the
 termination rule says so, gives a seed the same result whatever runs beside it, and
 handles islands, restarts and non-finite objective values.
 
@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import seatopt.optimize as optimize
-from seatopt.optimize import PENALTY, Encoding, run_ga, stop_reason
-from seatopt.schema import Optimizer
+import seatopt.optimize.ga as optimize
+from seatopt.config.schema import Optimizer
+from seatopt.optimize.ga import PENALTY, Encoding, run_ga, stop_reason
 
 LOWER = np.array([1.0, 2.0, 5.0, 10.0, 1.0])
 UPPER = np.array([100.0, 500.0, 1000.0, 2000.0, 50.0])

@@ -16,9 +16,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from seatopt import cli
-from seatopt.experiment import load_experiment
-from seatopt.objective import Objective
-from seatopt.runner import Job, finished_seeds, run_jobs
+from seatopt.design.experiment import load_experiment
+from seatopt.design.problem import Problem
+from seatopt.run.runner import Job, finished_seeds, run_jobs
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = "harsha9_rms_w0.5"
@@ -89,7 +89,7 @@ def test_optima_has_one_row_per_seed_with_every_field(run, optima):
 
 def test_objective_column_is_the_objective_of_the_stored_design(run, optima):
     exp = run[0]
-    obj = Objective(exp)
+    obj = Problem(exp)
     X = optima[exp.names].to_numpy(float)
     m = obj.metrics(X)
     np.testing.assert_allclose(optima["objective"], obj.combine(m), rtol=1e-12)
@@ -116,7 +116,7 @@ def test_grid_rel_change_is_the_change_on_a_ten_times_finer_grid(run, optima):
     exp = run[0]
     fine = load_experiment(CELL, overrides={"objective.grid.df": 0.00025})
     X = optima[exp.names].to_numpy(float)
-    coarse_m, fine_m = Objective(exp).metrics(X), Objective(fine).metrics(X)
+    coarse_m, fine_m = Problem(exp).metrics(X), Problem(fine).metrics(X)
     change = np.max([np.abs(fine_m[k] - coarse_m[k]) / np.abs(coarse_m[k]) for k in METRICS], axis=0)
     np.testing.assert_allclose(optima["grid_rel_change"], change, rtol=1e-9)
     assert np.all(change < 0.005)  # the README's promise for df = 0.0025 Hz

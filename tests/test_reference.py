@@ -15,14 +15,14 @@ import pandas as pd
 import pytest
 
 import seatopt
-from seatopt.regression import (
+from seatopt.run.runner import Job, run_seeds
+from seatopt.studies.regression import (
     drift_table,
     recompute_curves,
     recompute_metrics,
     resolve_run,
     run_folders,
 )
-from seatopt.runner import Job, run_seeds
 
 REF = Path(__file__).resolve().parent.parent / "runs" / "reference"
 RUNS = run_folders(REF / "runs")

@@ -14,10 +14,10 @@ from helpers import seatopt_exe
 
 import seatopt
 from seatopt.cli import main
-from seatopt.experiment import load_experiment
-from seatopt.objective import Objective
-from seatopt.optimize import run_ga
-from seatopt.runner import Job, run_jobs
+from seatopt.design.experiment import load_experiment
+from seatopt.design.problem import Problem
+from seatopt.optimize.ga import run_ga
+from seatopt.run.runner import Job, run_jobs
 
 BASES = Path(seatopt.__file__).resolve().parent.parent / "configs" / "experiments" / "base"
 TINY = {"optimizer.population": 12, "optimizer.max_generations": 25}
@@ -72,7 +72,7 @@ def test_same_config_and_seed_twice_give_identical_results(variant, tmp_path):
 
 def test_run_ga_twice_gives_identical_seed_results():
     exp = load_experiment(BASES / "headrest10.yaml", overrides=TINY)
-    obj = Objective(exp)
+    obj = Problem(exp)
     args = (exp.lower, exp.upper, exp.integer, exp.config.optimizer, [1, 4])
     r1, r2 = run_ga(obj, *args), run_ga(obj, *args)
     for a, b in zip(r1, r2, strict=True):

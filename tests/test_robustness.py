@@ -12,10 +12,10 @@ import pytest
 
 import seatopt
 from seatopt.cli import main
-from seatopt.experiment import load_experiment
-from seatopt.objective import Objective
-from seatopt.optimize import PENALTY, run_ga
-from seatopt.schema import Optimizer
+from seatopt.config.schema import Optimizer
+from seatopt.design.experiment import load_experiment
+from seatopt.design.problem import Problem
+from seatopt.optimize.ga import PENALTY, run_ga
 
 BASES = Path(seatopt.__file__).resolve().parent.parent / "configs" / "experiments" / "base"
 MODELS = ("harsha9", "headrest10")
@@ -44,7 +44,7 @@ def test_extreme_designs_give_finite_objectives(experiment, aggregate):
     exp = experiment
     if aggregate == "max":
         exp = load_experiment(exp.source, overrides={"objective.aggregate": "max"})
-    obj = Objective(exp)
+    obj = Problem(exp)
     X = np.array(list(corners(exp).values()))
     with np.errstate(over="raise", divide="raise", invalid="raise"):  # none of these either
         y = obj(X)
@@ -60,7 +60,7 @@ def test_extreme_designs_give_finite_objectives(experiment, aggregate):
 def test_extreme_designs_fast_and_direct_responses_agree(experiment):
     """The fast modal path stays accurate at the corners (checked against the direct solve)."""
     exp = experiment
-    obj = Objective(exp)
+    obj = Problem(exp)
     P = obj.params(np.array(list(corners(exp).values())))
     fast = np.abs(exp.model.frf(exp.freq, P))
     direct = np.abs(exp.model.frf(exp.freq, P, method="direct"))
@@ -70,7 +70,7 @@ def test_extreme_designs_fast_and_direct_responses_agree(experiment):
 
 def test_extreme_designs_are_statically_stable(experiment):
     exp = experiment
-    obj = Objective(exp)
+    obj = Problem(exp)
     for name, x in corners(exp).items():
         fn = exp.model.natural_frequencies(obj.params(x[None]))
         assert np.isfinite(fn).all() and (fn > 0).all(), name
@@ -79,7 +79,7 @@ def test_extreme_designs_are_statically_stable(experiment):
 def test_a_short_ga_within_the_bounds_penalises_nothing(experiment):
     exp = experiment
     opt = exp.config.optimizer.model_copy(update={"population": 12, "max_generations": 8, "seeds": [0]})
-    (r,) = run_ga(Objective(exp), exp.lower, exp.upper, exp.integer, opt)
+    (r,) = run_ga(Problem(exp), exp.lower, exp.upper, exp.integer, opt)
     assert r.n_penalised == 0
     assert np.isfinite(r.f) and r.f < PENALTY
     assert np.isfinite(np.array(r.history)).all()
@@ -91,7 +91,7 @@ def test_a_detached_seat_gives_zero_not_nan(experiment):
     no motion reaches the head and the transmissibility is exactly 0 (a finite, honest
     value: the body floats, but -w^2 M + K + jwC is regular at every w > 0)."""
     exp = experiment
-    obj = Objective(exp)
+    obj = Problem(exp)
     Z = np.zeros((1, len(exp.names)))
     y = obj(Z)
     assert np.isfinite(y).all()
@@ -198,13 +198,13 @@ def resonant(tmp_path):
 
 
 def test_the_resonant_system_is_finite_when_damped(resonant):
-    obj = Objective(load_experiment(resonant))
+    obj = Problem(load_experiment(resonant))
     y = obj(np.array([[1.0, 1.0]]))
     assert np.isfinite(y).all() and y[0] > 1
 
 
 def test_a_singular_design_gives_a_non_finite_objective_not_an_exception(resonant):
-    obj = Objective(load_experiment(resonant))
+    obj = Problem(load_experiment(resonant))
     X = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0], [1.0, 1.0]])
     y = obj(X)
     assert y.shape == (4,)

@@ -16,7 +16,7 @@ from helpers import seatopt_exe
 import seatopt
 from seatopt import ModelError, load_model
 from seatopt.cli import main
-from seatopt.expr import parse_coefficient
+from seatopt.config.expr import parse_coefficient
 
 CONFIGS = Path(seatopt.__file__).resolve().parent.parent / "configs"
 BASE9 = CONFIGS / "experiments" / "base" / "harsha9.yaml"

@@ -14,11 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from . import paths, provenance
-from .errors import ConfigError, SeatoptError
-from .model import Model, load_model
-from .schema import Experiment, validate
-from .yamlio import Lines, load_yaml, locate, parse_yaml, tag_lines
+from seatopt.config import extends, paths
+from seatopt.config.schema import Experiment, validate
+from seatopt.config.yamlio import Lines, locate, parse_yaml, tag_lines
+from seatopt.errors import ConfigError, SeatoptError
+from seatopt.model.core import Model, load_model
+from seatopt.run import provenance
 
 
 class NominalOutsideBounds(UserWarning):
@@ -32,38 +33,18 @@ def _deep_merge(base: dict, patch: dict) -> dict:
     return out
 
 
-def _read(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, dict]:
+def _read(path: Path) -> tuple[dict, dict]:
     """Read an experiment file, resolving ``extends``.
 
     Returns the merged mapping and, for every field, ``(file, line)`` of where it was
     written, so an error in a base file is reported against the base file.
     """
-    path = path.resolve()
-    if path in chain:
-        raise ConfigError("'extends' forms a cycle", file=path, field="extends")
-    data, own = load_yaml(path)
-    if not isinstance(data, dict):
-        raise ConfigError("an experiment file must be a YAML mapping", file=path,
-                          expected="a mapping", found=type(data).__name__)
-    lines = tag_lines(own, path)
-    base_name = data.pop("extends", None)
-    if base_name is None:
-        return data, lines
-    where = {"file": path, "field": "extends", "line": own.get(("extends",))}
-    if not isinstance(base_name, str):
-        raise ConfigError("'extends' names an experiment file", **where, found=repr(base_name))
-    if paths.looks_like_path(base_name):
-        base_path = path.parent / base_name  # relative to the extending file, never the cwd
-        if not base_path.is_file():
-            raise ConfigError(f"the file it extends does not exist: {base_path}", **where,
-                              expected="an experiment file (path relative to this file)")
-    else:
-        try:
-            base_path = paths.resolve(base_name, "experiments")
-        except SeatoptError as exc:
-            raise ConfigError(exc.message, **where, expected=exc.expected) from None
-    base, base_lines = _read(base_path, chain + (path,))
-    return _deep_merge(base, data), {**base_lines, **lines}
+    merged, chain = extends.resolve(path, "experiments", ConfigError, "experiment",
+                                    lambda base, patch, file, lines: _deep_merge(base, patch))
+    tagged: dict = {}
+    for file, _, lines in chain:
+        tagged.update(tag_lines(lines, file))
+    return merged, tagged
 
 
 @dataclass

@@ -11,7 +11,7 @@ from typing import Any
 
 import yaml
 
-from .errors import ConfigError
+from seatopt.errors import ConfigError
 
 Lines = dict[tuple, int]
 

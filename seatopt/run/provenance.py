@@ -12,7 +12,7 @@ from functools import cache
 from importlib import metadata
 from typing import Any
 
-from .paths import PACKAGE
+from seatopt.config.paths import PACKAGE
 
 PACKAGES = ("seatopt", "numpy", "scipy", "pydantic", "pyyaml", "pymoo", "pandas", "pyarrow")
 

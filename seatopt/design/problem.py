@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .experiment import Resolved
+from seatopt.design.experiment import Resolved
 
 DIRECTIONS = ("horizontal", "vertical")
 # Band aggregates per design, over the band's points (axis 1): Eq. 6 and the max of Eq. 8.
@@ -14,7 +14,7 @@ AGGREGATES = {
 }
 
 
-class Objective:
+class Problem:
     """Vectorised objective for one resolved experiment.
 
     Parameters
@@ -62,7 +62,7 @@ class Objective:
         """Objective values (B,), computing only the directions with non-zero weight.
 
         A design whose response is not finite (a singular system) gets ``inf`` or ``nan``;
-        :func:`seatopt.optimize.run_ga` penalises and counts it.
+        :func:`seatopt.optimize.ga.run_ga` penalises and counts it.
         """
         active = [d for d in DIRECTIONS if self.cfg.weight(d) > 0]
         mags = self.magnitudes(X, active)

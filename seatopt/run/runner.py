@@ -26,12 +26,12 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from . import provenance
-from .experiment import Resolved, load_experiment
-from .objective import Objective
-from .optimize import SeedResult, run_ga
-from .schema import UNITS, Grid
-from .store import read_metadata, write_json, write_parquet
+from seatopt.config.schema import UNITS, Grid
+from seatopt.design.experiment import Resolved, load_experiment
+from seatopt.design.problem import Problem
+from seatopt.optimize.ga import SeedResult, run_ga
+from seatopt.run import provenance
+from seatopt.run.store import read_metadata, write_json, write_parquet
 
 CURVE_GRID = Grid(fmin=0.5, fmax=20.0, df=0.01)  # the curves stored with every run (Figs. 3-8)
 METRIC_UNITS = {"objective": "1", "rms_sth": "1", "max_sth": "1", "rms_sth_x": "1", "max_sth_x": "1",
@@ -79,7 +79,7 @@ def _units(exp: Resolved) -> dict[str, str]:
     return {**METRIC_UNITS, **{n: UNITS[m.kinds[m.param_index[n]]] for n in exp.names}}
 
 
-def _seed_row(exp: Resolved, obj: Objective, fine: Objective, r: SeedResult) -> dict[str, Any]:
+def _seed_row(exp: Resolved, obj: Problem, fine: Problem, r: SeedResult) -> dict[str, Any]:
     X = r.x[None, :]
     metrics = {k: float(v[0]) for k, v in obj.metrics(X).items()}
     # Grid check: the same metrics on a grid ten times finer (MODEL.md: must move < 0.5%).
@@ -102,7 +102,7 @@ def _finer(exp: Resolved) -> Resolved:
     return load_experiment(data)
 
 
-def _save_seed(exp: Resolved, obj: Objective, fine: Objective, r: SeedResult) -> dict[str, Any]:
+def _save_seed(exp: Resolved, obj: Problem, fine: Problem, r: SeedResult) -> dict[str, Any]:
     meta = {"config_hash": exp.hash, "experiment": exp.config.name, "seed": r.seed,
             **provenance.record()}
     hist = pd.DataFrame(r.history, columns=["generation", "best", "mean"])
@@ -123,7 +123,7 @@ def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
     todo = [s for s in exp.config.optimizer.seeds if s not in done]
     if not todo:
         return []
-    obj, fine = Objective(exp), Objective(_finer(exp))
+    obj, fine = Problem(exp), Problem(_finer(exp))
     rows = []
 
     def saved(r: SeedResult) -> None:
@@ -195,7 +195,7 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
 def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
     """STH and STH_x on 0.5–20 Hz for the nominal seat and every seed's optimum."""
     f = CURVE_GRID.points()
-    obj = Objective(exp)
+    obj = Problem(exp)
     X = np.vstack([obj.base[obj.var_index], optima[exp.names].to_numpy(float)])
     H = np.abs(exp.model.frf(f, obj.params(X)))
     labels = ["nominal"] + ["optimum"] * len(optima)
@@ -222,7 +222,7 @@ def check_writable(exp: Resolved) -> None:
     elif not os.access(probe, os.W_OK | os.X_OK):
         problem = f"{probe} is not writable"
     if problem:
-        from .experiment import _err
+        from seatopt.design.experiment import _err
 
         raise _err(exp.source, exp.lines, ("output",), f"the output folder cannot be written: {problem}",
                    found=str(exp.config.output))

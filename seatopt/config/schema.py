@@ -18,9 +18,9 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from .errors import ConfigError, ModelError, SeatoptError
-from .expr import NAME_RE, parse_coefficient
-from .yamlio import Lines, locate
+from seatopt.config.expr import NAME_RE, parse_coefficient
+from seatopt.config.yamlio import Lines, locate
+from seatopt.errors import ConfigError, ModelError, SeatoptError
 
 
 class Strict(BaseModel):

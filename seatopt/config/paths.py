@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent
+PACKAGE = Path(__file__).resolve().parent.parent  # the seatopt package folder
 
 
 def config_dirs(kind: str) -> list[Path]:
@@ -31,7 +31,7 @@ def looks_like_path(name: str) -> bool:
 
 def resolve(name_or_path: str | Path, kind: str) -> Path:
     """The file for a config name (``harsha9``) or path; raises ConfigError if none."""
-    from .errors import ConfigError
+    from seatopt.errors import ConfigError
 
     text = str(name_or_path)
     if isinstance(name_or_path, Path) or looks_like_path(text):

@@ -17,7 +17,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .errors import ConfigError
+from seatopt.errors import ConfigError
 
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)

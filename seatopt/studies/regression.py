@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .experiment import Resolved, load_experiment
-from .objective import Objective
-from .runner import curves
+from seatopt.design.experiment import Resolved, load_experiment
+from seatopt.design.problem import Problem
+from seatopt.run.runner import curves
 
 
 def drift_table(stored: pd.DataFrame, fresh: pd.DataFrame, keys: Sequence[str],
@@ -68,7 +68,7 @@ def recompute_metrics(run_dir: str | Path) -> pd.DataFrame:
     run_dir = Path(run_dir)
     exp = resolve_run(run_dir)
     optima = pd.read_parquet(run_dir / "optima.parquet")
-    obj = Objective(exp)
+    obj = Problem(exp)
     X = optima[exp.names].to_numpy(float)
     m = obj.metrics(X)
     out = pd.DataFrame({"seed": optima["seed"], **m})

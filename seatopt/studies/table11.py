@@ -20,15 +20,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import paths, provenance
-from .errors import ConfigError
-from .experiment import Resolved
-from .objective import Objective
-from .plots import curves_figure
-from .runner import Job, run_jobs
-from .schema import Study, validate
-from .store import write_json, write_parquet, write_text
-from .yamlio import load_yaml
+from seatopt.config import paths
+from seatopt.config.schema import Study, validate
+from seatopt.config.yamlio import load_yaml
+from seatopt.design.experiment import Resolved
+from seatopt.design.problem import Problem
+from seatopt.errors import ConfigError
+from seatopt.plots import curves_figure
+from seatopt.run import provenance
+from seatopt.run.runner import Job, run_jobs
+from seatopt.run.store import write_json, write_parquet, write_text
 
 SUCCESS_RTOL = 0.01  # a seed "finds the optimum" when within 1% of the best known value
 
@@ -157,7 +158,7 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
 
 
 def UNIT_OF(model, name: str) -> str:  # noqa: N802 - reads as a table lookup
-    from .schema import UNITS
+    from seatopt.config.schema import UNITS
 
     return UNITS[model.kinds[model.param_index[name]]]
 
@@ -169,7 +170,7 @@ def _replay(study: Study, s: dict) -> pd.DataFrame:
         if po.experiment not in s:
             continue
         exp = s[po.experiment]["exp"]
-        obj = Objective(exp)
+        obj = Problem(exp)
         X = np.array([[po.values[n] for n in exp.names]], float)
         metrics = obj.metrics(X)
         ours = {k: float(v[0]) for k, v in metrics.items()}

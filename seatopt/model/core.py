@@ -1,6 +1,6 @@
 """Compile a model file into vectorised assembly and frequency-response functions.
 
-A model is data (``configs/models/*.yaml``, schema in :mod:`seatopt.schema`). Compiling
+A model is data (``configs/models/*.yaml``, schema in :mod:`seatopt.config.schema`). Compiling
 it expands every inertia term, spring, damper and output into monomials
 ``const * prod(params**powers)`` scattered into the entries of M, C, K, Kb, Cb and the
 output rows R. Assembling a batch of designs is then one gather, one product and one
@@ -20,53 +20,32 @@ import pandas as pd
 import scipy.linalg
 from scipy.sparse.csgraph import connected_components
 
-from . import paths, response
-from .errors import ModelError, SeatoptError
-from .expr import Monomial, parse_coefficient
-from .schema import ModelSpec, ParameterKind, check_parameter_value, validate
-from .yamlio import load_yaml
+from seatopt.config import extends, paths
+from seatopt.config.expr import Monomial, parse_coefficient
+from seatopt.config.schema import ModelSpec, ParameterKind, check_parameter_value, validate
+from seatopt.errors import ModelError, SeatoptError
+from seatopt.model import response
 
 _ITEM_SECTIONS = ("dofs", "inputs", "inertia", "elements", "stiffness", "outputs")
 
 
 # --------------------------------------------------------------------------- loading
 
-def _read_raw(path: Path, chain: tuple[Path, ...] = ()) -> tuple[dict, dict]:
+def _read_raw(path: Path) -> tuple[dict, dict]:
     """Read a model file and resolve ``extends`` / ``remove`` into one plain mapping.
 
     Returns the mapping and the field lines of ``path`` itself (for error messages).
     """
-    path = path.resolve()
-    if path in chain:
-        cycle = " -> ".join(p.name for p in chain + (path,))
-        raise ModelError(f"'extends' forms a cycle: {cycle}", file=path, field="extends")
-    data, lines = load_yaml(path)
-    if not isinstance(data, dict):
-        raise ModelError("a model file must be a YAML mapping", file=path, found=type(data).__name__)
-    if "extends" not in data:
-        if "remove" in data:
-            raise ModelError("'remove' needs 'extends'", file=path, field="remove",
-                             line=lines.get(("remove",)))
-        return data, lines
-    base_name = data["extends"]
-    if not isinstance(base_name, str):
-        raise ModelError("'extends' names a model", file=path, field="extends",
-                         line=lines.get(("extends",)), expected="a model name or path",
-                         found=repr(base_name))
-    sibling = path.parent / base_name
-    if paths.looks_like_path(base_name):
-        base_path = sibling if sibling.exists() else Path(base_name)
-    else:
-        try:
-            base_path = paths.resolve(base_name, "models")
-        except SeatoptError as exc:
-            raise ModelError(exc.message, file=path, field="extends",
-                             line=lines.get(("extends",)), expected=exc.expected) from None
-    base, _ = _read_raw(base_path, chain + (path,))
-    return _merge(base, data, path, lines), lines
+    merged, chain = extends.resolve(path, "models", ModelError, "model", _merge)
+    return merged, chain[-1][2]
 
 
 def _merge(base: dict, patch: dict, file: Path, lines: dict) -> dict:
+    if not base:  # the root of the chain
+        if "remove" in patch:
+            raise ModelError("'remove' needs 'extends'", file=file, field="remove",
+                             line=lines.get(("remove",)))
+        return patch
     out = copy.deepcopy(base)
     for key, value in patch.items():
         if key in ("extends", "remove"):
@@ -109,7 +88,7 @@ def load_model(name_or_path: str | Path) -> Model:
     Parameters
     ----------
     name_or_path : str or Path
-        A name found in ``configs/models/`` (see :func:`seatopt.paths.config_dirs`) or a
+        A name found in ``configs/models/`` (see :func:`seatopt.config.paths.config_dirs`) or a
         path to a ``.yaml`` model file.
 
     Returns
@@ -350,7 +329,7 @@ class Model:
             ``"direct"``: the reference, a complex solve of the full system at every
             frequency. ``"fast"``: only the decoupled blocks the outputs need, each by
             barycentric interpolation from exact node values
-            (:func:`seatopt.response.fast_response`), falling back to the pole–residue
+            (:func:`seatopt.model.response.fast_response`), falling back to the pole–residue
             form and then to the direct solve wherever the error bound exceeds ``rtol``.
         rtol : float
             Relative accuracy the fast path guarantees, to first order, at every point.
@@ -515,7 +494,7 @@ class Model:
 
     def variables_info(self) -> pd.DataFrame:
         """Every parameter with its nominal value, kind and SI unit."""
-        from .schema import UNITS
+        from seatopt.config.schema import UNITS
 
         return pd.DataFrame({
             "name": self.param_names,

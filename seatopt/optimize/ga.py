@@ -35,7 +35,7 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.problems.static import StaticProblem
 from pymoo.termination.max_gen import MaximumGenerationTermination
 
-from .schema import Optimizer
+from seatopt.config.schema import Optimizer
 
 
 @dataclass

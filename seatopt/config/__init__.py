@@ -1,0 +1,1 @@
+"""Configuration files: strict YAML reading, the schema, ``extends`` and config lookup."""

@@ -1,0 +1,1 @@
+"""Optimisers: the lockstep integer GA (and its pymoo engine), with restarts and polish."""

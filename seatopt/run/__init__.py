@@ -1,0 +1,1 @@
+"""Running experiments: resumable run folders, executors, the Parquet store, provenance."""

@@ -1,0 +1,1 @@
+"""Studies built from runs: Table 11 and its report, regression against stored results."""
