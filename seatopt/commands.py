@@ -1,4 +1,4 @@
-"""CLI commands for experiments and studies: ``run``, ``validate``, ``table11``."""
+"""CLI commands for experiments and studies: ``run``, ``validate``, ``table11``, ``replay``."""
 
 from __future__ import annotations
 
@@ -107,6 +107,16 @@ def cmd_table11(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_replay(args: argparse.Namespace) -> int:
+    from seatopt.studies.replay import run_replay
+
+    out = run_replay(args.config, out=args.out, our_optima=args.optima,
+                     progress=None if args.quiet else print)
+    print(f"\nwrote {out}/ (replay.parquet, ranking.parquet, claims.parquet, "
+          "disagreements.parquet, local.parquet, replay.md)")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the experiment commands to the ``seatopt`` parser."""
     r = sub.add_parser("run", help="run experiment file(s): GA over seeds, results to runs/")
@@ -130,3 +140,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--workers", type=int, default=default_workers(), help="processes (all cores)")
     t.add_argument("--fresh", action="store_true", help="discard finished runs; do not resume")
     t.set_defaults(func=cmd_table11)
+
+    rp = sub.add_parser("replay", help="the paper's optima under every reading, ranked against "
+                        "its reported values")
+    rp.add_argument("--config", default="replay", help="replay config name or file (replay)")
+    rp.add_argument("--out", default="runs/replay", help="output folder (runs/replay)")
+    rp.add_argument("--optima", default=None,
+                    help="our optima.parquet (default: the config's, runs/reference/optima.parquet)")
+    rp.add_argument("--quiet", action="store_true", help="do not print the report")
+    rp.set_defaults(func=cmd_replay)

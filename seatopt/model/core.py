@@ -109,6 +109,65 @@ def load_model(name_or_path: str | Path) -> Model:
     return Model(spec, source=path.resolve())
 
 
+def compose_model(base: str | Path, variants: list[str | Path] | tuple = (), *,
+                  name: str | None = None) -> Model:
+    """The base model with several variant files' patches applied, in order.
+
+    A variant file ``extends`` the base (directly) and patches it; composing applies each
+    variant's own patch (its last file) to the base with the same merge rule as
+    ``extends``, so a reading made of several alternatives is data, not code. Two variants
+    that patch or remove the same entry are refused: their combination is not defined.
+
+    Parameters
+    ----------
+    base : str or Path
+        The base model (name or path), e.g. ``headrest10``.
+    variants : list of str or Path
+        Variant models of ``base`` (names or paths), e.g. ``["headrest10_no_gravity"]``.
+    name : str, optional
+        Name of the composed model (default: ``base+variant+...``).
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    ModelError
+        A variant does not extend ``base``, or two variants touch the same entry.
+    """
+    try:
+        base_path = paths.resolve(base, "models").resolve()
+        vpaths = [paths.resolve(v, "models").resolve() for v in variants]
+    except SeatoptError as exc:
+        raise ModelError(exc.message, expected=exc.expected) from None
+    merged, chain = extends.resolve(base_path, "models", ModelError, "model", _merge)
+    base_files = [c[0] for c in chain]
+    touched: dict[tuple[str, str], Path] = {}
+    lines: dict = chain[-1][2]
+    for vpath in vpaths:
+        vchain = extends.read_chain(vpath, "models", ModelError, "model")
+        if [c[0] for c in vchain[:-1]] != base_files:
+            raise ModelError(f"variant {vpath.stem!r} does not extend {base_path.stem!r} directly",
+                             file=vpath, field="extends", expected=f"extends: {base_path.stem}")
+        file, patch, lines = vchain[-1]
+        keys = [(sec, k) for sec in (*_ITEM_SECTIONS, "parameters")
+                for k in list(patch.get(sec) or {}) + list((patch.get("remove") or {}).get(sec) or [])]
+        for key in keys:
+            if key in touched:
+                raise ModelError(f"variants {touched[key].stem!r} and {file.stem!r} both change "
+                                 f"{key[0]}.{key[1]}: their combination is not defined",
+                                 file=file, field=f"{key[0]}.{key[1]}")
+            touched[key] = file
+        merged = _merge(merged, patch, file, lines)
+    merged["name"] = name or "+".join([base_path.stem, *(v.stem for v in vpaths)])
+    merged["description"] = ("composed reading: " + " + ".join(v.stem for v in vpaths)
+                             if vpaths else merged.get("description", ""))
+    spec = validate(ModelSpec, merged, file=vpaths[-1] if vpaths else base_path, lines=lines,
+                    error=ModelError)
+    return Model(spec, source=vpaths[-1] if vpaths else base_path)
+
+
 def _term(coef: Any, name: str) -> str:
     """``+ name``, ``- name``, ``+ l*name`` for printing a linear combination."""
     if isinstance(coef, (int, float)):

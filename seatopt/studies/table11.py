@@ -24,7 +24,6 @@ from seatopt.config import paths
 from seatopt.config.schema import Study, validate
 from seatopt.config.yamlio import load_yaml
 from seatopt.design.experiment import Resolved
-from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
 from seatopt.plots import curves_figure
 from seatopt.run import provenance
@@ -164,24 +163,11 @@ def UNIT_OF(model, name: str) -> str:  # noqa: N802 - reads as a table lookup
 
 
 def _replay(study: Study, s: dict) -> pd.DataFrame:
-    """The paper's published optima through our model, beside its reported values."""
-    rows = []
-    for po in study.paper_optima:
-        if po.experiment not in s:
-            continue
-        exp = s[po.experiment]["exp"]
-        obj = Problem(exp)
-        X = np.array([[po.values[n] for n in exp.names]], float)
-        metrics = obj.metrics(X)
-        ours = {k: float(v[0]) for k, v in metrics.items()}
-        ours["objective"] = float(obj.combine(metrics)[0])
-        reported = study.paper_reported.get(po.experiment, {})
-        for k, v in ours.items():
-            rep = reported.get(k, np.nan)
-            rows.append({"experiment": po.experiment, "table": po.table, "metric": k,
-                         "ours_at_paper_optimum": v, "paper_reported": rep,
-                         "rel_diff": (v - rep) / rep if np.isfinite(rep) else np.nan})
-    return pd.DataFrame(rows)
+    """The paper's published optima through our model (the default reading), beside its
+    reported values; the same code as ``seatopt replay``'s default reading."""
+    from seatopt.studies.replay import paper_optima_rows
+
+    return paper_optima_rows(study, {n: i["exp"] for n, i in s.items()})
 
 
 def _figures(study: Study, s: dict, out: Path) -> list[Path]:
