@@ -232,6 +232,9 @@ def test_ranking_and_disagreements_follow_from_the_rows(small_run):
         g = rep[(rep.table == r.table) & (rep.reported_as == r.reported_as)]
         assert r.ours_min == g.ours.min() and r.ours_max == g.ours.max()
         assert r.reproduced == bool((g.rel_diff.abs() <= 0.10).any())
+        same = g[g.metric == r.reported_as]
+        assert r.reproduced_same_metric == bool((same.rel_diff.abs() <= 0.10).any())
+        assert abs(r.closest_same_metric_rel) == same.rel_diff.abs().min()
     assert "Values no reading reproduces" in small_run["md"]
 
 

@@ -37,6 +37,9 @@ metric_ranges:
   plotted:
     rms: {objective.bands.vertical.fmin: 0.5, objective.bands.vertical.fmax: 20.0, objective.bands.horizontal.fmin: 0.5, objective.bands.horizontal.fmax: 20.0}
     max: {objective.bands.vertical.fmin: 0.5, objective.bands.vertical.fmax: 20.0, objective.bands.horizontal.fmin: 0.5, objective.bands.horizontal.fmax: 20.0}
+  plotted_to_10hz:  # the same on 0.5-10 Hz: how much the assumed plotted range matters
+    rms: {objective.bands.vertical.fmin: 0.5, objective.bands.vertical.fmax: 10.0, objective.bands.horizontal.fmin: 0.5, objective.bands.horizontal.fmax: 10.0}
+    max: {objective.bands.vertical.fmin: 0.5, objective.bands.vertical.fmax: 10.0, objective.bands.horizontal.fmin: 0.5, objective.bands.horizontal.fmax: 10.0}
   band_rms_plotted_max:
     rms: {}
     max: {objective.bands.vertical.fmin: 0.5, objective.bands.vertical.fmax: 20.0, objective.bands.horizontal.fmin: 0.5, objective.bands.horizontal.fmax: 20.0}

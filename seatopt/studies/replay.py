@@ -341,6 +341,8 @@ def disagreements(replay: pd.DataFrame, within: float) -> pd.DataFrame:
     rows = []
     for (table, label), g in rep.groupby(["table", "reported_as"], sort=False):
         best = g.loc[g["abs_rel"].idxmin()]
+        same = g[g["metric"] == label]  # readings that pair the value with the metric it names
+        best_same = same.loc[same["abs_rel"].idxmin()]
         default = g.iloc[0]
         rows.append({"table": table, "experiment": best.experiment, "reported_as": label,
                      "paper": best.paper, "ours_default": default.ours,
@@ -348,7 +350,9 @@ def disagreements(replay: pd.DataFrame, within: float) -> pd.DataFrame:
                      "ours_max": g["ours"].max(), "closest": best.ours,
                      "closest_rel": best.rel_diff, "closest_reading": best.reading,
                      "n_readings_within": int(g.loc[g["abs_rel"] <= within, "reading"].nunique()),
-                     "reproduced": bool(best.abs_rel <= within)})
+                     "reproduced": bool(best.abs_rel <= within),
+                     "closest_same_metric": best_same.ours, "closest_same_metric_rel": best_same.rel_diff,
+                     "reproduced_same_metric": bool(best_same.abs_rel <= within)})
     return pd.DataFrame(rows)
 
 
@@ -538,19 +542,23 @@ def report(cfg: ReplayConfig, study: Study, replay: pd.DataFrame, ranking: pd.Da
     L += ["", "## Each dimension on its own", "",
           "Best and median over all readings of the ranking's median |rel. diff.|, by the value "
           "of one dimension (a model flag: readings with it against those without).", "",
-          "| dimension | value | readings | best median | median of medians | best within |",
-          "|---|---|---|---|---|---|"]
+          "The last column: the largest relative change a model flag makes to any value at a "
+          "published optimum (flags that change nothing there tie in the ranking).", "",
+          "| dimension | value | readings | best median | median of medians | best within | "
+          "largest change |", "|---|---|---|---|---|---|---|"]
     for col, values in (("metric_range", cfg.metric_ranges), ("grid", cfg.grids),
                         ("value_order", cfg.value_orders)):
         for v in values:
             g = ranking[ranking[col] == v]
             L.append(f"| {col} | {v} | {len(g)} | {100 * g.median_abs_rel.min():.1f}% | "
-                     f"{100 * g.median_abs_rel.median():.1f}% | {g.n_within.max()} |")
+                     f"{100 * g.median_abs_rel.median():.1f}% | {g.n_within.max()} | — |")
     for flag in cfg.variants:
         has = ranking["model_reading"].str.split("+").apply(lambda s, f=flag: f in s)
+        eff = _flag_effect(replay, flag)
         for v, g in (("with", ranking[has]), ("without", ranking[~has])):
             L.append(f"| {flag} | {v} | {len(g)} | {100 * g.median_abs_rel.min():.1f}% | "
-                     f"{100 * g.median_abs_rel.median():.1f}% | {g.n_within.max()} |")
+                     f"{100 * g.median_abs_rel.median():.1f}% | {g.n_within.max()} | "
+                     f"{'—' if v == 'without' or eff is None else f'{eff:.1e}'} |")
 
     rep = replay[replay["paper"].notna()]
     L += ["", "## The reported values: default and best reading", "",
@@ -565,14 +573,18 @@ def report(cfg: ReplayConfig, study: Study, replay: pd.DataFrame, ranking: pd.Da
 
     L += ["", "## Values no reading reproduces", "",
           f"A value is reproduced when some reading comes within {w}. For every value: the "
-          "range ours spans over all readings, and the closest reading.", "",
+          "range ours spans over all readings, the closest reading, and the closest among the "
+          "readings that pair the value with the metric the text names (not swapped by a value "
+          "order).", "",
           "| table | value | paper | ours, default | ours, all readings | closest | closest reading "
-          f"| readings within {w} |", "|---|---|---|---|---|---|---|---|"]
+          f"| readings within {w} | closest, same metric |", "|---|---|---|---|---|---|---|---|---|"]
     for r in dis.itertuples():
         mark = "" if r.reproduced else " **not reproduced**"
+        mark2 = "" if r.reproduced_same_metric else " **not reproduced**"
         L.append(f"| {r.table} | {r.reported_as} | {r.paper:.2f} | {r.ours_default:.3f} | "
                  f"{r.ours_min:.3f}–{r.ours_max:.3f} | {r.closest:.3f} ({_pct(r.closest_rel)}){mark} | "
-                 f"`{r.closest_reading}` | {r.n_readings_within} |")
+                 f"`{r.closest_reading}` | {r.n_readings_within} | "
+                 f"{r.closest_same_metric:.3f} ({_pct(r.closest_same_metric_rel)}){mark2} |")
     L += ["", "## The paper against itself", ""]
     by_exp = {po.experiment: po.table for po in study.paper_optima}
     for row in study.rows:
@@ -619,6 +631,8 @@ def report(cfg: ReplayConfig, study: Study, replay: pd.DataFrame, ranking: pd.Da
           f"single-variable moves of ±{cfg.local_search.move:.0%} from the paper's optimum, and an "
           f"integer compass search from it (steps {cfg.local_search.step:.0%} halving to "
           f"{cfg.local_search.min_step:.1%}, at most {cfg.local_search.max_evaluations} designs).", "",
+          "Ours was optimised on the default reading only; on another reading it is just a "
+          "design evaluated there.", "",
           "| reading | table | paper's optimum | ours | ours better by | improving ±10% moves | best move "
           "| local optimum? | compass search | evaluations | at a lower bound after the search |",
           "|---|---|---|---|---|---|---|---|---|---|---|"]
