@@ -34,8 +34,9 @@ REPORTED = {"7": "eq7_harsha_optimum", "8": "eq7_headrest_optimum",
             "9": "eq8_harsha_optimum", "10": "eq8_headrest_optimum"}
 EQ8 = {"9", "10"}
 
-# A small replay config: the six model flags (64 model readings), two metric ranges, one
-# grid, both value orders, a short local search.
+# A small replay config: five model flags (32 model readings; table7, which changes only
+# the nominal seats, is left out to keep the test short), two metric ranges, one grid,
+# both value orders, a short local search.
 SMALL = """
 name: replay_small
 study: table11
@@ -44,7 +45,6 @@ variants:
   vertical_links: {{harsha9: harsha9_vertical_links, headrest10: headrest10_vertical_links}}
   swap_43_34: {{harsha9: harsha9_swap_43_34, headrest10: headrest10_swap_43_34}}
   backrest_input: {{harsha9: harsha9_backrest_input, headrest10: headrest10_backrest_input}}
-  table7: {{harsha9: harsha9_table7, headrest10: headrest10_table7}}
   no_gravity: {{headrest10: headrest10_no_gravity}}
   inertia_neck: {{headrest10: headrest10_inertia_neck}}
 metric_ranges:
@@ -153,8 +153,6 @@ def hand_row(row) -> float:
     p = {}
     for key in ("table1_harsha_elements", "table2_headrest_and_neck", "table3_masses_and_geometry"):
         p.update({k: float(v) for k, v in TABLES[key].items()})
-    if "table7" in flags:  # Table 7's printed nominal column
-        p.update(k1v=1600.0, c4v=324.5)
     if row.table != "nominal":
         p.update({k: float(v) for k, v in TABLES[OPTIMA[row.table]].items() if k != "note"})
     mats = hand_matrices(headrest, flags, p)
@@ -175,13 +173,13 @@ def hand_row(row) -> float:
 
 def test_sample_of_rows_recomputed_independently(small_run):
     rows = small_run["replay"]
-    assert rows["reading"].nunique() == 64 * 2 * 2
+    assert rows["reading"].nunique() == 32 * 2 * 2
     rng = np.random.default_rng(11)
     sample = rows.iloc[rng.choice(len(rows), 14, replace=False)]
-    # Always include combined readings on both models, and a nominal row under table7.
+    # Always include combined readings on both models, and nominal rows.
     extra = rows[(rows.model_reading == "swap_43_34+backrest_input+no_gravity+inertia_neck")
                  & (rows.table == "8") & (rows.metric_range == "plotted")]
-    extra2 = rows[(rows.model_reading == "vertical_links+table7") & (rows.table == "nominal")
+    extra2 = rows[(rows.model_reading == "vertical_links+swap_43_34") & (rows.table == "nominal")
                   & (rows.model == "harsha9")]
     for row in pd.concat([sample, extra.head(2), extra2.head(2)]).itertuples():
         assert row.ours == pytest.approx(hand_row(row), rel=1e-8), row.reading
@@ -240,7 +238,7 @@ def test_ranking_and_disagreements_follow_from_the_rows(small_run):
 
 def test_claims_are_evaluated_on_the_rows(small_run):
     rows, claims = small_run["replay"], small_run["claims"]
-    assert len(claims) == 64 * 2 * 2  # model readings x metric ranges x claims
+    assert len(claims) == 32 * 2 * 2  # model readings x metric ranges x claims
     for c in claims.sample(8, random_state=2).itertuples():
         sel = rows[(rows.model_reading == c.model_reading) & (rows.metric_range == c.metric_range)
                    & (rows.value_order == "text")]

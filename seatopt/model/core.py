@@ -110,7 +110,7 @@ def load_model(name_or_path: str | Path) -> Model:
 
 
 def compose_model(base: str | Path, variants: list[str | Path] | tuple = (), *,
-                  name: str | None = None) -> Model:
+                  name: str | None = None, chains: dict | None = None) -> Model:
     """The base model with several variant files' patches applied, in order.
 
     A variant file ``extends`` the base (directly) and patches it; composing applies each
@@ -126,6 +126,9 @@ def compose_model(base: str | Path, variants: list[str | Path] | tuple = (), *,
         Variant models of ``base`` (names or paths), e.g. ``["headrest10_no_gravity"]``.
     name : str, optional
         Name of the composed model (default: ``base+variant+...``).
+    chains : dict, optional
+        A cache of the files read (path -> ``extends`` chain), to share between calls
+        that compose many readings of the same files.
 
     Returns
     -------
@@ -141,12 +144,22 @@ def compose_model(base: str | Path, variants: list[str | Path] | tuple = (), *,
         vpaths = [paths.resolve(v, "models").resolve() for v in variants]
     except SeatoptError as exc:
         raise ModelError(exc.message, expected=exc.expected) from None
-    merged, chain = extends.resolve(base_path, "models", ModelError, "model", _merge)
+    chains = {} if chains is None else chains
+
+    def read(path: Path) -> list:
+        if path not in chains:
+            chains[path] = extends.read_chain(path, "models", ModelError, "model")
+        return chains[path]
+
+    chain = read(base_path)
+    merged: dict = {}
+    for file, data, file_lines in chain:
+        merged = _merge(merged, data, file, file_lines)
     base_files = [c[0] for c in chain]
     touched: dict[tuple[str, str], Path] = {}
     lines: dict = chain[-1][2]
     for vpath in vpaths:
-        vchain = extends.read_chain(vpath, "models", ModelError, "model")
+        vchain = read(vpath)
         if [c[0] for c in vchain[:-1]] != base_files:
             raise ModelError(f"variant {vpath.stem!r} does not extend {base_path.stem!r} directly",
                              file=vpath, field="extends", expected=f"extends: {base_path.stem}")
@@ -160,6 +173,7 @@ def compose_model(base: str | Path, variants: list[str | Path] | tuple = (), *,
                                  file=file, field=f"{key[0]}.{key[1]}")
             touched[key] = file
         merged = _merge(merged, patch, file, lines)
+    merged = copy.deepcopy(merged)  # never alter the cached chains
     merged["name"] = name or "+".join([base_path.stem, *(v.stem for v in vpaths)])
     merged["description"] = ("composed reading: " + " + ".join(v.stem for v in vpaths)
                              if vpaths else merged.get("description", ""))

@@ -200,13 +200,14 @@ class _Cache:
         self.cfg = cfg
         self._exps: dict[tuple, Resolved] = {}
         self._models: dict[tuple, Model] = {}
+        self._chains: dict = {}  # model files read once
 
     def files(self, base: str, flags: tuple[str, ...]) -> tuple[str, ...]:
         return tuple(self.cfg.variants[f][base] for f in flags if base in self.cfg.variants[f])
 
     def model(self, base: str, files: tuple[str, ...]) -> Model:
         if (base, files) not in self._models:
-            self._models[(base, files)] = compose_model(base, list(files))
+            self._models[(base, files)] = compose_model(base, list(files), chains=self._chains)
         return self._models[(base, files)]
 
     def experiment(self, name: str, files: tuple[str, ...], overrides: dict) -> Resolved:
@@ -235,15 +236,16 @@ class _Cache:
         return Problem(rms_exp if rms_exp.config.objective.aggregate == "rms" else max_exp)
 
 
-def _base_model(name: str) -> str:
-    return load_experiment(name).model.name
+    def base_model(self, name: str) -> str:
+        """The model an experiment names (``harsha9``, ``headrest10``)."""
+        return self.experiment(name, (), {}).model.name
 
 
 def replay_rows(cfg: ReplayConfig, study: Study, cache: _Cache,
                 rs: list[Reading]) -> tuple[pd.DataFrame, dict]:
     """One row per reading × table × metric; and the metrics per (reading, design)."""
     cells = [(po.table, po.experiment, po.values) for po in study.paper_optima]
-    bases = {e: _base_model(e) for _, e, _ in cells}
+    bases = {e: cache.base_model(e) for _, e, _ in cells}
     nominal_exp = {}  # one experiment per base model gives its nominal seat
     for _, e, _ in cells:
         nominal_exp.setdefault(bases[e], e)
@@ -421,7 +423,7 @@ def ours_against_theirs(cfg: ReplayConfig, study: Study, cache: _Cache, our_opti
     rows = []
     for r in rs:
         for po in study.paper_optima:
-            base = _base_model(po.experiment)
+            base = cache.base_model(po.experiment)
             prob = cache.objective_problem(po.experiment, base, r)
             exp = prob.exp
             xp = _design(exp, po.values)[0]
