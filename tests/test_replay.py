@@ -312,6 +312,9 @@ def test_compose_model():
     ("claims:\n  - {figure: 3, text: t, predicate: 'T7.max_sthx < T8.max_sth'}\n", "claims.0.predicate"),
     ("grids: {fine: {}}\nunknown_key: 1\n", "unknown_key"),
     ("within: -1\n", "within"),
+    ("claims:\n  - {figure: 3, text: t, predicate: 'T7.max_sth_x < T99.max_sth'}\n", "claims.0.predicate"),
+    ("value_orders: {text: [], odd: [harsha9_rms_w9]}\n", "value_orders.odd.0"),
+    ("variants: {swap_43_34: {harsha9: harsha9_swap_34}}\n", "variants.swap_43_34.harsha9"),
 ])
 def test_bad_config_is_one_line_exit_2(tmp_path, edit, field):
     base = yaml.safe_load(SMALL.format(optima="x.parquet"))
@@ -336,3 +339,20 @@ def test_missing_optima_is_one_line_exit_2(tmp_path):
                          capture_output=True, text=True, cwd=ROOT, timeout=60)
     assert res.returncode == 2 and "none.parquet" in res.stderr and "our_optima" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_same_config_same_numbers(tmp_path):
+    """Two runs of one config give the same numbers bit for bit."""
+    cfg = tmp_path / "tiny.yaml"
+    text = SMALL.format(optima=ROOT / "runs" / "reference" / "optima.parquet")
+    data = yaml.safe_load(text)
+    data["variants"] = {"backrest_input": data["variants"]["backrest_input"]}
+    data["metric_ranges"] = {"band": data["metric_ranges"]["band"]}
+    cfg.write_text(yaml.safe_dump(data, sort_keys=False))
+    frames = []
+    for run in ("a", "b"):
+        out = rp.run_replay(cfg, out=tmp_path / run, progress=None)
+        frames.append({k: pd.read_parquet(out / f"{k}.parquet") for k in ("replay", "ranking", "local")})
+    for k in frames[0]:
+        pd.testing.assert_frame_equal(frames[0][k], frames[1][k], check_exact=True)
+    assert (tmp_path / "a" / "replay.md").read_text() == (tmp_path / "b" / "replay.md").read_text()

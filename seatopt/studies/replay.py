@@ -41,7 +41,7 @@ from seatopt.config.schema import Strict, Study, validate
 from seatopt.config.yamlio import load_yaml
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
-from seatopt.errors import ConfigError
+from seatopt.errors import ConfigError, SeatoptError
 from seatopt.model.core import Model, compose_model
 from seatopt.run import provenance
 from seatopt.run.store import write_parquet, write_text
@@ -123,7 +123,40 @@ def load_config(name_or_path: str | Path = "replay") -> tuple[ReplayConfig, Path
                 raise ConfigError(f"unknown metric {m!r} in the predicate", file=path,
                                   field=f"claims.{i}.predicate", line=lines.get(("claims", i, "predicate")),
                                   expected=f"one of {', '.join(METRICS)}")
+    for flag, files in cfg.variants.items():
+        for base, name in files.items():
+            for what, value in (("base model", base), ("variant", name)):
+                try:
+                    paths.resolve(value, "models")
+                except SeatoptError as exc:
+                    raise ConfigError(f"{what} {value!r}: {exc.message}", file=path,
+                                      field=f"variants.{flag}.{base}",
+                                      line=lines.get(("variants", flag, base)),
+                                      expected=exc.expected) from None
     return cfg, path
+
+
+def check_against_study(cfg: ReplayConfig, path: Path, study: Study) -> None:
+    """Claims name known designs and value orders name the study's optima."""
+    lines = load_yaml(path)[1]
+    exps = [po.experiment for po in study.paper_optima]
+    designs = [f"T{po.table}" for po in study.paper_optima]
+    designs += list(dict.fromkeys(load_experiment(e).model.name for e in exps))
+    for i, c in enumerate(cfg.claims):
+        a, _, _, b, _ = _PREDICATE.match(c.predicate).groups()
+        for d in (a, b):
+            if d not in designs:
+                raise ConfigError(f"unknown design {d!r} in the predicate", file=path,
+                                  field=f"claims.{i}.predicate",
+                                  line=lines.get(("claims", i, "predicate")),
+                                  expected=f"one of {', '.join(designs)}")
+    for order, names in cfg.value_orders.items():
+        for j, n in enumerate(names):
+            if n not in exps:
+                raise ConfigError(f"{n!r} is not an experiment with a published optimum",
+                                  file=path, field=f"value_orders.{order}.{j}",
+                                  line=lines.get(("value_orders", order, j)),
+                                  expected=f"one of {', '.join(exps)}")
 
 
 def readings(cfg: ReplayConfig) -> list[Reading]:
@@ -293,10 +326,6 @@ def _claims(cfg: ReplayConfig, study: Study, by_design: dict, rs: list[Reading])
         m = by_design[r]
         for c in cfg.claims:
             a, ma, op, b, mb = _PREDICATE.match(c.predicate).groups()
-            for d in (a, b):
-                if d not in m:
-                    raise ConfigError(f"claim on figure {c.figure}: unknown design {d!r}",
-                                      field="claims", expected=f"one of {', '.join(m)}")
             lhs, rhs = m[a][ma], m[b][mb]
             pa, pb = tables.get(a, {}).get(ma, np.nan), tables.get(b, {}).get(mb, np.nan)
             rows.append({"reading": f"{r.model_reading} | {r.metric_range} | {r.grid}",
@@ -472,6 +501,7 @@ def run_replay(config: str | Path = "replay", *, out: str | Path = "runs/replay"
     from seatopt.studies.table11 import load_study
 
     study, study_file = load_study(cfg.study)
+    check_against_study(cfg, cfg_file, study)
     opt_path = Path(our_optima or cfg.our_optima)
     if not opt_path.is_file():
         raise ConfigError("our optima file does not exist (run `make table11` or give --optima)",
