@@ -1,0 +1,15 @@
+# White acceleration on the seat frame, vertical and fore-aft (uncorrelated), 1 m/s^2
+# unweighted RMS each over 0.5-80 Hz: a laboratory-style input for both directions.
+name: white_zx
+description: "white acceleration on the frame, 1 m/s^2 RMS on 0.5-80 Hz, vertical and fore-aft"
+input:
+  z0: {kind: white, fmin: 0.5, fmax: 80, rms: 1.0}
+  xb: {kind: white, fmin: 0.5, fmax: 80, rms: 1.0}
+grid: {fmin: 0.1, fmax: 80, points_per_decade: 400}
+measures:
+  head_a_w: {metric: a_w, output: sth, weighting: Wk, description: "head vertical, Wk"}
+  head_x_a_w: {metric: a_w, output: sth_x, weighting: Wd, description: "head fore-aft, Wd"}
+  seat_seat: {metric: seat, of: {z2: 1}, input: z0, weighting: Wk, description: "SEAT vertical, Wk"}
+  back_x_seat: {metric: seat, of: {x4: 1}, input: xb, weighting: Wc,
+                description: "backrest contact (upper torso x4) over frame, Wc"}
+  travel: {metric: travel, of: {z2: 1, z0: -1}, description: "cushion travel z2 - z0"}

@@ -1,0 +1,314 @@
+"""Comfort metrics from the model's frequency response, vectorised over a batch of designs.
+
+For a location ``y = sum_i a_i q_i + sum_u b_u u`` (DOFs ``q``, frame inputs ``u``) and
+uncorrelated frame inputs ``u`` with one-sided acceleration PSDs ``G_u(f)``:
+
+* weighted RMS acceleration (ISO 2631-1:1997 clause 6.4.2, computed spectrally)
+  ``a_w = [sum_u int |W(f)|^2 |H_u(f)|^2 G_u(f) df]^(1/2)`` [m/s^2], ``H_u = Y/U`` (output
+  acceleration over input acceleration equals output over input displacement);
+* SEAT-like ratio (ISO 10326-1, spectral form of van Niekerk et al., J. Sound Vib. 260 (2003)
+  867) ``SEAT = [int |W|^2 |H_u|^2 G_u df / int |W|^2 G_u df]^(1/2)`` for one reference
+  input ``u``, dimensionless;
+* RMS travel ``[sum_u int |H_u|^2 G_u / (2 pi f)^4 df]^(1/2)`` [m] of a relative
+  displacement (e.g. the cushion's ``z2 - z0``), unweighted;
+* the ISO 2631-1 Annex C comfort category of an ``a_w`` (:func:`comfort_category`).
+
+The integrals are trapezoidal on a logarithmic grid (``grid`` of the comfort spec) that also
+holds each spectrum's band edges, so a band-limited input is integrated to its edge.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from seatopt.comfort import spectra as sp
+from seatopt.comfort.weighting import WEIGHTINGS
+from seatopt.config import paths
+from seatopt.config.expr import Monomial, parse_coefficient
+from seatopt.config.schema import Coef, Strict, validate
+from seatopt.config.yamlio import load_yaml
+from seatopt.errors import ConfigError
+from seatopt.model import response
+from seatopt.model.core import Model
+
+UNITS = {"a_w": "m/s^2", "seat": "1", "travel": "m"}
+
+# ISO 2631-1:1997 Annex C: likely reactions to a_w [m/s^2]. The standard's ranges overlap.
+COMFORT_SCALE: list[tuple[str, float, float]] = [
+    ("not uncomfortable", 0.0, 0.315),
+    ("a little uncomfortable", 0.315, 0.63),
+    ("fairly uncomfortable", 0.5, 1.0),
+    ("uncomfortable", 0.8, 1.6),
+    ("very uncomfortable", 1.25, 2.5),
+    ("extremely uncomfortable", 2.0, math.inf),
+]
+
+
+def comfort_category(a_w) -> np.ndarray:
+    """The ISO 2631-1 Annex C category of each ``a_w`` [m/s^2].
+
+    Rule for the overlapping ranges: a value takes the **highest** category whose lower
+    limit it reaches (limits 0.315, 0.5, 0.8, 1.25, 2 m/s^2), e.g. 0.55 m/s^2 is "fairly
+    uncomfortable" although it also lies in "a little uncomfortable" (0.315–0.63). This is
+    the cautious reading; :func:`comfort_categories` lists every range a value lies in.
+    """
+    a = np.asarray(a_w, float)
+    lows = np.array([lo for _, lo, _ in COMFORT_SCALE[1:]])
+    names = np.array([n for n, _, _ in COMFORT_SCALE], dtype=object)
+    return names[np.searchsorted(lows, a, side="right")]
+
+
+def comfort_categories(a_w: float) -> list[str]:
+    """Every Annex C range that ``a_w`` [m/s^2] lies in (one or two, as they overlap)."""
+    return [n for n, lo, hi in COMFORT_SCALE if lo <= a_w < hi]
+
+
+# --------------------------------------------------------------------------- specs
+
+class ComfortGrid(Strict):
+    """A logarithmic frequency grid [Hz] for the spectral integrals."""
+
+    fmin: float = Field(default=0.1, gt=0)
+    fmax: float = Field(default=80.0, gt=0)
+    points_per_decade: int = Field(default=400, ge=10)
+
+    @model_validator(mode="after")
+    def _order(self) -> ComfortGrid:
+        if self.fmin >= self.fmax:
+            raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
+        return self
+
+    def points(self, edges: list[float] = ()) -> np.ndarray:
+        """The grid, plus each edge inside it and a point just below it (a jump's two sides)."""
+        n = int(math.ceil(math.log10(self.fmax / self.fmin) * self.points_per_decade)) + 1
+        f = np.geomspace(self.fmin, self.fmax, n)
+        extra = [e * s for e in edges for s in (1.0, 1 - 1e-9) if self.fmin < e * s < self.fmax]
+        return np.unique(np.concatenate([f, extra]))
+
+
+class Measure(Strict):
+    """One comfort metric of one location: ``a_w``, ``seat`` or ``travel``.
+
+    The location is a model output (``output: sth``) or a combination of DOFs and inputs
+    (``of: {z2: 1, z0: -1}``; coefficients numbers or parameter expressions).
+    """
+
+    metric: Literal["a_w", "seat", "travel"]
+    output: str | None = None
+    of: dict[str, Coef] | None = None
+    weighting: str | None = Field(default=None, description="Wk, Wd, ... (a_w and seat)")
+    input: str | None = Field(default=None, description="seat: the frame input it is relative to")
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _check(self) -> Measure:
+        if (self.output is None) == (self.of is None):
+            raise ValueError("give exactly one of output (a model output) and of (a combination)")
+        if self.metric in ("a_w", "seat") and self.weighting is None:
+            raise ValueError(f"metric {self.metric!r} needs a weighting (one of {', '.join(WEIGHTINGS)})")
+        if self.metric == "travel" and self.weighting is not None:
+            raise ValueError("travel is unweighted: remove 'weighting'")
+        if self.weighting is not None and self.weighting not in WEIGHTINGS:
+            raise ValueError(f"unknown weighting {self.weighting!r}; one of {', '.join(WEIGHTINGS)}")
+        if self.metric != "seat" and self.input is not None:
+            raise ValueError("'input' belongs to metric seat only")
+        return self
+
+    @property
+    def unit(self) -> str:
+        return UNITS[self.metric]
+
+
+class ComfortSpec(Strict):
+    """Input spectra per frame input, the integration grid, and the measures to compute."""
+
+    name: str = "comfort"
+    description: str = ""
+    input: dict[str, sp.Spectrum] = Field(min_length=1)
+    grid: ComfortGrid = Field(default_factory=ComfortGrid)
+    measures: dict[str, Measure] = Field(min_length=1)
+
+
+def load_comfort(source: str | Path | dict[str, Any], *, base: Path | None = None) -> ComfortSpec:
+    """Read and validate a comfort spec: a name in ``configs/comfort``, a path, or a mapping.
+
+    A table spectrum's file is relative to the spec's file (or to ``base`` for a mapping).
+    """
+    if isinstance(source, dict):
+        spec = validate(ComfortSpec, source, file=None)
+        folder = base
+    else:
+        path = paths.resolve(source, "comfort")
+        if not path.is_file():
+            raise ConfigError("comfort file not found", file=path)
+        data, lines = load_yaml(path)
+        spec = validate(ComfortSpec, data, file=path, lines=lines)
+        folder = path.parent
+    for s in spec.input.values():
+        sp.prepare(s, folder)
+    return spec
+
+
+# --------------------------------------------------------------------------- evaluation
+
+def _monomial_values(m: Monomial, P: np.ndarray, index: dict[str, int]) -> np.ndarray:
+    out = np.full(P.shape[0], m.const)
+    for name, p in m.powers.items():
+        out = out * P[:, index[name]] ** p
+    return out
+
+
+class ComfortEvaluator:
+    """Comfort metrics of a model under a :class:`ComfortSpec`, for batches of designs.
+
+    Parameters
+    ----------
+    model : Model
+    spec : ComfortSpec
+        From :func:`load_comfort` (table spectra loaded).
+    """
+
+    def __init__(self, model: Model, spec: ComfortSpec) -> None:
+        self.model, self.spec = model, spec
+        where = f"comfort spec {spec.name!r}"
+        for u in spec.input:
+            if u not in model.inputs:
+                raise ConfigError(f"{where}: model {model.name!r} has no input {u!r}",
+                                  field=f"input.{u}", expected=f"one of {', '.join(model.inputs)}")
+        self.inputs = list(spec.input)
+        self.input_index = [model.inputs.index(u) for u in self.inputs]
+        edges = [e for s in spec.input.values() for e in _edges(s)]
+        self.freq = spec.grid.points(edges)
+        self.omega = 2 * np.pi * self.freq
+        self.G = np.array([s.acceleration_psd(self.freq) for s in spec.input.values()])  # (U, F)
+        # Trapezoid weights: an integral is sum(values * w) per design row (batch-independent).
+        w = np.zeros_like(self.freq)
+        d = np.diff(self.freq)
+        w[:-1] += d / 2
+        w[1:] += d / 2
+        self.w = w
+        self.rows: dict[str, list[tuple[int, Monomial]]] = {}
+        self.input_coef: dict[str, dict[int, Monomial]] = {}
+        self.W2: dict[str, np.ndarray] = {}
+        for name, m in spec.measures.items():
+            self._compile(name, m, where)
+
+    def _compile(self, name: str, m: Measure, where: str) -> None:
+        model, field = self.model, f"measures.{name}"
+        if m.output is not None:
+            if m.output not in model.outputs:
+                raise ConfigError(f"{where}: model {model.name!r} has no output {m.output!r}",
+                                  field=f"{field}.output", expected=f"one of {', '.join(model.outputs)}")
+            comb = dict(model.spec.outputs[m.output].response)
+        else:
+            comb = dict(m.of)
+        dof, coef = [], {}
+        for q, a in comb.items():
+            mono = parse_coefficient(a)
+            unknown = mono.names() - set(model.param_index)
+            if unknown:
+                raise ConfigError(f"{where}: unknown parameter(s) {sorted(unknown)}", field=f"{field}.of.{q}")
+            if q in model.dofs:
+                dof.append((model.dofs.index(q), mono))
+            elif q in model.inputs:
+                coef[model.inputs.index(q)] = mono
+            else:
+                raise ConfigError(f"{where}: {q!r} is neither a DOF nor an input of model {model.name!r}",
+                                  field=f"{field}.of.{q}",
+                                  expected=f"one of {', '.join(model.dofs + model.inputs)}")
+        self.rows[name], self.input_coef[name] = dof, coef
+        if m.weighting is not None:
+            self.W2[name] = np.abs(WEIGHTINGS[m.weighting].response(self.freq)) ** 2
+        if m.metric == "seat":
+            ref = m.input or (model.spec.outputs[m.output].input if m.output else None)
+            if ref is None:
+                raise ConfigError(f"{where}: seat of a combination needs 'input'", field=f"{field}.input",
+                                  expected=f"one of {', '.join(self.inputs)}")
+            if ref not in self.inputs:
+                raise ConfigError(f"{where}: the seat reference input {ref!r} has no spectrum",
+                                  field=f"{field}.input", expected=f"one of {', '.join(self.inputs)}")
+
+    def seat_input(self, name: str) -> int:
+        """Index (into :attr:`inputs`) of the reference input of a seat measure."""
+        m = self.spec.measures[name]
+        ref = m.input or self.model.spec.outputs[m.output].input
+        return self.inputs.index(ref)
+
+    def responses(self, P: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Complex response of every measure's location to every input with a spectrum.
+
+        Returns
+        -------
+        dict
+            ``{measure: ndarray (B, U, F)}``, output over input (dimensionless, or [m/m] for
+            displacements), on :attr:`freq`.
+        """
+        P = self.model.params() if P is None else np.atleast_2d(np.asarray(P, float))
+        mats = self.model.assemble(P)
+        B, n = P.shape[0], len(self.model.dofs)
+        names = list(self.spec.measures)
+        r = np.zeros((B, len(names), n))
+        idx = self.model.param_index
+        for j, name in enumerate(names):
+            for i, mono in self.rows[name]:
+                r[:, j, i] += _monomial_values(mono, P, idx)
+        out = {name: np.empty((B, len(self.inputs), self.freq.size), complex) for name in names}
+        for k, u in enumerate(self.input_index):
+            H, _ = response.fast_response(mats.M, mats.C, mats.K, mats.Kb[..., u], mats.Cb[..., u],
+                                          r, self.omega)
+            for j, name in enumerate(names):
+                mono = self.input_coef[name].get(u)
+                out[name][:, k] = H[:, j] + (_monomial_values(mono, P, idx)[:, None] if mono else 0.0)
+        return out
+
+    def output_psd(self, name: str, H: np.ndarray) -> np.ndarray:
+        """PSD of a measure's location (B, F): weighted acceleration [(m/s^2)^2/Hz] for a_w and
+        seat, displacement [m^2/Hz] for travel, summed over the inputs."""
+        m = self.spec.measures[name]
+        g = np.abs(H) ** 2 * self.G[None]
+        if m.metric == "seat":
+            g = g[:, [self.seat_input(name)]]
+        g = g.sum(axis=1)
+        if m.metric == "travel":
+            return g / self.omega**4
+        return g * self.W2[name]
+
+    def evaluate(self, P: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Every measure for a batch of parameter rows (:meth:`Model.params`), ``{name: (B,)}``.
+
+        Units: ``a_w`` [m/s^2], ``seat`` [1], ``travel`` [m] (see :attr:`Measure.unit`).
+        """
+        H = self.responses(P)
+        out = {}
+        for name, m in self.spec.measures.items():
+            val = np.sqrt(np.sum(self.output_psd(name, H[name]) * self.w, axis=1))
+            if m.metric == "seat":
+                u = self.seat_input(name)
+                val = val / math.sqrt(float(np.sum(self.W2[name] * self.G[u] * self.w)))
+            out[name] = val
+        return out
+
+    def input_a_w(self, weighting: str) -> dict[str, float]:
+        """Weighted RMS acceleration [m/s^2] of each frame input alone (the SEAT denominator)."""
+        W2 = np.abs(WEIGHTINGS[weighting].response(self.freq)) ** 2
+        return {u: math.sqrt(float(np.sum(W2 * self.G[k] * self.w))) for k, u in enumerate(self.inputs)}
+
+
+def _edges(s) -> list[float]:
+    if isinstance(s, sp.WhiteSpectrum):
+        return [s.fmin, s.fmax]
+    if isinstance(s, sp.RoadSpectrum):
+        return list(s.band)
+    if isinstance(s, sp.TableSpectrum) and s._f is not None:
+        return [float(s._f[0]), float(s._f[-1])]
+    return []
+
+
+def evaluate_comfort(model: Model, spec: ComfortSpec, P: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Shortcut: :meth:`ComfortEvaluator.evaluate` for one call."""
+    return ComfortEvaluator(model, spec).evaluate(P)
