@@ -130,3 +130,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--workers", type=int, default=default_workers(), help="processes (all cores)")
     t.add_argument("--fresh", action="store_true", help="discard finished runs; do not resume")
     t.set_defaults(func=cmd_table11)
+
+    from seatopt.comfort.cli import register as register_comfort
+
+    register_comfort(sub)  # ride, comfort

@@ -1,0 +1,199 @@
+"""``seatopt ride`` and ``seatopt comfort``: ride comfort of a model, a design or a run's optimum."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from seatopt.errors import ConfigError
+
+
+def design_from(target: str, sets: dict[str, float], run_seed: int | None = None):
+    """``(model, parameter row (1, P), label, info)`` for a model name/path or a run folder.
+
+    A run folder (holding ``run.json`` and ``optima.parquet``) gives its model with the
+    experiment's parameter overrides and the optimum of its best seed (lowest objective,
+    then lowest seed), or of ``run_seed``. ``sets`` overrides parameters on top.
+    """
+    from seatopt import load_model
+
+    folder = Path(target)
+    if folder.is_dir():
+        run_json, optima_file = folder / "run.json", folder / "optima.parquet"
+        if not (run_json.is_file() and optima_file.is_file()):
+            raise ConfigError("not a finished run folder (no run.json and optima.parquet)", file=folder)
+        run = json.loads(run_json.read_text())
+        cfg = run["config"]
+        model_file = Path(run.get("model_file") or "")
+        model = load_model(model_file if model_file.is_file() else cfg["model"]["name"])
+        optima = pd.read_parquet(optima_file)
+        if run_seed is None:
+            best = optima.sort_values(["objective", "seed"]).iloc[0]
+        else:
+            if run_seed not in set(optima["seed"]):
+                raise ConfigError(f"the run has no seed {run_seed}", field="--run-seed",
+                                  expected=f"one of {sorted(optima['seed'].tolist())}")
+            best = optima[optima["seed"] == run_seed].iloc[0]
+        params = {**cfg["model"].get("parameters", {}),
+                  **{n: float(best[n]) for n in cfg["variables"]}, **sets}
+        label = f"{run['experiment']} seed {int(best['seed'])} optimum"
+        info = {"run": str(folder), "experiment": run["experiment"], "run_seed": int(best["seed"]),
+                "objective": float(best["objective"])}
+    else:
+        model = load_model(target)
+        params = sets
+        label = f"{model.name} nominal" if not sets else f"{model.name} with {sets}"
+        info = {}
+    return model, model.params(params or None), label, {**info, "parameters": dict(
+        zip(model.param_names, model.params(params or None)[0].tolist(), strict=True))}
+
+
+def spec_from(args: argparse.Namespace, model):
+    """The comfort spec named by ``--comfort``, with ``--road/--speed/--vehicle`` applied to
+    the model's vertical input."""
+    from seatopt.comfort import spectra as sp
+    from seatopt.comfort.metrics import load_comfort
+
+    spec = load_comfort(args.comfort)
+    if args.road is None and args.speed is None and args.vehicle is None:
+        return spec
+    vertical = [u for u, c in model.spec.inputs.items() if c.direction == "vertical"]
+    if len(vertical) != 1:
+        raise ConfigError(f"model {model.name!r} has no single vertical input for --road",
+                          found=str(vertical))
+    u = vertical[0]
+    old = spec.input.get(u)
+    base = old if isinstance(old, sp.RoadSpectrum) else None
+    road_class = args.road or (base.road_class if base else "C")
+    data: dict[str, Any] = {"kind": "iso8608", "road_class": road_class,
+                            "speed": args.speed if args.speed is not None else (base.speed if base else 20.0),
+                            "vehicle": args.vehicle or (base.vehicle if base else "golden_car")}
+    try:
+        road = sp.RoadSpectrum.model_validate(data)
+    except Exception as exc:
+        raise ConfigError(f"invalid road ({exc.__class__.__name__})", field="--road/--speed/--vehicle",
+                          found=str(data)) from None
+    return spec.model_copy(update={"input": {**spec.input, u: road}, "name": f"{spec.name}+road"})
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("target", metavar="MODEL|RUN", help="model name or .yaml, or a run folder "
+                   "(runs/<experiment>/<run-id>): its best seed's optimum")
+    p.add_argument("--comfort", default="road_C_20", help="comfort spec in configs/comfort or a "
+                   ".yaml (inputs, grid, measures); default road_C_20")
+    p.add_argument("--road", choices=list("ABCDEFGH"), help="ISO 8608 road class on the vertical input")
+    p.add_argument("--speed", type=float, help="vehicle speed [m/s] for --road (default 20)")
+    p.add_argument("--vehicle", choices=["golden_car", "none"],
+                   help="road through the Golden Car quarter vehicle (default) or on the frame as is")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter (SI units); repeatable")
+    p.add_argument("--run-seed", type=int, help="for a RUN: this seed's optimum instead of the best")
+
+
+def _positive(name: str, v: float) -> None:
+    if not np.isfinite(v) or v <= 0:
+        raise ConfigError(f"{name} must be a positive number", field=name, found=str(v))
+
+
+def cmd_ride(args: argparse.Namespace) -> int:
+    from seatopt.cli import _parse_set
+    from seatopt.comfort.figures import ride_figure
+    from seatopt.comfort.metrics import ComfortEvaluator
+    from seatopt.comfort.ride import HISTORY_UNITS, ride
+    from seatopt.run import provenance
+    from seatopt.run.store import write_json, write_parquet
+
+    for name in ("--duration", "--fs"):
+        _positive(name, getattr(args, name[2:]))
+    if args.warmup < 0:
+        raise ConfigError("--warmup must be >= 0", field="--warmup", found=str(args.warmup))
+    model, P, label, info = design_from(args.target, _parse_set(args.set), args.run_seed)
+    spec = spec_from(args, model)
+    res = ride(model, spec, P, duration=args.duration, fs=args.fs, seed=args.seed, warmup=args.warmup)
+    out = Path(args.out or f"runs/ride/{Path(args.target).name if Path(args.target).is_dir() else model.name}"
+               f"_{spec.name}_s{args.seed}")
+    meta = {"model": model.name, "model_file": str(model.source), "design": label, **info,
+            "comfort": spec.model_dump(mode="json"), **res.info, **provenance.record()}
+    write_parquet(res.histories, out / "ride.parquet", units=res.units, metadata=meta)
+    units = {c: HISTORY_UNITS.get(c, "") for c in res.summary.columns if c in HISTORY_UNITS}
+    units["spectral"] = "see metric: a_w m/s^2, seat 1, travel m"
+    write_parquet(res.summary, out / "summary.parquet", units=units, metadata=meta)
+    write_json(out / "ride.json", {**meta, "summary": res.summary.to_dict(orient="records")})
+    ride_figure(out / "ride.png", res, ComfortEvaluator(model, spec), P,
+                f"{label}: {'; '.join(res.info['inputs'].values())}, {args.duration:g} s, seed {args.seed}")
+    print(f"{label}; {'; '.join(f'{u}: {d}' for u, d in res.info['inputs'].items())}")
+    print(f"{args.duration:g} s at {args.fs:g} Hz, seed {args.seed}")
+    _print_summary(res.summary)
+    print(f"wrote {out}/ (ride.parquet, summary.parquet, ride.json, ride.png)")
+    return 0
+
+
+def _print_summary(s: pd.DataFrame) -> None:
+    for _, r in s.iterrows():
+        if r.metric == "travel":
+            print(f"  {r.measure:14s} travel RMS {r.travel_rms * 1e3:.4g} mm (spectral {r.spectral * 1e3:.4g}),"
+                  f" max {r.travel_max * 1e3:.4g} mm")
+            continue
+        extra = f", SEAT {r.seat:.4g} (spectral {r.spectral:.4g})" if r.metric == "seat" else \
+            f" (spectral {r.spectral:.4g})"
+        print(f"  {r.measure:14s} a_w {r.a_w:.4g} m/s^2{extra}, VDV {r.vdv:.4g} m/s^1.75, "
+              f"MTVV {r.mtvv:.4g} m/s^2, crest {r.crest_factor:.3g}: {r.category}")
+
+
+def cmd_comfort(args: argparse.Namespace) -> int:
+    from seatopt.cli import _parse_set
+    from seatopt.comfort.metrics import ComfortEvaluator, comfort_category, comfort_categories
+    from seatopt.run import provenance
+    from seatopt.run.store import write_parquet
+
+    model, P, label, info = design_from(args.target, _parse_set(args.set), args.run_seed)
+    spec = spec_from(args, model)
+    ev = ComfortEvaluator(model, spec)
+    vals = {k: float(v[0]) for k, v in ev.evaluate(P).items()}
+    print(f"{label}; {'; '.join(f'{u}: {s.describe()}' for u, s in spec.input.items())}")
+    for w in sorted({m.weighting for m in spec.measures.values() if m.weighting}):
+        print("  frame " + ", ".join(f"{u} a_w ({w}) {v:.4g} m/s^2" for u, v in ev.input_a_w(w).items()))
+    rows = []
+    for name, m in spec.measures.items():
+        v = vals[name]
+        if m.metric == "a_w":
+            cats = comfort_categories(v)
+            note = f" (also {cats[0]})" if len(cats) > 1 else ""
+            print(f"  {name:14s} a_w {v:.4g} m/s^2 ({m.weighting}): {comfort_category(v)}{note}")
+        elif m.metric == "seat":
+            print(f"  {name:14s} SEAT {v:.4g} ({m.weighting})")
+        else:
+            print(f"  {name:14s} travel RMS {v * 1e3:.4g} mm")
+        rows.append({"measure": name, "metric": m.metric, "value": v, "unit": m.unit,
+                     "weighting": m.weighting or "",
+                     "category": str(comfort_category(v)) if m.metric == "a_w" else ""})
+    if args.out:
+        write_parquet(pd.DataFrame(rows), args.out, units={"value": "see unit column"},
+                      metadata={"model": model.name, "design": label, **info,
+                                "comfort": spec.model_dump(mode="json"), **provenance.record()})
+        print(f"wrote {args.out}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``ride`` and ``comfort`` to the ``seatopt`` parser."""
+    r = sub.add_parser("ride", help="time-domain ride simulation: a_w, VDV, MTVV, crest factor, "
+                       "comfort category; histories to Parquet and a figure")
+    _common(r)
+    r.add_argument("--duration", type=float, default=60.0, help="record length [s] (60)")
+    r.add_argument("--fs", type=float, default=1000.0, help="sampling rate [Hz] (1000)")
+    r.add_argument("--warmup", type=float, default=10.0, help="discarded lead-in [s] (10)")
+    r.add_argument("--seed", type=int, default=0, help="seed of the input's random phases (0)")
+    r.add_argument("--out", help="output folder (default runs/ride/<target>_<spec>_s<seed>)")
+    r.set_defaults(func=cmd_ride)
+
+    c = sub.add_parser("comfort", help="spectral comfort metrics (a_w, SEAT, travel, category) "
+                       "of a model, a design or a run's optimum")
+    _common(c)
+    c.add_argument("--out", help="write the metrics to this .parquet file")
+    c.set_defaults(func=cmd_comfort)

@@ -1,0 +1,268 @@
+"""Ride simulation in the time domain: a seeded road (or other input) history, the seat and
+occupant simulated by scipy's LTI tools, the ISO 2631-1 weightings applied as filters.
+
+Steps:
+
+1. **Input history** (:func:`synthesise`): harmonic superposition on the grid
+   ``f_k = k/T`` of a record of duration ``T``: amplitudes ``a_k = sqrt(2 G_z(f_k) df)``
+   with ``G_z`` the displacement PSD, phases uniform and seeded (``numpy`` PCG64), summed
+   exactly by an inverse real FFT. For an ISO 8608 road the road profile is synthesised and
+   the quarter-vehicle filter applied to its complex amplitudes (exact periodic steady
+   state). Displacement, velocity and acceleration come from the same amplitudes. The
+   history is periodic with period ``T``.
+2. **Seat and occupant** (:func:`simulate`): ``M q'' + C q' + K q = Kb u + Cb u'`` as a state
+   space ``x = (q, q')`` driven by ``(u, u', u'')`` (``u''`` only feeds through to absolute
+   accelerations), simulated by :func:`scipy.signal.lsim` (first-order hold) from rest over a
+   warm-up that is the periodic continuation of the record, which is then discarded.
+3. **Weighting** (:func:`seatopt.comfort.weighting.apply_weighting`): the analogue weighting
+   discretised by the bilinear transform, run over the same warm-up.
+4. **Metrics** (:func:`history_metrics`, ISO 2631-1:1997 clause 6): ``a_w`` (RMS), ``VDV``
+   ``= (int a_w^4 dt)^(1/4)``, ``MTVV`` (the maximum 1 s running RMS, linear integration,
+   eq. 4), crest factor ``max|a_w| / a_w``, and the Annex C comfort category.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import scipy.signal
+
+from seatopt.comfort import spectra as sp
+from seatopt.comfort.metrics import ComfortEvaluator, ComfortSpec, comfort_category
+from seatopt.comfort.weighting import apply_weighting
+from seatopt.errors import ConfigError
+from seatopt.model.core import Model
+
+
+@dataclass(frozen=True)
+class InputHistory:
+    """A frame input's history on ``t`` [s]: displacement [m], velocity [m/s], acceleration
+    [m/s^2], and for a road the profile under the wheel [m]."""
+
+    t: np.ndarray
+    disp: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    road: np.ndarray | None = None
+
+
+def synthesise(spectrum, duration: float, fs: float, seed: int | tuple = 0) -> InputHistory:
+    """A seeded, periodic history of the frame motion described by ``spectrum``.
+
+    Parameters
+    ----------
+    spectrum : WhiteSpectrum, RoadSpectrum or TableSpectrum
+    duration : float
+        Record length ``T`` [s]; the frequency step is ``1/T``.
+    fs : float
+        Sampling rate [Hz]; content above ``fs/2`` is not synthesised.
+    seed : int or tuple of int
+        Seeds :func:`numpy.random.default_rng` for the phases.
+    """
+    n = int(round(duration * fs))
+    if n < 4:
+        raise ConfigError("the record is too short", field="--duration", found=f"{duration} s at {fs} Hz")
+    f = np.fft.rfftfreq(n, 1 / fs)
+    df = f[1] - f[0]
+    road = isinstance(spectrum, sp.RoadSpectrum)
+    G = spectrum.road_displacement_psd(f) if road else spectrum.displacement_psd(f)
+    G[0] = 0.0
+    if n % 2 == 0:
+        G[-1] = 0.0  # the Nyquist bin carries no phase; leave it empty
+    amp = np.sqrt(2 * G * df)
+    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, f.size)
+    X = amp * np.exp(1j * phase) * (n / 2)  # z(t) = sum_k amp_k cos(2 pi f_k t + phase_k)
+    road_x = None
+    if road:
+        road_x = np.fft.irfft(X, n)
+        qc = spectrum.quarter_car
+        if qc is not None:
+            X = X * qc.transfer(f)
+    jw = 2j * np.pi * f
+    t = np.arange(n) / fs
+    return InputHistory(t, np.fft.irfft(X, n), np.fft.irfft(jw * X, n), np.fft.irfft(jw**2 * X, n),
+                        road_x)
+
+
+def state_space(model: Model, P: np.ndarray, rows: np.ndarray, input_rows: np.ndarray) -> scipy.signal.StateSpace:
+    """Continuous state space of one design with outputs ``y = rows @ q + input_rows @ u``.
+
+    State ``x = (q, q')``; input ``(u, u', u'')`` (each of the model's inputs); outputs: the
+    displacements of every row, then their accelerations.
+
+    Parameters
+    ----------
+    model : Model
+    P : ndarray, shape (P,)
+        One parameter row.
+    rows : ndarray, shape (o, n)
+        DOF coefficients of each output.
+    input_rows : ndarray, shape (o, m)
+        Input coefficients of each output (e.g. ``-1`` on ``z0`` for a relative motion).
+    """
+    mats = model.assemble(np.atleast_2d(P))
+    M, C, K, Kb, Cb = (getattr(mats, k)[0] for k in ("M", "C", "K", "Kb", "Cb"))
+    n, m = Kb.shape
+    Mi = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ K, -Mi @ C]])
+    B = np.block([[np.zeros((n, 3 * m))], [Mi @ Kb, Mi @ Cb, np.zeros((n, m))]])
+    o = rows.shape[0]
+    Cd = np.hstack([rows, np.zeros((o, n))])
+    Dd = np.hstack([input_rows, np.zeros((o, 2 * m))])
+    Ca = rows @ A[n:]
+    Da = np.hstack([rows @ Mi @ Kb, rows @ Mi @ Cb, input_rows])
+    return scipy.signal.StateSpace(A, B, np.vstack([Cd, Ca]), np.vstack([Dd, Da]))
+
+
+def simulate(system: scipy.signal.StateSpace, histories: list[InputHistory | None], fs: float,
+             warmup: float) -> np.ndarray:
+    """Outputs of ``system`` (rows, samples) under the periodic inputs, warm-up discarded.
+
+    ``histories`` holds one entry per model input (``None``: that input is still).
+    """
+    N = next(h.t.size for h in histories if h is not None)
+    nw = int(round(warmup * fs))
+    idx = np.arange(-nw, N) % N  # periodic continuation before t = 0
+    cols = []
+    for part in ("disp", "vel", "acc"):
+        for h in histories:
+            cols.append(np.zeros(idx.size) if h is None else getattr(h, part)[idx])
+    U = np.column_stack(cols)
+    t = np.arange(idx.size) / fs
+    _, y, _ = scipy.signal.lsim(system, U, t, interp=True)
+    return np.atleast_2d(y.T if y.ndim > 1 else y[:, None].T)[:, nw:]
+
+
+def running_rms(x: np.ndarray, fs: float, tau: float = 1.0) -> np.ndarray:
+    """Running RMS with linear integration over ``tau`` [s] (ISO 2631-1 eq. 4), full windows."""
+    w = max(1, int(round(tau * fs)))
+    c = np.concatenate([[0.0], np.cumsum(np.asarray(x, float) ** 2)])
+    return np.sqrt(np.maximum(c[w:] - c[:-w], 0.0) / w)
+
+
+def history_metrics(aw: np.ndarray, fs: float) -> dict[str, Any]:
+    """ISO 2631-1 metrics of a weighted acceleration history [m/s^2] sampled at ``fs`` [Hz].
+
+    Returns ``a_w`` [m/s^2], ``vdv`` [m/s^1.75], ``evdv`` (1.4 a_w T^(1/4)), ``mtvv`` [m/s^2],
+    ``crest_factor`` [1], the ratios ``mtvv_ratio`` (> 1.5) and ``vdv_ratio`` (> 1.75) that call
+    for the standard's additional methods, and ``category`` (Annex C).
+    """
+    aw = np.asarray(aw, float)
+    T = aw.size / fs
+    a = math.sqrt(float(np.mean(aw**2)))
+    vdv = float(np.sum(aw**4) / fs) ** 0.25
+    mtvv = float(running_rms(aw, fs).max()) if T >= 1 else math.nan
+    return {
+        "a_w": a, "vdv": vdv, "evdv": 1.4 * a * T**0.25, "mtvv": mtvv,
+        "crest_factor": float(np.abs(aw).max() / a) if a > 0 else math.nan,
+        "mtvv_ratio": mtvv / a if a > 0 else math.nan,
+        "vdv_ratio": vdv / (a * T**0.25) if a > 0 else math.nan,
+        "category": str(comfort_category(a)),
+    }
+
+
+HISTORY_UNITS = {"a_w": "m/s^2", "vdv": "m/s^1.75", "evdv": "m/s^1.75", "mtvv": "m/s^2",
+                 "crest_factor": "1", "mtvv_ratio": "1", "vdv_ratio": "1", "category": "",
+                 "seat": "1", "travel_rms": "m", "travel_max": "m", "spectral": ""}
+
+
+@dataclass
+class RideResult:
+    """Time histories (a DataFrame with units) and one summary row per measure."""
+
+    histories: pd.DataFrame
+    units: dict[str, str]
+    summary: pd.DataFrame
+    spectral: dict[str, float]
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *, duration: float = 60.0,
+         fs: float = 1000.0, seed: int = 0, warmup: float = 10.0) -> RideResult:
+    """Simulate a ride of one design under the inputs of ``spec`` and evaluate its measures.
+
+    Parameters
+    ----------
+    model : Model
+    spec : ComfortSpec
+        Input spectra (one history is synthesised per input, seeds ``(seed, k)``) and
+        measures (``a_w``: weighted acceleration of the location; ``seat``: its weighted
+        acceleration over the frame's; ``travel``: relative displacement, unweighted).
+    P : ndarray, shape (P,) or (1, P), optional
+        The design's parameter row; nominal if omitted.
+    duration, fs, warmup : float
+        Record length [s], sampling rate [Hz], discarded warm-up [s].
+    seed : int
+
+    Returns
+    -------
+    RideResult
+        ``summary`` also holds the spectral values of the same measures (``spectral``) for
+        comparison.
+    """
+    if not (duration > 0 and fs > 0 and warmup >= 0):
+        raise ConfigError("duration and fs must be > 0 and warmup >= 0",
+                          found=f"duration {duration}, fs {fs}, warmup {warmup}")
+    ev = ComfortEvaluator(model, spec)
+    P = model.params() if P is None else np.atleast_2d(np.asarray(P, float))
+    names = list(spec.measures)
+    n, m = len(model.dofs), len(model.inputs)
+    rows, irows = np.zeros((len(names), n)), np.zeros((len(names), m))
+    for j, name in enumerate(names):
+        for i, mono in ev.rows[name]:
+            rows[j, i] += mono.value(dict(zip(model.param_names, P[0], strict=True)))
+        for u, mono in ev.input_coef[name].items():
+            irows[j, u] += mono.value(dict(zip(model.param_names, P[0], strict=True)))
+    hist: list[InputHistory | None] = [None] * m
+    for k, (u, s) in enumerate(spec.input.items()):
+        hist[model.inputs.index(u)] = synthesise(s, duration, fs, (seed, k))
+    y = simulate(state_space(model, P[0], rows, irows), hist, fs, warmup)
+    disp, acc = y[: len(names)], y[len(names):]
+    t = next(h.t for h in hist if h is not None)
+    cols: dict[str, np.ndarray] = {"t": t}
+    units = {"t": "s"}
+    for u, h in zip(model.inputs, hist, strict=True):
+        if h is None:
+            continue
+        cols[f"{u}_disp"], cols[f"{u}_acc"] = h.disp, h.acc
+        units[f"{u}_disp"], units[f"{u}_acc"] = "m", "m/s^2"
+        if h.road is not None:
+            cols[f"{u}_road"], units[f"{u}_road"] = h.road, "m"
+    spectral = {k: float(v[0]) for k, v in ev.evaluate(P).items()}
+    rows_out = []
+    nw = int(round(warmup * fs))
+    for j, (name, meas) in enumerate(spec.measures.items()):
+        row: dict[str, Any] = {"measure": name, "metric": meas.metric, "spectral": spectral[name]}
+        if meas.metric == "travel":
+            cols[name], units[name] = disp[j], "m"
+            row.update(travel_rms=math.sqrt(float(np.mean(disp[j] ** 2))),
+                       travel_max=float(np.abs(disp[j]).max()))
+        else:
+            aw = _weighted(meas.weighting, acc[j], fs, nw)
+            cols[name], units[name] = aw, "m/s^2"
+            row.update(history_metrics(aw, fs))
+            if meas.metric == "seat":
+                u = spec.measures[name].input or model.spec.outputs[meas.output].input
+                h = hist[model.inputs.index(u)]
+                ref = _weighted(meas.weighting, h.acc, fs, nw, periodic=True)
+                cols[f"{name}_frame"], units[f"{name}_frame"] = ref, "m/s^2"
+                row["seat"] = row["a_w"] / math.sqrt(float(np.mean(ref**2)))
+        rows_out.append(row)
+    info = {"duration_s": duration, "fs_hz": fs, "warmup_s": warmup, "seed": seed,
+            "inputs": {u: s.describe() for u, s in spec.input.items()}}
+    return RideResult(pd.DataFrame(cols), units, pd.DataFrame(rows_out), spectral, info)
+
+
+def _weighted(name: str, a: np.ndarray, fs: float, nw: int, periodic: bool = False) -> np.ndarray:
+    """Weighted history: the filter runs over the warm-up too (periodic continuation)."""
+    N = a.size
+    if periodic:  # an input history: continue it periodically before t = 0
+        a = a[np.arange(-nw, N) % N]
+        return apply_weighting(name, a, fs)[nw:]
+    # a simulated output: its warm-up was discarded, so warm the filter on a periodic copy
+    ext = a[np.arange(-nw, N) % N]
+    return apply_weighting(name, ext, fs)[nw:]
