@@ -136,8 +136,8 @@ def cmd_ride(args: argparse.Namespace) -> int:
 def _print_summary(s: pd.DataFrame) -> None:
     for _, r in s.iterrows():
         if r.metric == "travel":
-            print(f"  {r.measure:14s} travel RMS {r.travel_rms * 1e3:.4g} mm (spectral {r.spectral * 1e3:.4g}),"
-                  f" max {r.travel_max * 1e3:.4g} mm")
+            print(f"  {r.measure:14s} travel RMS {r.travel_rms * 1e3:.4g} mm "
+                  f"(spectral {r.spectral * 1e3:.4g}), max {r.travel_max * 1e3:.4g} mm")
             continue
         extra = f", SEAT {r.seat:.4g} (spectral {r.spectral:.4g})" if r.metric == "seat" else \
             f" (spectral {r.spectral:.4g})"
@@ -147,7 +147,7 @@ def _print_summary(s: pd.DataFrame) -> None:
 
 def cmd_comfort(args: argparse.Namespace) -> int:
     from seatopt.cli import _parse_set
-    from seatopt.comfort.metrics import ComfortEvaluator, comfort_category, comfort_categories
+    from seatopt.comfort.metrics import ComfortEvaluator, comfort_categories, comfort_category
     from seatopt.run import provenance
     from seatopt.run.store import write_parquet
 

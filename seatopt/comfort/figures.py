@@ -27,7 +27,8 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator, P: np.ndar
     a = ax[0, 0]
     for u in ev.inputs:
         if f"{u}_road" in h:
-            a.plot(t[sel], 1e3 * h[f"{u}_road"][sel], color="0.6", lw=0.8, label=f"road under the wheel ({u})")
+            a.plot(t[sel], 1e3 * h[f"{u}_road"][sel], color="0.6", lw=0.8,
+                   label=f"road under the wheel ({u})")
         a.plot(t[sel], 1e3 * h[f"{u}_disp"][sel], lw=1.2, label=f"seat frame {u}")
     a.set_xlabel("time [s]")
     a.set_ylabel("displacement [mm]")

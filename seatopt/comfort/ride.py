@@ -88,7 +88,8 @@ def synthesise(spectrum, duration: float, fs: float, seed: int | tuple = 0) -> I
                         road_x)
 
 
-def state_space(model: Model, P: np.ndarray, rows: np.ndarray, input_rows: np.ndarray) -> scipy.signal.StateSpace:
+def state_space(model: Model, P: np.ndarray, rows: np.ndarray,
+                input_rows: np.ndarray) -> scipy.signal.StateSpace:
     """Continuous state space of one design with outputs ``y = rows @ q + input_rows @ u``.
 
     State ``x = (q, q')``; input ``(u, u', u'')`` (each of the model's inputs); outputs: the
