@@ -1,0 +1,115 @@
+"""ISO 2631-1 frequency weightings against an independent assembly of their definition and
+against published values.
+
+Sources of the reference values (copied into this repository, see COMFORT.md of the
+project's shared notes): ISO 2631-1:1997 Table 3 for Wk (tests/data/comfort/
+iso2631_wk_table3.csv), ZETLAB's published table of |W| at omega = 100 rad/s for Wb, Wc,
+Wd, We, Wj.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import scipy.signal
+
+from seatopt.comfort.weighting import WEIGHTINGS, apply_weighting, weighting, weighting_magnitude
+from seatopt.errors import ConfigError
+
+DATA = Path(__file__).parent / "data" / "comfort"
+
+# ISO 8041 / ISO 2631-1 Table A.2 parameters, written out again here (Hz), None = infinite.
+PARAMS = {
+    "Wk": (0.4, 100, 12.5, 12.5, 0.63, 2.37, 0.91, 3.35, 0.91, 1.0),
+    "Wd": (0.4, 100, 2.0, 2.0, 0.63, None, None, None, None, 1.0),
+    "Wf": (0.08, 0.63, None, 0.25, 0.86, 0.0625, 0.80, 0.10, 0.80, 1.0),
+    "Wc": (0.4, 100, 8.0, 8.0, 0.63, None, None, None, None, 1.0),
+    "We": (0.4, 100, 1.0, 1.0, 0.63, None, None, None, None, 1.0),
+    "Wj": (0.4, 100, None, None, 1.0, 3.75, 0.91, 5.32, 0.91, 1.0),
+    "Wb": (0.4, 100, 16.0, 16.0, 0.55, 2.5, 0.9, 4.0, 0.95, 1.024),
+}
+
+
+def reference_polynomials(name):
+    """num, den of the weighting in s [rad/s], assembled from the definition, one factor at
+    a time: high pass, low pass, a-v transition, upward step, gain."""
+    f1, f2, f3, f4, q4, f5, q5, f6, q6, k = PARAMS[name]
+    w = lambda f: 2 * np.pi * f  # noqa: E731
+    q = 1 / np.sqrt(2)
+    num, den = [k], [1.0]
+    # high pass s^2/(s^2 + w1 s/Q1 + w1^2)
+    num, den = np.polymul(num, [1, 0, 0]), np.polymul(den, [1, w(f1) / q, w(f1) ** 2])
+    # low pass w2^2/(s^2 + w2 s/Q2 + w2^2)
+    num, den = np.polymul(num, [w(f2) ** 2]), np.polymul(den, [1, w(f2) / q, w(f2) ** 2])
+    # transition (1 + s/w3)/(1 + s/(Q4 w4) + s^2/w4^2); an infinite corner drops its part
+    if f3 is not None:
+        num = np.polymul(num, [1 / w(f3), 1])
+    if f4 is not None:
+        den = np.polymul(den, [1 / w(f4) ** 2, 1 / (q4 * w(f4)), 1])
+    if f5 is not None:
+        num = np.polymul(num, [1, w(f5) / q5, w(f5) ** 2])
+        den = np.polymul(den, [1, w(f6) / q6, w(f6) ** 2])
+    return num, den
+
+
+@pytest.mark.parametrize("name", sorted(PARAMS))
+def test_weighting_equals_scipy_freqs_of_the_definition(name):
+    f = np.geomspace(0.01, 400, 700)
+    num, den = reference_polynomials(name)
+    _, h = scipy.signal.freqs(num, den, worN=2 * np.pi * f)
+    got = weighting(name, f)
+    assert got.dtype == complex and got.shape == f.shape
+    np.testing.assert_allclose(got, h, rtol=1e-10, atol=0)
+    np.testing.assert_allclose(weighting_magnitude(name, f), np.abs(h), rtol=1e-10)
+
+
+def test_wk_against_iso2631_table3():
+    tab = pd.read_csv(DATA / "iso2631_wk_table3.csv", comment="#")
+    n = np.round(10 * np.log10(tab.freq_hz.to_numpy()))
+    exact = 10 ** (n / 10)  # the tabulated values are at the exact band centres
+    got = weighting_magnitude("Wk", exact)
+    rel = got / tab.wk.to_numpy() - 1
+    # The table is rounded and carries its own tolerance; COMFORT.md: within 1.4%.
+    assert np.max(np.abs(rel)) < 0.02, rel
+
+
+@pytest.mark.parametrize("name, value", [("Wb", 0.8126), ("Wc", 0.5145), ("Wd", 0.1261),
+                                         ("We", 0.06287), ("Wj", 1.019)])
+def test_published_values_at_100_rad_per_s(name, value):
+    got = float(weighting_magnitude(name, 100 / (2 * np.pi)))
+    assert got == pytest.approx(value, rel=6e-4)  # four significant digits published
+
+
+def test_limits_of_the_definition():
+    # band limits: every weighting vanishes at 0 Hz and far above f2
+    for name in WEIGHTINGS:
+        assert abs(weighting(name, 1e-4)) < 1e-3
+        assert abs(weighting(name, 1e4)) < 1e-3
+
+
+@pytest.mark.parametrize("name", ["Wk", "Wd", "Wf"])
+def test_bilinear_filter_is_the_warped_analogue(name):
+    fs = 1000.0
+    sos = WEIGHTINGS[name].sos(fs)
+    f = np.geomspace(0.05, 200, 300)
+    _, hd = scipy.signal.sosfreqz(sos, worN=f, fs=fs)
+    warped = fs / np.pi * np.tan(np.pi * f / fs)  # the bilinear map of frequencies
+    num, den = reference_polynomials(name)
+    _, ha = scipy.signal.freqs(num, den, worN=2 * np.pi * warped)
+    np.testing.assert_allclose(hd, ha, rtol=1e-6, atol=1e-9)
+
+
+def test_filtering_a_sine_scales_it_by_the_weighting():
+    fs, f0 = 1000.0, 4.0
+    t = np.arange(int(40 * fs)) / fs
+    y = apply_weighting("Wk", np.sin(2 * np.pi * f0 * t), fs)
+    amp = np.sqrt(2 * np.mean(y[int(20 * fs):] ** 2))  # after the transient
+    assert amp == pytest.approx(abs(weighting("Wk", f0)), rel=2e-3)
+
+
+def test_unknown_weighting_is_a_config_error():
+    with pytest.raises(ConfigError, match="Wz"):
+        weighting("Wz", 1.0)
