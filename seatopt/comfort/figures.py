@@ -23,7 +23,8 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator, P: np.ndar
     fs = result.info["fs_hz"]
     t = h["t"].to_numpy()
     sel = t <= window
-    fig, ax = plt.subplots(2, 2, figsize=(12, 7.5), constrained_layout=True)
+    fig, ax = plt.subplots(2, 2, figsize=(12, 7.5))
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.07, top=0.88, wspace=0.18, hspace=0.3)
     a = ax[0, 0]
     for u in ev.inputs:
         if f"{u}_road" in h:

@@ -143,7 +143,10 @@ def load_comfort(source: str | Path | dict[str, Any], *, base: Path | None = Non
         spec = validate(ComfortSpec, source, file=None)
         folder = base
     else:
-        path = paths.resolve(source, "comfort")
+        try:
+            path = paths.resolve(source, "comfort")
+        except ConfigError as exc:
+            raise ConfigError(f"unknown comfort spec {str(source)!r}", expected=exc.expected) from None
         if not path.is_file():
             raise ConfigError("comfort file not found", file=path)
         data, lines = load_yaml(path)

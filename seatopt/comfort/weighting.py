@@ -24,7 +24,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 INF = math.inf
 Q_BAND = 1 / math.sqrt(2)
@@ -91,6 +90,8 @@ class Weighting:
         ``(fs/pi)*tan(pi*f/fs)``, within 1% of ``f`` below ``fs/18`` (see
         :func:`bilinear_frequency_error`).
         """
+        import scipy.signal  # lazy: the spectral metrics do not need it
+
         z, p, k = self.zpk()
         zd, pd_, kd = scipy.signal.bilinear_zpk(z, p, k, fs)
         return scipy.signal.zpk2sos(zd, pd_, kd)
@@ -150,6 +151,8 @@ def apply_weighting(name: str, signal: np.ndarray, fs: float) -> np.ndarray:
     The analogue weighting is discretised by the bilinear transform (:meth:`Weighting.sos`)
     and applied causally from rest along the last axis.
     """
+    import scipy.signal
+
     return scipy.signal.sosfilt(get(name).sos(fs), np.asarray(signal, float), axis=-1)
 
 
