@@ -60,14 +60,14 @@ def test_history_metrics_of_a_sinusoid():
 @pytest.mark.parametrize("model_name, spec_name", [("harsha9", "road_C_20"), ("headrest10", "white_zx")])
 def test_time_domain_a_w_agrees_with_the_spectral_a_w(model_name, spec_name):
     """On a 120 s record (1000 Hz, bilinear weighting filters, lsim), every time-domain a_w,
-    SEAT and travel RMS is within 1% of the spectral value of the same case."""
+    SEAT and travel RMS is within 0.5% of the spectral value (measured: 0.14% at most) of the same case."""
     model = load_model(model_name)
     spec = load_comfort(spec_name)
     res = ride(model, spec, duration=120.0, fs=1000.0, seed=5, warmup=10.0)
     s = res.summary.set_index("measure")
     for name, m in spec.measures.items():
         td = {"a_w": s.loc[name, "a_w"], "seat": s.loc[name, "seat"], "travel": s.loc[name, "travel_rms"]}
-        assert td[m.metric] == pytest.approx(res.spectral[name], rel=0.01), name
+        assert td[m.metric] == pytest.approx(res.spectral[name], rel=0.005), name
 
 
 def test_same_seed_same_ride_bit_for_bit():
