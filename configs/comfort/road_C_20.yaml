@@ -5,7 +5,7 @@ name: road_C_20
 description: "ISO 8608 class C road at 20 m/s through the Golden Car quarter vehicle"
 input:
   z0: {kind: iso8608, road_class: C, speed: 20, vehicle: golden_car}
-grid: {fmin: 0.1, fmax: 80, points_per_decade: 400}
+grid: {fmin: 0.1, fmax: 80, points_per_decade: 200}
 measures:
   head_a_w: {metric: a_w, output: sth, weighting: Wk, description: "head vertical, Wk"}
   head_seat: {metric: seat, output: sth, weighting: Wk, description: "head over frame, Wk"}

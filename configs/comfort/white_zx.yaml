@@ -5,7 +5,7 @@ description: "white acceleration on the frame, 1 m/s^2 RMS on 0.5-80 Hz, vertica
 input:
   z0: {kind: white, fmin: 0.5, fmax: 80, rms: 1.0}
   xb: {kind: white, fmin: 0.5, fmax: 80, rms: 1.0}
-grid: {fmin: 0.1, fmax: 80, points_per_decade: 400}
+grid: {fmin: 0.1, fmax: 80, points_per_decade: 200}
 measures:
   head_a_w: {metric: a_w, output: sth, weighting: Wk, description: "head vertical, Wk"}
   head_x_a_w: {metric: a_w, output: sth_x, weighting: Wd, description: "head fore-aft, Wd"}

@@ -75,7 +75,7 @@ class ComfortGrid(Strict):
 
     fmin: float = Field(default=0.1, gt=0)
     fmax: float = Field(default=80.0, gt=0)
-    points_per_decade: int = Field(default=400, ge=10)
+    points_per_decade: int = Field(default=200, ge=10)
 
     @model_validator(mode="after")
     def _order(self) -> ComfortGrid:
@@ -200,6 +200,11 @@ class ComfortEvaluator:
         self.W2: dict[str, np.ndarray] = {}
         for name, m in spec.measures.items():
             self._compile(name, m, where)
+        # Blocks of DOFs no term couples (Model.blocks) respond independently: solve only
+        # those holding a DOF some measure uses.
+        used = {i for rows in self.rows.values() for i, _ in rows}
+        blocks = [b for b in model.blocks if used & set(b.tolist())]
+        self.dofs = np.sort(np.concatenate(blocks)) if blocks else np.arange(len(model.dofs))
 
     def _compile(self, name: str, m: Measure, where: str) -> None:
         model, field = self.model, f"measures.{name}"
@@ -253,17 +258,20 @@ class ComfortEvaluator:
         """
         P = self.model.params() if P is None else np.atleast_2d(np.asarray(P, float))
         mats = self.model.assemble(P)
-        B, n = P.shape[0], len(self.model.dofs)
+        B = P.shape[0]
         names = list(self.spec.measures)
-        r = np.zeros((B, len(names), n))
+        dofs = self.dofs  # only the uncoupled blocks the measures look at
+        col = {d: c for c, d in enumerate(dofs)}
+        r = np.zeros((B, len(names), dofs.size))
         idx = self.model.param_index
         for j, name in enumerate(names):
             for i, mono in self.rows[name]:
-                r[:, j, i] += _monomial_values(mono, P, idx)
+                r[:, j, col[i]] += _monomial_values(mono, P, idx)
+        ix = np.ix_(np.arange(B), dofs, dofs)
+        M, C, K = mats.M[ix], mats.C[ix], mats.K[ix]
         out = {name: np.empty((B, len(self.inputs), self.freq.size), complex) for name in names}
         for k, u in enumerate(self.input_index):
-            H, _ = response.fast_response(mats.M, mats.C, mats.K, mats.Kb[..., u], mats.Cb[..., u],
-                                          r, self.omega)
+            H, _ = response.fast_response(M, C, K, mats.Kb[:, dofs, u], mats.Cb[:, dofs, u], r, self.omega)
             for j, name in enumerate(names):
                 mono = self.input_coef[name].get(u)
                 out[name][:, k] = H[:, j] + (_monomial_values(mono, P, idx)[:, None] if mono else 0.0)
