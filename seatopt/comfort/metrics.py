@@ -3,7 +3,7 @@
 For a location ``y = sum_i a_i q_i + sum_u b_u u`` (DOFs ``q``, frame inputs ``u``) and
 uncorrelated frame inputs ``u`` with one-sided acceleration PSDs ``G_u(f)``:
 
-* weighted RMS acceleration (ISO 2631-1:1997 clause 6.4.2, computed spectrally)
+* weighted RMS acceleration (ISO 2631-1:1997 clause 6, basic method; here computed spectrally)
   ``a_w = [sum_u int |W(f)|^2 |H_u(f)|^2 G_u(f) df]^(1/2)`` [m/s^2], ``H_u = Y/U`` (output
   acceleration over input acceleration equals output over input displacement);
 * SEAT-like ratio (ISO 10326-1, spectral form of van Niekerk et al., J. Sound Vib. 260 (2003)

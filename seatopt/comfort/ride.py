@@ -18,7 +18,7 @@ Steps:
    discretised by the bilinear transform, run over the same warm-up.
 4. **Metrics** (:func:`history_metrics`, ISO 2631-1:1997 clause 6): ``a_w`` (RMS), ``VDV``
    ``= (int a_w^4 dt)^(1/4)``, ``MTVV`` (the maximum 1 s running RMS, linear integration,
-   eq. 4), crest factor ``max|a_w| / a_w``, and the Annex C comfort category.
+   as the standard defines it), crest factor ``max|a_w| / a_w``, and the Annex C comfort category.
 """
 
 from __future__ import annotations
@@ -139,7 +139,7 @@ def simulate(system: scipy.signal.StateSpace, histories: list[InputHistory | Non
 
 
 def running_rms(x: np.ndarray, fs: float, tau: float = 1.0) -> np.ndarray:
-    """Running RMS with linear integration over ``tau`` [s] (ISO 2631-1 eq. 4), full windows."""
+    """Running RMS with linear integration over ``tau`` [s] (ISO 2631-1 running RMS), full windows."""
     w = max(1, int(round(tau * fs)))
     c = np.concatenate([[0.0], np.cumsum(np.asarray(x, float) ** 2)])
     return np.sqrt(np.maximum(c[w:] - c[:-w], 0.0) / w)

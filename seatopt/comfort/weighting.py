@@ -7,7 +7,7 @@ With ``s = j*2*pi*f`` and ``w_i = 2*pi*f_i``, every weighting is the product
 * acceleration–velocity transition ``Ht = (1 + s/w3) / (1 + s/(Q4*w4) + s^2/w4^2)``,
 * upward step ``Hs = (s^2 + w5*s/Q5 + w5^2) / (s^2 + w6*s/Q6 + w6^2)``,
 
-times a gain ``K`` (ISO 2631-1:1997 Annex A, Table A.2; the same parameters in ISO 8041).
+times a gain ``K`` (ISO 2631-1:1997 Annex A; the same parameters in ISO 8041).
 A corner frequency of ``inf`` removes its part of the factor (``f3 = inf``: the numerator
 of ``Ht`` is 1; ``f4 = inf``: its denominator is 1; ``f5 = f6 = inf``: ``Hs = 1``). The
 upward step has gain ``(f5/f6)^2`` at 0 Hz and 1 at high frequency.
@@ -97,7 +97,7 @@ class Weighting:
         return scipy.signal.zpk2sos(zd, pd_, kd)
 
 
-# ISO 2631-1:1997 Table A.2 / ISO 8041 (Wb: BS 6841:1987). Frequencies in Hz.
+# ISO 2631-1:1997 Annex A / ISO 8041 (Wb: BS 6841:1987). Frequencies in Hz.
 WEIGHTINGS: dict[str, Weighting] = {w.name: w for w in (
     Weighting("Wk", "vertical (z) at the seat surface, feet; ISO 2631-1", 0.4, 100, 12.5, 12.5, 0.63,
               2.37, 0.91, 3.35, 0.91),
