@@ -101,11 +101,20 @@ def test_cli_ride_and_comfort_on_a_shipped_run(tmp_path, capsys):
     (copy / "run.json").write_text(json.dumps(info))
     optima = pd.read_parquet(copy / "optima.parquet")
     best = optima.sort_values(["objective", "seed"]).iloc[0]
-    assert main(["comfort", str(copy), "--out", str(tmp_path / "c.parquet")]) == 0
+    assert main(["comfort", "headrest10", str(copy), "--out", str(tmp_path / "c.parquet"),
+                 "--figure", str(tmp_path / "c.png")]) == 0
     text = capsys.readouterr().out
     assert f"seed {int(best.seed)} optimum" in text and "SEAT" in text and "travel" in text
-    meta = read_metadata(tmp_path / "c.parquet")
-    assert meta["parameters"]["k5h"] == best["k5h"]
+    c = pd.read_parquet(tmp_path / "c.parquet")
+    assert set(c.design) == {"headrest10 nominal", f"headrest10_rms_w0.5 seed {int(best.seed)} optimum"}
+    assert set(c.unit) == {"m/s^2", "1", "m"} and (tmp_path / "c.png").stat().st_size > 10_000
+    # the run's optimum is evaluated: its comfort differs from the nominal seat's
+    head = c[c.measure == "head_a_w"].set_index("target").value
+    assert head[str(copy)] != pytest.approx(head["headrest10"], rel=0.01)
+    P = load_model("headrest10").params({n: best[n] for n in info["config"]["variables"]})
+    from seatopt.comfort.metrics import ComfortEvaluator
+    expect = ComfortEvaluator(load_model("headrest10"), load_comfort("road_C_20")).evaluate(P)["head_a_w"][0]
+    assert head[str(copy)] == pytest.approx(expect, rel=1e-12)
     assert main(["ride", str(copy), "--duration", "3", "--fs", "400", "--warmup", "1",
                  "--out", str(tmp_path / "r")]) == 0
     assert "optimum" in read_metadata(tmp_path / "r" / "ride.parquet")["design"]

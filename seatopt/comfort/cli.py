@@ -81,9 +81,10 @@ def spec_from(args: argparse.Namespace, model):
     return spec.model_copy(update={"input": {**spec.input, u: road}, "name": f"{spec.name}+road"})
 
 
-def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("target", metavar="MODEL|RUN", help="model name or .yaml, or a run folder "
-                   "(runs/<experiment>/<run-id>): its best seed's optimum")
+def _common(p: argparse.ArgumentParser, many: bool = False) -> None:
+    p.add_argument("target", metavar="MODEL|RUN", nargs="+" if many else None,
+                   help="model name or .yaml, or a run folder (runs/<experiment>/<run-id>): its "
+                   "best seed's optimum" + ("; several give one report" if many else ""))
     p.add_argument("--comfort", default="road_C_20", help="comfort spec in configs/comfort or a "
                    ".yaml (inputs, grid, measures); default road_C_20")
     p.add_argument("--road", choices=list("ABCDEFGH"), help="ISO 8608 road class on the vertical input")
@@ -151,32 +152,38 @@ def cmd_comfort(args: argparse.Namespace) -> int:
     from seatopt.run import provenance
     from seatopt.run.store import write_parquet
 
-    model, P, label, info = design_from(args.target, _parse_set(args.set), args.run_seed)
-    spec = spec_from(args, model)
-    ev = ComfortEvaluator(model, spec)
-    vals = {k: float(v[0]) for k, v in ev.evaluate(P).items()}
-    print(f"{label}; {'; '.join(f'{u}: {s.describe()}' for u, s in spec.input.items())}")
-    for w in sorted({m.weighting for m in spec.measures.values() if m.weighting}):
-        print("  frame " + ", ".join(f"{u} a_w ({w}) {v:.4g} m/s^2" for u, v in ev.input_a_w(w).items()))
-    rows = []
-    for name, m in spec.measures.items():
-        v = vals[name]
-        if m.metric == "a_w":
-            cats = comfort_categories(v)
-            note = f" (also {cats[0]})" if len(cats) > 1 else ""
-            print(f"  {name:14s} a_w {v:.4g} m/s^2 ({m.weighting}): {comfort_category(v)}{note}")
-        elif m.metric == "seat":
-            print(f"  {name:14s} SEAT {v:.4g} ({m.weighting})")
-        else:
-            print(f"  {name:14s} travel RMS {v * 1e3:.4g} mm")
-        rows.append({"measure": name, "metric": m.metric, "value": v, "unit": m.unit,
-                     "weighting": m.weighting or "",
-                     "category": str(comfort_category(v)) if m.metric == "a_w" else ""})
+    rows, curves = [], []
+    for target in args.target:
+        model, P, label, info = design_from(target, _parse_set(args.set), args.run_seed)
+        spec = spec_from(args, model)
+        ev = ComfortEvaluator(model, spec)
+        vals = {k: float(v[0]) for k, v in ev.evaluate(P).items()}
+        print(f"{label}; {'; '.join(f'{u}: {s.describe()}' for u, s in spec.input.items())}")
+        for w in sorted({m.weighting for m in spec.measures.values() if m.weighting}):
+            print("  frame " + ", ".join(f"{u} a_w ({w}) {v:.4g} m/s^2" for u, v in ev.input_a_w(w).items()))
+        for name, m in spec.measures.items():
+            v = vals[name]
+            if m.metric == "a_w":
+                cats = comfort_categories(v)
+                note = f" (also {cats[0]})" if len(cats) > 1 else ""
+                print(f"  {name:14s} a_w {v:.4g} m/s^2 ({m.weighting}): {comfort_category(v)}{note}")
+            elif m.metric == "seat":
+                print(f"  {name:14s} SEAT {v:.4g} ({m.weighting})")
+            else:
+                print(f"  {name:14s} travel RMS {v * 1e3:.4g} mm")
+            rows.append({"target": target, "design": label, "model": model.name, "measure": name,
+                         "metric": m.metric, "value": v, "unit": m.unit, "weighting": m.weighting or "",
+                         "category": str(comfort_category(v)) if m.metric == "a_w" else ""})
+        curves.append((label, model, P))
     if args.out:
-        write_parquet(pd.DataFrame(rows), args.out, units={"value": "see unit column"},
-                      metadata={"model": model.name, "design": label, **info,
-                                "comfort": spec.model_dump(mode="json"), **provenance.record()})
+        write_parquet(pd.DataFrame(rows), args.out, units={"value": "see the unit column"},
+                      metadata={"targets": args.target, "comfort": args.comfort, **provenance.record()})
         print(f"wrote {args.out}")
+    if args.figure:
+        from seatopt.comfort.figures import transmissibility_figure
+
+        transmissibility_figure(Path(args.figure), curves, fmin=0.1, fmax=20.0)
+        print(f"wrote {args.figure}")
     return 0
 
 
@@ -194,6 +201,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     c = sub.add_parser("comfort", help="spectral comfort metrics (a_w, SEAT, travel, category) "
                        "of a model, a design or a run's optimum")
-    _common(c)
+    _common(c, many=True)
     c.add_argument("--out", help="write the metrics to this .parquet file")
+    c.add_argument("--figure", help="write the designs' transmissibility curves on 0.1-20 Hz to this PNG")
     c.set_defaults(func=cmd_comfort)

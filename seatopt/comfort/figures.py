@@ -90,3 +90,35 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator, P: np.ndar
     finally:
         plt.close(fig)
     return path
+
+
+def transmissibility_figure(path: Path, designs: list[tuple[str, object, np.ndarray]],
+                            fmin: float = 0.1, fmax: float = 20.0,
+                            bands: dict[str, tuple[float, float]] | None = None) -> Path:
+    """Every output's transmissibility of several designs on a log frequency axis, with
+    the paper's objective bands shaded (``bands``: output -> (fmin, fmax) [Hz])."""
+    bands = {"sth_x": (1.0, 2.0), "sth": (4.0, 8.0)} if bands is None else bands
+    outputs = list(dict.fromkeys(o for _, m, _ in designs for o in m.outputs))
+    f = np.geomspace(fmin, fmax, 2000)
+    fig, axes = plt.subplots(1, len(outputs), figsize=(6 * len(outputs), 4.5), squeeze=False)
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.12, top=0.9, wspace=0.15)
+    for ax, out in zip(axes[0], outputs, strict=True):
+        for label, model, P in designs:
+            if out in model.outputs:
+                H = np.abs(model.frf(f, P, outputs=[out]))[0, 0]
+                ax.semilogx(f, H, lw=1.4, label=label)
+        if out in bands:
+            ax.axvspan(*bands[out], color="0.88", zorder=0, label="Table 11 band")
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel(f"|{out}|")
+        ax.set_xlim(fmin, fmax)
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.suptitle("transmissibility on 0.1-20 Hz")
+    try:
+        with atomic_open(path, "wb") as fh:
+            fig.savefig(fh, dpi=100, format="png")
+    finally:
+        plt.close(fig)
+    return path
