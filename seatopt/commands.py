@@ -66,11 +66,23 @@ def cmd_validate(args: argparse.Namespace) -> int:
     c = exp.config
     print(f"{exp.source or 'config'}: valid experiment {c.name!r}")
     print(f"  model      {exp.model.name} ({exp.model.source})")
-    print(f"  objective  {c.objective.aggregate}, w1 (horizontal) = {c.objective.w1}, "
-          f"w2 (vertical) = {c.objective.w2}")
-    for d, b in c.objective.bands.items():
-        print(f"  band       {d}: {b.output} on [{b.fmin}, {b.fmax}] Hz, "
-              f"{exp.band_index[d].size} grid points (df = {c.objective.grid.df} Hz)")
+    if c.objective.is_sugar:
+        print(f"  objective  {c.objective.aggregate}, w1 (horizontal) = {c.objective.w1}, "
+              f"w2 (vertical) = {c.objective.w2}")
+        for d, b in c.objective.bands.items():
+            print(f"  band       {d}: {b.output} on [{b.fmin}, {b.fmax}] Hz, "
+                  f"{exp.band_index[d].size} grid points (df = {c.objective.grid.df} Hz)")
+    else:
+        print(f"  objective  {len(exp.terms)} term(s), combined as {c.objective.combine}")
+    for kind, terms in (("term", exp.terms if not c.objective.is_sugar else {}),
+                        ("constraint", exp.constraints)):
+        for n, t in terms.items():
+            where = (f"on {exp.term_freq[n].size} grid points of [{t.band[0]}, {t.band[1]}] Hz"
+                     if t.domain == "frequency" and t.band else f"under load case {t.load}")
+            lim = f", {t.limit[0]} {t.limit[1]:g}" if t.limit else f", weight {t.weight:g}"
+            print(f"  {kind:10s} {n}: {t.aggregate} of {t.output} {where}{lim}")
+    if exp.occupants:
+        print(f"  occupants  {', '.join(exp.occupants)} ({c.occupants.aggregate})")
     print(f"  variables  {len(exp.names)}:")
     for n, lo, hi, integer in zip(exp.names, exp.lower, exp.upper, exp.integer, strict=True):
         print(f"    {n:6s} [{lo:.15g}, {hi:.15g}]{' integer' if integer else ''}")

@@ -157,7 +157,12 @@ class Element(Strict):
 
 
 class Output(Strict):
-    """A response ``sum_i a_i Q_i`` over the named input at unit amplitude."""
+    """A response ``sum_i a_i Q_i + sum_j b_j U_j`` over the named input at unit amplitude.
+
+    The response may combine DOFs and inputs: ``{z2: 1, z0: -1}`` is the cushion
+    deflection under the pelvis, ``{x4: 1, xb: -1}`` the torso's motion relative to the
+    frame. In a static solution (relative to the frame) the inputs are zero.
+    """
 
     response: Combination = Field(min_length=1)
     input: str
@@ -219,7 +224,9 @@ class ModelSpec(Strict):
             if not set(el.delta) & dofs:
                 raise Located(("elements", name, "delta"), "the element moves no DOF")
         for name, out in self.outputs.items():
-            combo(("outputs", name, "response"), out.response, dofs, "DOF")
+            combo(("outputs", name, "response"), out.response, coords, "DOF or input")
+            if not set(out.response) & dofs:
+                raise Located(("outputs", name, "response"), "the output moves no DOF")
             if out.input not in self.inputs:
                 raise Located(("outputs", name, "input"), f"{out.input!r} is not a defined input "
                                                           f"(defined: {sorted(self.inputs)})")
@@ -417,35 +424,244 @@ def _default_bands() -> dict[str, Band]:
     }
 
 
-class Objective(Strict):
-    """Paper Eq. 7 (``aggregate: rms``) or Eq. 8 (``max``).
+# --------------------------------------------------------------------------- terms
 
-    ``y = w1 * agg(horizontal band) + w2 * agg(vertical band)``; w1 weighs the horizontal
-    direction, w2 the vertical; ``w1 + w2 = 1``.
+TERM_FIELDS = ("output", "aggregate", "band", "load", "weight", "occupants", "max", "min")
+
+
+class Term(BaseModel):
+    """One term of an objective or one constraint: an output, where it is evaluated, an
+    aggregate, a weight, and for a constraint a limit.
+
+    The keys other than :data:`TERM_FIELDS` are the aggregate's own options, validated by
+    the option model registered with it (:mod:`seatopt.design.terms`).
+    """
+
+    model_config = ConfigDict(extra="allow", frozen=True, allow_inf_nan=False)
+
+    output: str = Field(description="a model output, or one the experiment defines in 'outputs'")
+    aggregate: str = Field(default="rms", description="a name in seatopt.design.terms.AGGREGATES")
+    band: tuple[float, float] | None = Field(
+        default=None, description="[fmin, fmax] Hz: the grid points a frequency term aggregates")
+    load: str | None = Field(default=None, description="a load case name, for a static term")
+    weight: float = Field(default=1.0, ge=0, description="weight in the objective's sum")
+    occupants: Literal["mean", "worst"] | None = Field(
+        default=None, description="over the occupants (default: the occupants' aggregate; "
+        "'worst' for a constraint)")
+    max: float | None = Field(default=None, description="constraint: the term must be <= max")
+    min: float | None = Field(default=None, description="constraint: the term must be >= min")
+    _options: Any = pydantic.PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _aggregate_options(self) -> Term:
+        from seatopt.design.terms import AGGREGATES
+
+        agg = AGGREGATES.get(self.aggregate)
+        if agg is None:
+            raise Located(("aggregate",), f"unknown aggregate {self.aggregate!r}; registered: "
+                                          f"{', '.join(sorted(AGGREGATES))}")
+        extra = dict(self.model_extra or {})
+        try:
+            self._options = agg.options.model_validate_json(json.dumps(extra, allow_nan=True),
+                                                            strict=True)
+        except pydantic.ValidationError as exc:
+            first = exc.errors(include_url=False)[0]
+            loc = tuple(first["loc"])
+            if first["type"] == "extra_forbidden":
+                allowed = sorted(set(TERM_FIELDS) | set(agg.options.model_fields))
+                raise Located(loc, f"unknown key (misspelled?); allowed for aggregate "
+                                   f"{self.aggregate!r}: {', '.join(allowed)}") from None
+            if first["type"] == "missing":
+                raise Located(loc, f"required key is missing (aggregate {self.aggregate!r})") from None
+            raise Located(loc, first["msg"].removeprefix("Value error, ")) from None
+        if self.band is not None and not 0 <= self.band[0] < self.band[1]:
+            raise Located(("band",), f"band [{self.band[0]}, {self.band[1]}] Hz: need 0 <= fmin < fmax")
+        if agg.domain == "frequency":
+            if self.load is not None:
+                raise Located(("load",), f"aggregate {self.aggregate!r} is a frequency aggregate; "
+                                         "'load' is for static ones (abs, value)")
+            if self.band is None and agg.points is None:
+                raise Located(("band",), f"aggregate {self.aggregate!r} needs band: [fmin, fmax] (Hz)")
+        else:
+            if self.load is None:
+                raise Located(("load",), f"aggregate {self.aggregate!r} is static: name a load case")
+            if self.band is not None:
+                raise Located(("band",), f"aggregate {self.aggregate!r} is static: no band")
+        return self
+
+    @property
+    def options(self) -> Any:
+        """The validated options of the term's aggregate."""
+        return self._options
+
+    @property
+    def domain(self) -> str:
+        from seatopt.design.terms import AGGREGATES
+
+        return AGGREGATES[self.aggregate].domain
+
+    @property
+    def limit(self) -> tuple[str, float] | None:
+        """``("max", value)`` or ``("min", value)`` for a constraint, else None."""
+        if self.max is not None:
+            return ("max", self.max)
+        if self.min is not None:
+            return ("min", self.min)
+        return None
+
+
+def _check_term_names(value: dict) -> dict:
+    for name in value:
+        try:
+            _check_name(name, "term")
+        except ValueError as exc:
+            raise Located((name,), str(exc)) from None
+    return value
+
+
+class Objective(Strict):
+    """What is minimised: a list of terms, or the paper's Eq. 7 / Eq. 8 as sugar.
+
+    Sugar (the paper's form): ``y = w1 * agg(horizontal band) + w2 * agg(vertical band)``,
+    ``aggregate: rms`` (Eq. 7) or ``max`` (Eq. 8); w1 weighs the horizontal direction, w2
+    the vertical; ``w1 + w2 = 1``. It is two terms, ``<aggregate>_<output>`` of each band,
+    horizontal first.
+
+    Terms: ``terms: {name: {output, band | load, aggregate, weight, ...}}``, combined as
+    their weighted sum (``combine: sum``, one objective) or kept as a vector
+    (``combine: vector``, one objective per term, for NSGA-II).
     """
 
     aggregate: Literal["rms", "max"] = "rms"
-    w1: float = Field(ge=0, le=1, description="weight of the horizontal direction")
-    w2: float = Field(ge=0, le=1, description="weight of the vertical direction")
+    w1: float | None = Field(default=None, ge=0, le=1, description="weight of the horizontal direction")
+    w2: float | None = Field(default=None, ge=0, le=1, description="weight of the vertical direction")
     bands: dict[Literal["horizontal", "vertical"], Band] = Field(default_factory=_default_bands)
+    terms: Annotated[dict[str, Term], pydantic.AfterValidator(_check_term_names)] | None = Field(
+        default=None, min_length=1)
+    combine: Literal["sum", "vector"] = "sum"
     grid: Grid = Field(default_factory=Grid)
 
     @model_validator(mode="after")
     def _weights(self) -> Objective:
+        g = self.grid
+        if self.terms is not None:
+            sugar = sorted({"w1", "w2", "aggregate", "bands"} & self.model_fields_set)
+            if sugar:
+                raise Located((sugar[0],), "give either terms or the w1/w2/bands/aggregate form, "
+                                           "not both")
+            for name, t in self.terms.items():
+                if t.limit is not None:
+                    raise Located(("terms", name, t.limit[0]), "an objective term has no limit; "
+                                                               "put limits under 'constraints'")
+                if t.band is not None and (t.band[0] < g.fmin - 1e-12 or t.band[1] > g.fmax + 1e-12):
+                    raise Located(("terms", name, "band"), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
+                                                           f"outside the grid [{g.fmin}, {g.fmax}] Hz")
+            return self
+        if "combine" in self.model_fields_set:
+            raise Located(("combine",), "combine needs terms")
+        for name in ("w1", "w2"):
+            if getattr(self, name) is None:
+                raise Located((name,), "required key is missing (or give terms)")
         if abs(self.w1 + self.w2 - 1) > 1e-9:
             raise ValueError(f"w1 + w2 must be 1, found {self.w1} + {self.w2} = {self.w1 + self.w2:g}")
         for name in ("horizontal", "vertical"):
             if name not in self.bands:
                 raise ValueError(f"bands.{name} is missing")
-        g = self.grid
         for name, b in self.bands.items():
             if b.fmin < g.fmin - 1e-12 or b.fmax > g.fmax + 1e-12:
                 raise ValueError(f"bands.{name} [{b.fmin}, {b.fmax}] Hz lies outside the grid "
                                  f"[{g.fmin}, {g.fmax}] Hz")
         return self
 
+    @pydantic.model_serializer(mode="wrap")
+    def _dump(self, handler: Any) -> dict:
+        # Only the form in use is written: a paper-form objective dumps (and hashes) exactly
+        # as it did before terms existed, so its run ids and stored results stay valid.
+        out = handler(self)
+        drop = ("terms", "combine") if self.terms is None else ("w1", "w2", "aggregate", "bands")
+        for k in drop:
+            out.pop(k, None)
+        return out
+
+    @property
+    def is_sugar(self) -> bool:
+        """True for the paper's w1/w2/bands form."""
+        return self.terms is None
+
     def weight(self, direction: str) -> float:
+        """Sugar only: w1 for ``horizontal``, w2 for ``vertical``."""
         return self.w1 if direction == "horizontal" else self.w2
+
+    def term_list(self) -> dict[str, Term]:
+        """The objective's terms, in evaluation order (the sugar's: horizontal, vertical)."""
+        if self.terms is not None:
+            return dict(self.terms)
+        out = {}
+        for d in ("horizontal", "vertical"):
+            b = self.bands[d]
+            name = f"{self.aggregate}_{b.output}"
+            if name in out:  # both bands on one output: name them by direction
+                out = {k if k != name else "horizontal": v for k, v in out.items()}
+                name = d
+            out[name] = Term(output=b.output, aggregate=self.aggregate, band=(b.fmin, b.fmax),
+                             weight=self.weight(d))
+        return out
+
+    def term_directions(self) -> dict[str, str]:
+        """Sugar only: term name -> ``horizontal`` / ``vertical``."""
+        return dict(zip(self.term_list(), ("horizontal", "vertical"), strict=True))
+
+
+class LoadCase(Strict):
+    """A static load case: gravity and a steady acceleration of the seat frame [m/s^2].
+
+    The load on the DOFs is ``f = -M r``, with ``r`` per DOF the acceleration of the frame
+    along that DOF's direction (translational DOFs only; z up, x forward), gravity counting
+    as an upward frame acceleration of ``gravity`` (the weight acts downward). The static
+    response solves ``K q = f`` for ``q`` relative to the frame (the inputs are zero).
+    """
+
+    gravity: float = Field(default=0.0, ge=0, description="[m/s^2], acting downward (-z)")
+    frame_acceleration: dict[Literal["vertical", "horizontal"], float] = Field(
+        default_factory=dict, description="[m/s^2] steady frame acceleration, +z up, +x forward")
+    description: str = ""
+
+
+class Occupant(Strict):
+    """One occupant: a body mass (the model's segment masses scaled) and/or explicit
+    parameter overrides (SI units)."""
+
+    body_mass: float | None = Field(default=None, gt=0, description="[kg]")
+    parameters: dict[str, float] = Field(default_factory=dict)
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _something(self) -> Occupant:
+        if self.body_mass is None and not self.parameters:
+            raise ValueError("an occupant needs body_mass, parameters, or both")
+        return self
+
+
+class Occupants(Strict):
+    """The people who sit in the seat; every term is evaluated for each and aggregated."""
+
+    reference_body_mass: float | None = Field(
+        default=None, gt=0, description="[kg] the body mass the model's nominal segment masses "
+        "stand for; needed by occupants given by body_mass")
+    aggregate: Literal["mean", "worst"] = Field(
+        default="mean", description="how an objective term is combined over the occupants "
+        "(constraints: worst, unless the term says otherwise)")
+    members: Annotated[dict[str, Occupant], pydantic.AfterValidator(_check_term_names)] = Field(
+        min_length=1)
+    source: str = Field(default="", description="where the figures come from")
+
+    @model_validator(mode="after")
+    def _reference(self) -> Occupants:
+        for name, o in self.members.items():
+            if o.body_mass is not None and self.reference_body_mass is None:
+                raise Located(("members", name, "body_mass"), "body_mass needs "
+                              "occupants.reference_body_mass (the mass of the nominal model's body)")
+        return self
 
 
 class Optimizer(Strict):
@@ -494,13 +710,20 @@ class Optimizer(Strict):
 
 
 class Experiment(Strict):
-    """An experiment file: one model, its design variables, one objective, the GA."""
+    """An experiment file: one model, its design variables, one objective, the GA; and
+    optionally extra outputs, static load cases, constraints and occupants."""
 
     name: str
     description: str = ""
     model: ModelRef
     variables: dict[str, Variable] = Field(min_length=1)
     objective: Objective
+    outputs: dict[str, Output] = Field(
+        default_factory=dict, description="outputs added to the model's (DOFs and inputs)")
+    load_cases: dict[str, LoadCase] = Field(default_factory=dict)
+    constraints: Annotated[dict[str, Term], pydantic.AfterValidator(_check_term_names)] = Field(
+        default_factory=dict)
+    occupants: Occupants | None = None
     optimizer: Optimizer = Field(default_factory=Optimizer)
     output: str = Field(default="runs", description="folder under which runs/<name>/<run-id>/ go")
 
@@ -512,6 +735,37 @@ class Experiment(Strict):
         if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
             raise ValueError("name must be letters, digits, '_', '-' or '.', as it names a folder")
         return v
+
+    @model_validator(mode="after")
+    def _terms(self) -> Experiment:
+        terms = {("objective", "terms", k): t for k, t in (self.objective.terms or {}).items()}
+        terms.update({("constraints", k): t for k, t in self.constraints.items()})
+        for loc, t in terms.items():
+            if t.load is not None and t.load not in self.load_cases:
+                raise Located(loc + ("load",), f"no load case {t.load!r}; defined in load_cases: "
+                                               f"{', '.join(self.load_cases) or '(none)'}")
+            if loc[0] == "constraints":
+                if (t.max is None) == (t.min is None):
+                    raise Located(loc, "a constraint needs exactly one of max: or min:")
+                g = self.objective.grid
+                if t.band is not None and (t.band[0] < g.fmin - 1e-12 or t.band[1] > g.fmax + 1e-12):
+                    raise Located(loc + ("band",), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
+                                                   f"outside the grid [{g.fmin}, {g.fmax}] Hz")
+        clash = sorted(set(self.objective.term_list()) & set(self.constraints))
+        if clash:
+            raise Located(("constraints", clash[0]), "a constraint and an objective term share "
+                                                     "this name")
+        return self
+
+    @pydantic.model_serializer(mode="wrap")
+    def _dump(self, handler: Any) -> dict:
+        # Sections not used are not written: an experiment without them dumps (and hashes)
+        # exactly as before they existed.
+        out = handler(self)
+        for k in ("outputs", "load_cases", "constraints", "occupants"):
+            if not out.get(k):
+                out.pop(k, None)
+        return out
 
 
 # --------------------------------------------------------------------------- study files

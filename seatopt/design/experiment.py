@@ -8,15 +8,16 @@ from __future__ import annotations
 
 import copy
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from seatopt.config import extends, paths
-from seatopt.config.schema import Experiment, validate
+from seatopt.config.schema import Experiment, ModelSpec, Term, validate
 from seatopt.config.yamlio import Lines, locate, parse_yaml, tag_lines
+from seatopt.design.terms import AGGREGATES
 from seatopt.errors import ConfigError, SeatoptError
 from seatopt.model.core import Model, load_model
 from seatopt.run import provenance
@@ -33,6 +34,25 @@ def _deep_merge(base: dict, patch: dict) -> dict:
     return out
 
 
+PAPER_FORM = ("w1", "w2", "aggregate", "bands")
+
+
+def _merge_experiment(base: dict, patch: dict) -> dict:
+    """``extends`` for experiments: a recursive merge, the extending file winning; an
+    objective form given by the extending file replaces the base's other form (terms
+    replace w1/w2/aggregate/bands, and the other way round)."""
+    base = copy.deepcopy(base)
+    b_obj, p_obj = base.get("objective"), patch.get("objective")
+    if isinstance(b_obj, dict) and isinstance(p_obj, dict):
+        if "terms" in p_obj:
+            for k in PAPER_FORM + ("terms",):
+                b_obj.pop(k, None)
+        elif set(PAPER_FORM[:2]) & set(p_obj):
+            b_obj.pop("terms", None)
+            b_obj.pop("combine", None)
+    return _deep_merge(base, patch)
+
+
 def _read(path: Path) -> tuple[dict, dict]:
     """Read an experiment file, resolving ``extends``.
 
@@ -40,7 +60,7 @@ def _read(path: Path) -> tuple[dict, dict]:
     written, so an error in a base file is reported against the base file.
     """
     merged, chain = extends.resolve(path, "experiments", ConfigError, "experiment",
-                                    lambda base, patch, file, lines: _deep_merge(base, patch))
+                                    lambda base, patch, file, lines: _merge_experiment(base, patch))
     tagged: dict = {}
     for file, _, lines in chain:
         tagged.update(tag_lines(lines, file))
@@ -59,9 +79,13 @@ class Resolved:
     upper: np.ndarray
     integer: np.ndarray
     freq: np.ndarray  # the full grid [Hz]
-    band_index: dict[str, np.ndarray]  # direction -> indices into freq
+    band_index: dict[str, np.ndarray]  # direction -> indices into freq (sugar objectives)
     lines: Lines
     base: np.ndarray  # the model's full parameter row with the config's overrides
+    terms: dict[str, Term] = field(default_factory=dict)  # objective terms, in order
+    constraints: dict[str, Term] = field(default_factory=dict)
+    term_freq: dict[str, np.ndarray] = field(default_factory=dict)  # frequency terms [Hz]
+    occupants: dict[str, np.ndarray] = field(default_factory=dict)  # name -> parameter row
 
     @property
     def hash(self) -> str:
@@ -156,6 +180,8 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         if exc.file is None:
             raise _err(file, lines, ("model", "name"), exc.message, expected=exc.expected) from None
         raise
+    if cfg.outputs:
+        model = _with_outputs(model, cfg, file, lines)
     try:
         base = model.params(cfg.model.parameters)[0]
     except SeatoptError as exc:
@@ -191,7 +217,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
     g = cfg.objective.grid
     freq = g.points()
     band_index = {}
-    for direction, band in cfg.objective.bands.items():
+    for direction, band in (cfg.objective.bands.items() if cfg.objective.is_sugar else ()):
         if band.output not in model.outputs:
             raise _err(file, lines, ("objective", "bands", direction, "output"),
                        f"model {model.name!r} has no output {band.output!r}",
@@ -203,8 +229,79 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
                        f"the band [{band.fmin}, {band.fmax}] Hz holds no point of the grid "
                        f"(fmin {g.fmin}, df {g.df})")
         band_index[direction] = idx
+    terms = cfg.objective.term_list()
+    term_freq = {}
+    where = {**{n: ("objective", "terms", n) for n in terms},
+             **{n: ("constraints", n) for n in cfg.constraints}}
+    if cfg.objective.is_sugar:
+        where.update({n: ("objective", "bands", d) for n, d in cfg.objective.term_directions().items()})
+    for name, t in {**terms, **cfg.constraints}.items():
+        if t.output not in model.outputs:
+            raise _err(file, lines, where[name] + ("output",), f"model {model.name!r} has no output "
+                       f"{t.output!r}", expected=f"one of {', '.join(model.outputs)} (or define it in "
+                       "'outputs')")
+        if t.domain != "frequency":
+            continue
+        agg = AGGREGATES[t.aggregate]
+        if cfg.objective.is_sugar and name in terms:
+            term_freq[name] = freq[band_index[cfg.objective.term_directions()[name]]]
+            continue
+        if agg.points is not None:
+            f = np.asarray(agg.points(t.band, freq, t.options), float)
+        else:
+            tol = 1e-9 * max(1.0, g.df)
+            f = freq[(freq >= t.band[0] - tol) & (freq <= t.band[1] + tol)]
+        if f.size == 0:
+            raise _err(file, lines, where[name], f"the term's frequencies hold no point (band "
+                       f"{t.band} Hz on the grid fmin {g.fmin}, df {g.df})")
+        term_freq[name] = f
+    occupants = _occupants(cfg, model, base, names, file, lines)
     return Resolved(cfg, file, model, names, np.array(lower), np.array(upper), np.array(integer),
-                    freq, band_index, lines, base)
+                    freq, band_index, lines, base, terms, dict(cfg.constraints), term_freq, occupants)
+
+
+def _with_outputs(model: Model, cfg: Experiment, file: Path | None, lines: Lines) -> Model:
+    """The model with the experiment's own outputs added (validated as a model's outputs)."""
+    clash = sorted(set(cfg.outputs) & set(model.outputs))
+    if clash:
+        raise _err(file, lines, ("outputs", clash[0]), f"model {model.name!r} already has an "
+                   f"output {clash[0]!r}")
+    data = model.spec.model_dump(mode="json")
+    data["outputs"].update({k: v.model_dump(mode="json") for k, v in cfg.outputs.items()})
+    try:
+        spec = validate(ModelSpec, data, file=file, lines=lines)
+    except SeatoptError as exc:
+        raise _err(file, lines, tuple((exc.field or "outputs").split(".")), exc.message) from None
+    return Model(spec, source=model.source)
+
+
+def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str],
+               file: Path | None, lines: Lines) -> dict[str, np.ndarray]:
+    """Each occupant's full parameter row: segment masses scaled, then explicit overrides."""
+    occ = cfg.occupants
+    if occ is None:
+        return {}
+    from seatopt.config.schema import ParameterKind, check_parameter_value
+
+    masses = [i for i, k in enumerate(model.kinds) if k == ParameterKind.mass]
+    out = {}
+    for name, o in occ.members.items():
+        row = base.copy()
+        if o.body_mass is not None:
+            row[masses] = base[masses] * (o.body_mass / occ.reference_body_mass)
+        for p, v in o.parameters.items():
+            loc = ("occupants", "members", name, "parameters", p)
+            if p not in model.param_index:
+                raise _err(file, lines, loc, f"{p!r} is not a parameter of model {model.name!r}",
+                           expected=f"one of {', '.join(model.param_names)}")
+            if p in names:
+                raise _err(file, lines, loc, f"{p!r} is a design variable; an occupant cannot set it")
+            problem = check_parameter_value(model.kinds[model.param_index[p]], v)
+            if problem:
+                raise _err(file, lines, loc, f"parameter {p} {problem}")
+            row[model.param_index[p]] = v
+        out[name] = row
+    return out
 
 
 def parse_experiment_text(text: str, file: str = "<string>") -> Resolved:

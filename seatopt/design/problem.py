@@ -1,26 +1,49 @@
-"""The seat-design objective: band RMS (paper Eq. 6–7) or band max (Eq. 8) of STH, STH_x."""
+"""The design problem an optimiser sees: objective terms F and constraints G per batch.
+
+:class:`Problem` follows pymoo's convention: ``evaluate(X) -> (F, G)`` with F of shape
+(designs, objectives) and G of shape (designs, constraints), ``G <= 0`` feasible. Every
+optimiser (the GA's scalar path, NSGA-II) sees the same numbers.
+
+Terms (:mod:`seatopt.design.terms`) are evaluated for a batch of designs, and for each
+occupant (:class:`seatopt.config.schema.Occupants`) in the same call: the parameter rows
+are designs x occupants, design-major. Each term is then aggregated over the occupants
+(mean or worst case). A frequency term aggregates ``|H|`` of its output on its band; a
+static term the output of ``K q = f`` under its load case (relative to the frame).
+
+The paper's objectives (``w1``/``w2``/``bands``) are two frequency terms, horizontal first;
+their weighted sum is computed in the same order, from zeros, as before terms existed, so
+the numbers are the same bit for bit.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
+from seatopt.config.schema import Term
 from seatopt.design.experiment import Resolved
+from seatopt.design.terms import AGGREGATES
 
 DIRECTIONS = ("horizontal", "vertical")
-# Band aggregates per design, over the band's points (axis 1): Eq. 6 and the max of Eq. 8.
-AGGREGATES = {
-    "rms": lambda m: np.sqrt(np.mean(m**2, axis=1)),
-    "max": lambda m: m.max(axis=1),
-}
+# The paper's two aggregates, for the stored metrics of a paper-form objective.
+PAPER_AGGREGATES = ("rms", "max")
 
 
 class Problem:
-    """Vectorised objective for one resolved experiment.
+    """Vectorised objective and constraints for one resolved experiment.
 
     Parameters
     ----------
     exp : Resolved
-        The experiment: model, variables, bands, grid, weights.
+        The experiment: model, variables, terms, constraints, occupants, grid.
+
+    Attributes
+    ----------
+    term_names, constraint_names : list of str
+        Objective terms and constraints, in evaluation order.
+    objective_names : list of str
+        The columns of F: ``["objective"]`` (``combine: sum``) or the term names
+        (``combine: vector``).
+    n_var, n_obj, n_constr : int
     """
 
     def __init__(self, exp: Resolved) -> None:
@@ -29,44 +52,174 @@ class Problem:
         self.cfg = exp.config.objective
         self.base = exp.base
         self.var_index = np.array([exp.model.param_index[n] for n in exp.names])
-        self.bands = {d: exp.freq[exp.band_index[d]] for d in DIRECTIONS}
-        self.outputs = {d: self.cfg.bands[d].output for d in DIRECTIONS}
+        self.terms: dict[str, Term] = dict(exp.terms)
+        self.constraints: dict[str, Term] = dict(exp.constraints)
+        self.term_names = list(self.terms)
+        self.constraint_names = list(self.constraints)
+        self.vector = self.cfg.combine == "vector" and not self.cfg.is_sugar
+        self.objective_names = self.term_names if self.vector else ["objective"]
+        self.n_var = len(exp.names)
+        self.n_obj = len(self.objective_names)
+        self.n_constr = len(self.constraint_names)
+        occ = exp.occupants
+        self.occupant_names = list(occ)
+        self.occupant_rows = np.array(list(occ.values())) if occ else None
+        default = exp.config.occupants.aggregate if exp.config.occupants else "mean"
+        self.over_occupants = {n: t.occupants or default for n, t in self.terms.items()}
+        self.over_occupants.update({n: t.occupants or "worst" for n, t in self.constraints.items()})
+        if self.cfg.is_sugar:  # the paper's form: each direction's band and output
+            dirs = self.cfg.term_directions()
+            self.bands = {dirs[n]: exp.term_freq[n] for n in self.term_names}
+            self.outputs = {dirs[n]: self.terms[n].output for n in self.term_names}
 
+    # ----------------------------------------------------------------- parameters
     def params(self, X: np.ndarray) -> np.ndarray:
-        """Full parameter rows for design variables ``X`` (B, n_var)."""
+        """Full parameter rows for design variables ``X`` (B, n_var), nominal occupant."""
         P = np.tile(self.base, (X.shape[0], 1))
         P[:, self.var_index] = X
         return P
 
-    def magnitudes(self, X: np.ndarray, directions=DIRECTIONS) -> dict[str, np.ndarray]:
-        """|H| on each direction's band, ``{direction: (B, F_band)}``."""
-        P = self.params(np.asarray(X, float))
-        mags = self.model.band_magnitudes({self.outputs[d]: self.bands[d] for d in directions}, P)
-        return {d: mags[self.outputs[d]] for d in directions}
+    def occupant_params(self, X: np.ndarray) -> np.ndarray:
+        """Parameter rows for every design and occupant, (B * O, P), design-major; the
+        nominal occupant alone (B, P) when the experiment lists none."""
+        X = np.asarray(X, float)
+        if self.occupant_rows is None:
+            return self.params(X)
+        P = np.repeat(self.occupant_rows[None], X.shape[0], axis=0)  # (B, O, P)
+        P[:, :, self.var_index] = X[:, None, :]
+        return P.reshape(X.shape[0] * self.occupant_rows.shape[0], -1)
 
-    def metrics(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """RMS (Eq. 6) and max of both outputs in their bands, per design."""
-        mags = self.magnitudes(X)
-        out = {}
-        for d in DIRECTIONS:
-            for agg, f in AGGREGATES.items():
-                out[f"{agg}_{self.outputs[d]}"] = f(mags[d])
-        return out
+    # ----------------------------------------------------------------- terms
+    def per_occupant(self, X: np.ndarray, names: list[str] | None = None) -> dict[str, np.ndarray]:
+        """Each term's (and constraint's) value before aggregating over occupants,
+        ``{name: (B, O)}`` (O = 1 without occupants)."""
+        X = np.asarray(X, float)
+        B = X.shape[0]
+        allterms = {**self.terms, **self.constraints}
+        names = list(allterms) if names is None else list(names)
+        P = self.occupant_params(X)
+        out: dict[str, np.ndarray] = {}
+        freq_names = [n for n in names if allterms[n].domain == "frequency"]
+        if freq_names:
+            pairs = [(allterms[n].output, self.exp.term_freq[n]) for n in freq_names]
+            mags = self.model.band_magnitude_list(pairs, P)
+            for n, m in zip(freq_names, mags, strict=True):
+                t = allterms[n]
+                out[n] = AGGREGATES[t.aggregate].evaluate(m, self.exp.term_freq[n], t.options)
+        static_names = [n for n in names if allterms[n].domain == "static"]
+        for case in dict.fromkeys(allterms[n].load for n in static_names):
+            these = [n for n in static_names if allterms[n].load == case]
+            values = self.static(P, case, [allterms[n].output for n in these])
+            for j, n in enumerate(these):
+                t = allterms[n]
+                out[n] = AGGREGATES[t.aggregate].evaluate(values[:, j:j + 1], None, t.options)
+        n_occ = 1 if self.occupant_rows is None else len(self.occupant_rows)
+        return {n: out[n].reshape(B, n_occ) for n in names}
+
+    def static(self, P: np.ndarray, case: str, outputs: list[str]) -> np.ndarray:
+        """Static outputs [m, rad] under load case ``case`` for parameter rows ``P``,
+        shape (len(P), len(outputs))."""
+        lc = self.exp.config.load_cases[case]
+        acc = dict(lc.frame_acceleration)
+        acc["vertical"] = acc.get("vertical", 0.0) + lc.gravity
+        load = self.model.inertial_load(P, acc)
+        return self.model.static(P, load, outputs)
+
+    def _over_occupants(self, name: str, v: np.ndarray) -> np.ndarray:
+        if v.shape[1] == 1:
+            return v[:, 0]
+        if self.over_occupants[name] == "mean":
+            return v.mean(axis=1)
+        limit = self.constraints[name].limit if name in self.constraints else None
+        return v.min(axis=1) if limit and limit[0] == "min" else v.max(axis=1)
+
+    def values(self, X: np.ndarray, names: list[str] | None = None) -> dict[str, np.ndarray]:
+        """Each term's and constraint's value per design, aggregated over the occupants,
+        ``{name: (B,)}``."""
+        return {n: self._over_occupants(n, v) for n, v in self.per_occupant(X, names).items()}
+
+    def violations(self, values: dict[str, np.ndarray]) -> np.ndarray:
+        """G (B, n_constr) from constraint values: ``value - max`` or ``min - value``."""
+        cols = []
+        for n, t in self.constraints.items():
+            kind, lim = t.limit
+            cols.append(values[n] - lim if kind == "max" else lim - values[n])
+        B = len(next(iter(values.values()))) if values else 0
+        return np.stack(cols, axis=1) if cols else np.zeros((B, 0))
 
     def combine(self, metrics: dict[str, np.ndarray]) -> np.ndarray:
-        """Eq. 7 or 8 from :meth:`metrics`."""
-        agg = self.cfg.aggregate
-        return sum(self.cfg.weight(d) * metrics[f"{agg}_{self.outputs[d]}"] for d in DIRECTIONS)
+        """The weighted sum of the objective terms from :meth:`metrics` (paper Eq. 7 or 8)."""
+        if self.cfg.is_sugar:
+            agg = self.cfg.aggregate
+            return sum(self.cfg.weight(d) * metrics[f"{agg}_{self.outputs[d]}"] for d in DIRECTIONS)
+        return sum(t.weight * metrics[n] for n, t in self.terms.items())
 
-    def __call__(self, X: np.ndarray) -> np.ndarray:
-        """Objective values (B,), computing only the directions with non-zero weight.
+    # ----------------------------------------------------------------- what optimisers call
+    def __call__(self, X: np.ndarray) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """The GA's scalar path: the weighted sum of the terms with non-zero weight (B,),
+        and, when the experiment has constraints, G (B, n_constr) beside it.
 
         A design whose response is not finite (a singular system) gets ``inf`` or ``nan``;
         :func:`seatopt.optimize.ga.run_ga` penalises and counts it.
         """
-        active = [d for d in DIRECTIONS if self.cfg.weight(d) > 0]
-        mags = self.magnitudes(X, active)
+        if self.vector:
+            raise ValueError("a vector objective (combine: vector) has no scalar value; "
+                             "use evaluate() or `seatopt pareto`")
+        active = [n for n, t in self.terms.items() if t.weight > 0]
+        vals = self.values(X, active + self.constraint_names)
         y = np.zeros(np.shape(X)[0])
-        for d in active:
-            y += self.cfg.weight(d) * AGGREGATES[self.cfg.aggregate](mags[d])
-        return y  # non-finite values are penalised and counted by the optimiser
+        for n in active:
+            y += self.terms[n].weight * vals[n]
+        # non-finite values are penalised and counted by the optimiser
+        return (y, self.violations(vals)) if self.n_constr else y
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """F (B, n_obj) and G (B, n_constr), as pymoo's ``Problem`` returns them."""
+        X = np.asarray(X, float)
+        if not self.vector:
+            out = self(X)
+            y, G = out if self.n_constr else (out, np.zeros((X.shape[0], 0)))
+            return y[:, None], G
+        vals = self.values(X)
+        return np.stack([vals[n] for n in self.term_names], axis=1), self.violations(vals)
+
+    # ----------------------------------------------------------------- stored metrics
+    def magnitudes(self, X: np.ndarray, directions=DIRECTIONS) -> dict[str, np.ndarray]:
+        """Paper form only: |H| on each direction's band, ``{direction: (B * O, F_band)}``."""
+        P = self.occupant_params(np.asarray(X, float))
+        mags = self.model.band_magnitude_list([(self.outputs[d], self.bands[d]) for d in directions], P)
+        return dict(zip(directions, mags, strict=True))
+
+    def metrics(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """What a run stores per design.
+
+        Paper form: RMS (Eq. 6) and max of both outputs in their bands (``rms_sth_x``,
+        ``max_sth_x``, ``rms_sth``, ``max_sth``). Terms: every term by name. Then every
+        constraint's value by name. All aggregated over the occupants as the terms are.
+        """
+        X = np.asarray(X, float)
+        out: dict[str, np.ndarray] = {}
+        if self.cfg.is_sugar:
+            mags = self.magnitudes(X)
+            B = X.shape[0]
+            how = next(iter(self.over_occupants.values()))
+            for d in DIRECTIONS:
+                for agg in PAPER_AGGREGATES:
+                    v = AGGREGATES[agg].evaluate(mags[d], self.bands[d], None).reshape(B, -1)
+                    if v.shape[1] == 1:
+                        out[f"{agg}_{self.outputs[d]}"] = v[:, 0]
+                    else:
+                        out[f"{agg}_{self.outputs[d]}"] = v.mean(axis=1) if how == "mean" else v.max(axis=1)
+            out.update(self.values(X, self.constraint_names))
+        else:
+            out.update(self.values(X))
+        return out
+
+    def feasibility(self, values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Per constraint ``<name>_ok`` (it holds), plus ``feasible`` and ``violation``
+        (the sum of positive G), from constraint values."""
+        G = self.violations(values)
+        out = {f"{n}_ok": G[:, j] <= 0 for j, n in enumerate(self.constraint_names)}
+        out["violation"] = np.maximum(G, 0).sum(axis=1)
+        out["feasible"] = np.all(G <= 0, axis=1)
+        return out

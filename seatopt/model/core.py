@@ -165,7 +165,8 @@ class Matrices:
     K: np.ndarray  # (B, n, n) [N/m] ...
     Kb: np.ndarray  # (B, n, m) force per unit input displacement
     Cb: np.ndarray  # (B, n, m) force per unit input velocity
-    R: np.ndarray  # (B, o, n) output rows
+    R: np.ndarray  # (B, o, n) output rows (DOF part)
+    D: np.ndarray  # (B, o, m) output rows (input part: relative outputs such as z2 - z0)
 
 
 class Model:
@@ -197,7 +198,7 @@ class Model:
     def _compile(self) -> None:
         spec, dof = self.spec, {d: i for i, d in enumerate(self.dofs)}
         inp = {u: i for i, u in enumerate(self.inputs)}
-        mats: dict[str, list] = {k: [] for k in ("M", "C", "K", "Kb", "Cb", "R")}
+        mats: dict[str, list] = {k: [] for k in ("M", "C", "K", "Kb", "Cb", "R", "D")}
 
         def quad(target: str, coef: Monomial, comb: dict) -> None:
             terms = [(dof[q], parse_coefficient(a)) for q, a in comb.items()]
@@ -223,11 +224,18 @@ class Model:
                         mats[rhs].append((i, u, Monomial(-1.0) * g * ai * bu))
         for o, out in enumerate(spec.outputs.values()):
             for q, a in out.response.items():
-                mats["R"].append((o, dof[q], parse_coefficient(a)))
+                if q in dof:
+                    mats["R"].append((o, dof[q], parse_coefficient(a)))
+                else:  # an input in the response: a relative output
+                    mats["D"].append((o, inp[q], parse_coefficient(a)))
         n, m, o = len(self.dofs), len(self.inputs), len(self.outputs)
-        shapes = {"M": (n, n), "C": (n, n), "K": (n, n), "Kb": (n, m), "Cb": (n, m), "R": (o, n)}
+        shapes = {"M": (n, n), "C": (n, n), "K": (n, n), "Kb": (n, m), "Cb": (n, m), "R": (o, n),
+                  "D": (o, m)}
         self._terms = {k: _compile_terms(v, shapes[k], self.param_index) for k, v in mats.items()}
         self.output_input = np.array([inp[out.input] for out in spec.outputs.values()])
+        # Outputs whose response names their own input (its part is a constant per design).
+        D_pattern = self._terms["D"].scatter.any(axis=0).reshape(o, m)
+        self.relative = D_pattern[np.arange(o), self.output_input]
 
     def _check_mass_matrix(self) -> None:
         M = self.assemble().M[0]
@@ -306,7 +314,7 @@ class Model:
         return P
 
     def assemble(self, P: np.ndarray | None = None) -> Matrices:
-        """M, C, K, Kb, Cb and R for a batch of parameter rows (see :meth:`params`)."""
+        """M, C, K, Kb, Cb, R and D for a batch of parameter rows (see :meth:`params`)."""
         P = self.params() if P is None else np.atleast_2d(P)
         with np.errstate(divide="ignore"):
             pext = np.concatenate([P, 1.0 / P, np.ones((P.shape[0], 1))], axis=1)
@@ -355,7 +363,7 @@ class Model:
                 H[:, pos] = response.direct_response(
                     mats.M, mats.C, mats.K, mats.Kb[..., u], mats.Cb[..., u],
                     mats.R[:, want[pos]], omega)
-            return H
+            return self._add_input_part(H, mats, want)
         if method != "fast":
             raise ValueError(f"method must be 'fast' or 'direct', not {method!r}")
         # Blocks of one size (and output count) go through the fast path stacked as one
@@ -375,6 +383,13 @@ class Model:
             Hs, _ = response.fast_response(*args, omega, rtol=rtol)
             for i, (_, _, pos) in enumerate(items):
                 H[:, pos] = Hs[i * B:(i + 1) * B]
+        return self._add_input_part(H, mats, want)
+
+    def _add_input_part(self, H: np.ndarray, mats: Matrices, want: np.ndarray) -> np.ndarray:
+        """Add the input's own part of relative outputs (``z2 - z0`` over ``z0``)."""
+        for j, o in enumerate(want):
+            if self.relative[o]:
+                H[:, j] += mats.D[:, o, self.output_input[o]][:, None]
         return H
 
     def band_magnitudes(self, bands: dict[str, Any], P: np.ndarray | None = None, *,
@@ -405,19 +420,81 @@ class Model:
         if unknown:
             raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
                              expected=f"one of {', '.join(self.outputs)}")
+        return dict(zip(bands, self.band_magnitude_list(list(bands.items()), P, rtol=rtol),
+                        strict=True))
+
+    def band_magnitude_list(self, pairs: list[tuple[str, Any]], P: np.ndarray | None = None, *,
+                            rtol: float = 1e-10) -> list[np.ndarray]:
+        """As :meth:`band_magnitudes` for a list of ``(output, frequencies [Hz])`` pairs
+        (an output may appear several times), the matrices assembled once.
+
+        A relative output (one whose response names its own input, ``z2 - z0``) is
+        solved complex and its input part added before taking ``|H|``; its accuracy is
+        ``rtol`` relative to the DOF part, which for ``|H - 1|`` much below 1 is weaker
+        than ``rtol`` relative to the result.
+        """
+        unknown = [o for o, _ in pairs if o not in self.outputs]
+        if unknown:
+            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
+                             expected=f"one of {', '.join(self.outputs)}")
         mats = self.assemble(P)
         B = mats.M.shape[0]
-        out = {}
-        for name, freq_hz in bands.items():
+        out = []
+        for name, freq_hz in pairs:
             o = self.outputs.index(name)
             dofs, u, _ = next(g for g in self._output_groups if o in g[2])
             ix = np.ix_(np.arange(B), dofs, dofs)
-            mag, _ = response.fast_response(
+            rel = bool(self.relative[o])
+            H, _ = response.fast_response(
                 mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
                 mats.R[:, [o]][:, :, dofs], 2 * np.pi * np.asarray(freq_hz, float).ravel(),
-                rtol=rtol, magnitude=True)
-            out[name] = mag[:, 0]
+                rtol=rtol, magnitude=not rel)
+            out.append(np.abs(H[:, 0] + mats.D[:, o, u][:, None]) if rel else H[:, 0])
         return out
+
+    def static(self, P: np.ndarray | None, load: np.ndarray, outputs: list[str] | None = None
+               ) -> np.ndarray:
+        """Static response to loads on the DOFs: ``K q = f``, relative to the frame.
+
+        Parameters
+        ----------
+        P : ndarray, shape (B, P), optional
+            Parameter rows (:meth:`params`); nominal if omitted.
+        load : ndarray, shape (B, n) or (n,)
+            Generalised forces on the DOFs [N, N*m] (see :meth:`inertial_load`).
+        outputs : list of str, optional
+            Output names (default: all); their inputs are zero (the frame is the reference).
+
+        Returns
+        -------
+        ndarray, shape (B, len(outputs))
+            Static outputs [m, rad]; NaN where K is singular.
+        """
+        mats = self.assemble(P)
+        names = self.outputs if outputs is None else list(outputs)
+        want = np.array([self.outputs.index(o) for o in names], int)
+        f = np.broadcast_to(np.asarray(load, float), mats.K.shape[:2])
+        q = response.solve_or_nan(mats.K, f[..., None])[..., 0]
+        return np.einsum("bon,bn->bo", mats.R[:, want], q)
+
+    def direction_vectors(self) -> dict[str, np.ndarray]:
+        """Per direction (vertical, horizontal), 1 on the translational DOFs along it."""
+        out = {}
+        for d in ("vertical", "horizontal"):
+            out[d] = np.array([float(c.kind == "translation" and c.direction == d)
+                               for c in self.spec.dofs.values()])
+        return out
+
+    def inertial_load(self, P: np.ndarray | None, acceleration: dict[str, float]) -> np.ndarray:
+        """``f = -M r``: the DOF loads of a steady frame acceleration [m/s^2] per direction.
+
+        ``r`` is the acceleration along each translational DOF (z up, x forward); gravity
+        ``g`` downward is the frame accelerating upward at ``g``. Shape (B, n) [N, N*m].
+        """
+        mats = self.assemble(P)
+        vec = self.direction_vectors()
+        r = sum(a * vec[d] for d, a in acceleration.items()) + np.zeros(len(self.dofs))
+        return -np.einsum("bij,j->bi", mats.M, r)
 
     def transmissibility(self, freq_hz, params: dict[str, Any] | None = None,
                          *, method: str = "fast") -> pd.DataFrame:

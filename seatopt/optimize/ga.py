@@ -15,6 +15,14 @@ Termination follows the paper's Table 6, measured on each seed's best objective:
 (relative) over the last ``stall_generations`` generations. pymoo's own default
 termination is not used: for integer problems its design-space tolerance is always zero
 and it stops after ``period + 1`` generations whatever the progress.
+
+Constraints (an objective returning ``(f, G)``, ``G <= 0`` feasible) are handled by Deb's
+constraint-domination rule, :func:`constraint_order` and :func:`constraint_better`, in
+tournament selection, survival, migration and the choice of each seed's best: a feasible
+design beats an infeasible one, two infeasible designs compare by their total violation
+``cv = sum(max(G, 0))``, two feasible ones by objective. The objective itself is never
+penalised. The stall test counts only once the seed's best is feasible. Without
+constraints every ``cv`` is 0 and the GA is exactly the unconstrained one.
 """
 
 from __future__ import annotations
@@ -80,8 +88,34 @@ class _Snap(Repair):
 PENALTY = np.inf
 
 
+def constraint_order(f: np.ndarray, cv: np.ndarray) -> np.ndarray:
+    """Indices of designs best first under Deb's rule: by violation ``cv`` (0 when
+    feasible), then by objective ``f``; stable (ties keep their order)."""
+    return np.lexsort((f, cv))
+
+
+def constraint_better(fa: np.ndarray, cva: np.ndarray, fb: np.ndarray, cvb: np.ndarray) -> np.ndarray:
+    """Whether design a beats design b under Deb's rule (elementwise)."""
+    return (cva < cvb) | ((cva == cvb) & (fa < fb))
+
+
+def _split(out, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(f, cv)`` from an objective's return value, ``f`` or ``(f, G)``; a design with a
+    non-finite objective or constraint gets ``f = cv = PENALTY``."""
+    if isinstance(out, tuple):
+        f, G = np.asarray(out[0], float), np.asarray(out[1], float).reshape(n, -1)
+        cv = np.maximum(G, 0).sum(axis=1)
+    else:
+        f, cv = np.asarray(out, float), np.zeros(n)
+    f = np.array(f, float)
+    bad = ~np.isfinite(f) | ~np.isfinite(cv)
+    f[bad] = PENALTY
+    cv = np.where(bad, PENALTY, cv)
+    return f, cv
+
+
 def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.ndarray,
-           f0: np.ndarray, budget: int, step: float = 0.25
+           f0: np.ndarray, budget: int, step: float = 0.25, cv0: np.ndarray | None = None
            ) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
     """Integer compass search from several designs at once.
 
@@ -94,9 +128,11 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
     -------
     X, f : the polished designs and values; n_eval : evaluations used per design;
     n_penalised : per design, how many of its evaluations were not finite.
+    An objective returning ``(f, G)`` is compared by Deb's rule from violations ``cv0``.
     """
     X, f = np.array(X0, float), np.array(f0, float)
     n_designs, n_var = X.shape
+    cv = np.zeros(n_designs) if cv0 is None else np.array(cv0, float)
     steps = np.full(n_designs, step)
     used = 0
     n_pen = np.zeros(n_designs, int)
@@ -106,16 +142,17 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
         U = enc.encode(X)
         cand = U[:, None, :] + steps[:, None, None] * span * np.concatenate([eye, -eye])[None]
         cand = enc.decode(cand.reshape(-1, n_var)).reshape(n_designs, 2 * n_var, n_var)
-        fc = np.asarray(objective(cand.reshape(-1, n_var)), float).reshape(n_designs, 2 * n_var)
-        bad = ~np.isfinite(fc)
-        n_pen += bad.sum(axis=1)
-        fc[bad] = PENALTY
+        fc, cvc = _split(objective(cand.reshape(-1, n_var)), n_designs * 2 * n_var)
+        fc, cvc = fc.reshape(n_designs, 2 * n_var), cvc.reshape(n_designs, 2 * n_var)
+        n_pen += (fc == PENALTY).sum(axis=1)
         used += 2 * n_var
-        j = np.argmin(fc, axis=1)
-        best = fc[np.arange(n_designs), j]
-        better = best < f
+        j = np.array([constraint_order(fc[i], cvc[i])[0] for i in range(n_designs)], int)
+        rows = np.arange(n_designs)
+        best, best_cv = fc[rows, j], cvc[rows, j]
+        better = constraint_better(best, best_cv, f, cv)
         X[better] = cand[better, j[better]]
         f[better] = best[better]
+        cv[better] = best_cv[better]
         moved = np.any(cand != X[:, None, :], axis=2).any(axis=1)  # does the step still reach anything?
         steps[~better] /= 2
         steps[~better & ~moved] = 0
@@ -152,13 +189,16 @@ class SeedResult:
     seconds: float = 0.0
     n_penalised: int = 0  # evaluations whose objective was not finite
     restarts: int = 0
+    cv: float = 0.0  # the best design's total constraint violation (0: feasible)
 
 
 class _PymooIsland:
     """One island as pymoo's own ``GA`` object, driven by ask/tell."""
 
     def __init__(self, enc: Encoding, opt: Optimizer, pop_size: int, seed: int) -> None:
-        problem = Problem(n_var=enc.lower.size, n_obj=1, xl=enc.xl, xu=enc.xu)
+        # One inequality column, the total violation: pymoo's tournament and survival
+        # then apply Deb's rule (feasible first, then least violation, then objective).
+        problem = Problem(n_var=enc.lower.size, n_obj=1, n_ieq_constr=1, xl=enc.xl, xu=enc.xu)
         self.algo = GA(
             pop_size=pop_size,
             sampling=FloatRandomSampling(),
@@ -176,8 +216,9 @@ class _PymooIsland:
         self._asked = self.algo.ask()
         return self._asked.get("X")
 
-    def tell(self, F: np.ndarray) -> None:
-        self._evaluator.eval(StaticProblem(self.algo.problem, F=F[:, None]), self._asked)
+    def tell(self, F: np.ndarray, CV: np.ndarray | None = None) -> None:
+        CV = np.zeros(len(F)) if CV is None else CV
+        self._evaluator.eval(StaticProblem(self.algo.problem, F=F[:, None], G=CV[:, None]), self._asked)
         self.algo.tell(infills=self._asked)
 
     @property
@@ -188,11 +229,16 @@ class _PymooIsland:
     def F(self) -> np.ndarray:
         return self.algo.pop.get("F")[:, 0]
 
-    def replace_worst(self, U: np.ndarray, F: np.ndarray) -> None:
+    @property
+    def CV(self) -> np.ndarray:
+        return np.maximum(self.algo.pop.get("G")[:, 0], 0)
+
+    def replace_worst(self, U: np.ndarray, F: np.ndarray, CV: np.ndarray | None = None) -> None:
+        CV = np.zeros(len(F)) if CV is None else CV
         pop = self.algo.pop
-        keep = pop[np.argsort(self.F, kind="stable")[: len(pop) - len(U)]]
+        keep = pop[constraint_order(self.F, self.CV)[: len(pop) - len(U)]]
         migrants = Population.new(X=U, F=F[:, None])
-        self._evaluator.eval(StaticProblem(self.algo.problem, F=F[:, None]), migrants)
+        self._evaluator.eval(StaticProblem(self.algo.problem, F=F[:, None], G=CV[:, None]), migrants)
         self.algo.pop = Population.merge(keep, migrants)
 
 
@@ -211,6 +257,7 @@ class _VectorIsland:
         self.xl, self.xu = enc.xl, enc.xu
         self.U: np.ndarray | None = None
         self.F: np.ndarray | None = None
+        self.CV: np.ndarray | None = None  # total constraint violation, 0 when feasible
         self._asked: np.ndarray | None = None
         n_var = enc.lower.size
         self.prob_var = min(0.5, 1.0 / n_var)  # pymoo's PM default
@@ -221,9 +268,10 @@ class _VectorIsland:
     def _offspring(self, n_off: int) -> np.ndarray:
         rng, n_mat = self.rng, (n_off + 1) // 2
         a, b = rng.integers(0, len(self.U), (2, 2 * n_mat))
-        fa, fb = self.F[a], self.F[b]
+        fa, fb, ca, cb = self.F[a], self.F[b], self.CV[a], self.CV[b]
         tie = rng.random(a.size) < 0.5
-        win = np.where(fa < fb, a, np.where(fb < fa, b, np.where(tie, a, b)))
+        win = np.where(constraint_better(fa, ca, fb, cb), a,
+                       np.where(constraint_better(fb, cb, fa, ca), b, np.where(tie, a, b)))
         parents = self.U[win].reshape(2, n_mat, -1)
         Q = parents.copy()
         do = rng.random(n_mat) < self.opt.crossover_fraction
@@ -255,19 +303,22 @@ class _VectorIsland:
         self._asked = found[: self.n]
         return self._asked
 
-    def tell(self, F: np.ndarray) -> None:
+    def tell(self, F: np.ndarray, CV: np.ndarray | None = None) -> None:
+        CV = np.zeros(len(F)) if CV is None else np.asarray(CV, float)
         if self.U is None:
-            self.U, self.F = self._asked, np.asarray(F, float)
+            self.U, self.F, self.CV = self._asked, np.asarray(F, float), CV
             return
         U = np.concatenate([self.U, self._asked])
-        Fall = np.concatenate([self.F, F])
-        keep = np.argsort(Fall, kind="stable")[: self.n]
-        self.U, self.F = U[keep], Fall[keep]
+        Fall, CVall = np.concatenate([self.F, F]), np.concatenate([self.CV, CV])
+        keep = constraint_order(Fall, CVall)[: self.n]
+        self.U, self.F, self.CV = U[keep], Fall[keep], CVall[keep]
 
-    def replace_worst(self, U: np.ndarray, F: np.ndarray) -> None:
-        keep = np.argsort(self.F, kind="stable")[: len(self.F) - len(U)]
+    def replace_worst(self, U: np.ndarray, F: np.ndarray, CV: np.ndarray | None = None) -> None:
+        CV = np.zeros(len(F)) if CV is None else CV
+        keep = constraint_order(self.F, self.CV)[: len(self.F) - len(U)]
         self.U = np.concatenate([self.U[keep], U])
         self.F = np.concatenate([self.F[keep], F])
+        self.CV = np.concatenate([self.CV[keep], CV])
 
 
 def _unique_new(cand: np.ndarray, existing: np.ndarray) -> np.ndarray:
@@ -286,8 +337,8 @@ def _migrate(islands: list, fraction: float) -> None:
     sent = []
     for isl in islands:
         k = max(1, int(round(fraction * len(isl.F))))
-        best = np.argsort(isl.F, kind="stable")[:k]
-        sent.append((isl.U[best].copy(), isl.F[best].copy()))
+        best = constraint_order(isl.F, isl.CV)[:k]
+        sent.append((isl.U[best].copy(), isl.F[best].copy(), isl.CV[best].copy()))
     for i, isl in enumerate(islands):
         isl.replace_worst(*sent[i - 1])
 
@@ -300,7 +351,9 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
     Parameters
     ----------
     objective : callable
-        ``(B, n_var) designs -> (B,)`` values; called once per generation for all seeds.
+        ``(B, n_var) designs -> (B,)`` values, or ``-> (f (B,), G (B, m))`` with
+        constraints ``G <= 0`` (handled by Deb's rule, see the module docstring); called
+        once per generation for all seeds.
     lower, upper : array_like
         Bounds of each variable (inclusive).
     integer : array_like of bool
@@ -330,7 +383,7 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
         runs.append({
             "seed": s, "islands": [island_cls(enc, opt, per_island, int(st)) for st in streams],
             "best": [], "hist": [], "n_eval": 0, "stop": None, "t0": time.perf_counter(),
-            "x": None, "f": np.inf, "seconds": 0.0, "n_pen": 0, "local": [], "restarts": 0,
+            "x": None, "f": np.inf, "cv": np.inf, "seconds": 0.0, "n_pen": 0, "local": [], "restarts": 0,
         })
     gen = 0
     while any(r["stop"] is None for r in runs):
@@ -338,12 +391,11 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
         active = [r for r in runs if r["stop"] is None]
         asked = [(r, isl, isl.ask()) for r in active for isl in r["islands"]]
         U = np.concatenate([u for _, _, u in asked])
-        F = np.asarray(objective(enc.decode(U)), float)
-        bad = ~np.isfinite(F)
-        F[bad] = PENALTY
+        F, CV = _split(objective(enc.decode(U)), len(U))
+        bad = F == PENALTY
         start = 0
         for r, isl, u in asked:
-            isl.tell(F[start:start + len(u)])
+            isl.tell(F[start:start + len(u)], CV[start:start + len(u)])
             r["n_pen"] += int(bad[start:start + len(u)].sum())
             start += len(u)
             r["n_eval"] += len(u)
@@ -351,16 +403,18 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
             if opt.islands > 1 and gen % opt.migration_interval == 0:
                 _migrate(r["islands"], opt.migration_fraction)
             fs = np.concatenate([isl.F for isl in r["islands"]])
-            i_best = int(np.argmin(fs))
-            if fs[i_best] < r["f"] or r["x"] is None:
-                r["f"] = float(fs[i_best])
+            cvs = np.concatenate([isl.CV for isl in r["islands"]])
+            i_best = int(constraint_order(fs, cvs)[0])
+            if constraint_better(fs[i_best], cvs[i_best], r["f"], r["cv"]) or r["x"] is None:
+                r["f"], r["cv"] = float(fs[i_best]), float(cvs[i_best])
                 r["x"] = enc.decode(np.concatenate([isl.U for isl in r["islands"]])[i_best])
             r["best"].append(r["f"])
             finite = fs[np.isfinite(fs)]
             r["hist"].append((gen, r["f"], float(finite.mean()) if finite.size else float("nan")))
             # The stall test watches the current population's own best (elitist, so
             # monotone), which restarts reset; the result is the best over all of them.
-            r["local"].append(float(fs[i_best]))
+            # (An infeasible best counts as inf: no stall until the seed is feasible.)
+            r["local"].append(float(fs[i_best]) if cvs[i_best] == 0 else np.inf)
             r["stop"] = stop_reason(r["local"], opt.max_generations, opt.stall_generations,
                                     opt.function_tolerance)
             if len(r["best"]) >= opt.max_generations:
@@ -372,7 +426,9 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
             if r["stop"] and opt.polish:
                 X, f, used, pen = polish(objective, enc, r["x"][None, :], np.array([r["f"]]),
-                                         opt.polish)
+                                         opt.polish, cv0=np.array([r["cv"]]))
+                if r["cv"] > 0 and not np.array_equal(X[0], r["x"]):  # moved: its violation
+                    r["cv"] = float(_split(objective(X), 1)[1][0])
                 r["x"], r["f"], r["n_eval"] = X[0], float(f[0]), r["n_eval"] + used
                 r["n_pen"] += int(pen[0])
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
@@ -380,7 +436,7 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 r["seconds"] = time.perf_counter() - r["t0"]
                 r["result"] = SeedResult(r["seed"], r["x"], r["f"], len(r["best"]), r["n_eval"],
                                          r["stop"], r["hist"], r["seconds"], r["n_pen"],
-                                         r["restarts"])
+                                         r["restarts"], r["cv"])
                 if on_seed_done:
                     on_seed_done(r["result"])
         if on_generation:

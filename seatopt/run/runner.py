@@ -74,9 +74,25 @@ def finished_seeds(exp: Resolved) -> dict[int, Path]:
     return out
 
 
+def _term_unit(exp: Resolved, name: str) -> str:
+    """A frequency term is a transmissibility (1); a static term a displacement [m] or
+    angle [rad]."""
+    t = {**exp.terms, **exp.constraints}[name]
+    if t.domain == "frequency":
+        return "1"
+    kinds = {exp.model.spec.dofs[q].kind for q in exp.model.spec.outputs[t.output].response
+             if q in exp.model.spec.dofs}
+    return "rad" if kinds == {"rotation"} else "m"
+
+
 def _units(exp: Resolved) -> dict[str, str]:
     m = exp.model
-    return {**METRIC_UNITS, **{n: UNITS[m.kinds[m.param_index[n]]] for n in exp.names}}
+    terms = {n: _term_unit(exp, n) for n in [*exp.terms, *exp.constraints]}
+    cu = {terms[n] for n in exp.constraints}
+    feas = {"violation": cu.pop() if len(cu) == 1 else "mixed"} if exp.constraints else {}
+    if exp.config.objective.is_sugar:  # stored as the paper's four metrics
+        terms = {n: u for n, u in terms.items() if n in exp.constraints}
+    return {**METRIC_UNITS, **terms, **feas, **{n: UNITS[m.kinds[m.param_index[n]]] for n in exp.names}}
 
 
 def _seed_row(exp: Resolved, obj: Problem, fine: Problem, r: SeedResult) -> dict[str, Any]:
@@ -86,9 +102,12 @@ def _seed_row(exp: Resolved, obj: Problem, fine: Problem, r: SeedResult) -> dict
     fine_metrics = fine.metrics(X)
     change = max(abs(float(fine_metrics[k][0]) - metrics[k]) / max(abs(metrics[k]), 1e-300)
                  for k in metrics)
+    # Every constraint's value (in metrics), whether it holds, and the total violation.
+    feas = {k: v[0].item() for k, v in obj.feasibility(
+        {n: np.array([metrics[n]]) for n in obj.constraint_names}).items()} if obj.n_constr else {}
     return {
         "experiment": exp.config.name, "run_id": exp.hash, "model": exp.model.name, "seed": r.seed,
-        "objective": r.f, **metrics, **dict(zip(exp.names, r.x.tolist(), strict=True)),
+        "objective": r.f, **metrics, **feas, **dict(zip(exp.names, r.x.tolist(), strict=True)),
         "n_gen": r.n_gen, "n_eval": r.n_eval, "n_penalised": r.n_penalised, "restarts": r.restarts,
         "stop": r.stop, "wall_s": r.seconds, "grid_rel_change": change,
     }
@@ -247,6 +266,12 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
     exps = [j.resolve() for j in jobs]  # validate everything before starting anything
     for e in exps:
         check_writable(e)
+        if e.config.objective.combine == "vector" and not e.config.objective.is_sugar:
+            from seatopt.design.experiment import _err
+
+            raise _err(e.source, e.lines, ("objective", "combine"), "a vector objective has no "
+                       "single optimum for the GA; run it with `seatopt pareto`",
+                       expected="combine: sum")
     started = provenance.now()
     left = [len(e.config.optimizer.seeds) - len(finished_seeds(e)) for e in exps]
     todo = [(j, e) for j, e, n in zip(jobs, exps, left, strict=True) if n]
