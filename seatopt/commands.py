@@ -77,8 +77,13 @@ def cmd_validate(args: argparse.Namespace) -> int:
     for kind, terms in (("term", exp.terms if not c.objective.is_sugar else {}),
                         ("constraint", exp.constraints)):
         for n, t in terms.items():
-            where = (f"on {exp.term_freq[n].size} grid points of [{t.band[0]}, {t.band[1]}] Hz"
-                     if t.domain == "frequency" and t.band else f"under load case {t.load}")
+            if t.domain == "frequency" and t.band:
+                where = f"on {exp.term_freq[n].size} grid points of [{t.band[0]}, {t.band[1]}] Hz"
+            elif t.domain == "frequency":  # the aggregate's own frequencies (e.g. comfort terms)
+                f = exp.term_freq[n]
+                where = f"on {f.size} frequencies of its own, {f[0]:g}-{f[-1]:g} Hz"
+            else:
+                where = f"under load case {t.load}"
             lim = f", {t.limit[0]} {t.limit[1]:g}" if t.limit else f", weight {t.weight:g}"
             print(f"  {kind:10s} {n}: {t.aggregate} of {t.output} {where}{lim}")
     if exp.occupants:

@@ -4,6 +4,7 @@ Term aggregates are registered in :data:`seatopt.design.terms.AGGREGATES` (see t
 module for the extension point).
 """
 
+from seatopt.comfort import terms as _comfort_terms  # noqa: F401  (registers a_w, seat, travel)
 from seatopt.design import terms  # noqa: F401  (registers the built-in aggregates)
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem

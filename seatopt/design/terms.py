@@ -83,6 +83,9 @@ class Aggregate:
         ``(band, grid, opts) -> freq`` [Hz], the frequencies the term needs; by default
         the experiment grid's points inside ``band`` (which is then required).
     description : str
+    unit : str, optional
+        The unit of the aggregate's value (stored in Parquet metadata); None: that of the
+        domain (1 for a transmissibility, m or rad for a static output).
     """
 
     name: str
@@ -91,6 +94,7 @@ class Aggregate:
     domain: Literal["frequency", "static"] = "frequency"
     points: Points | None = None
     description: str = ""
+    unit: str | None = None
 
 
 AGGREGATES: dict[str, Aggregate] = {}
@@ -98,7 +102,8 @@ AGGREGATES: dict[str, Aggregate] = {}
 
 def register_aggregate(name: str, evaluate: Evaluate, *, options: type[AggregateOptions] = NoOptions,
                        domain: Literal["frequency", "static"] = "frequency",
-                       points: Points | None = None, description: str = "") -> Aggregate:
+                       points: Points | None = None, description: str = "",
+                       unit: str | None = None) -> Aggregate:
     """Add an aggregate to :data:`AGGREGATES` (a name may be registered once).
 
     Parameters
@@ -113,6 +118,8 @@ def register_aggregate(name: str, evaluate: Evaluate, *, options: type[Aggregate
     points : callable, optional
         ``(band, grid [Hz], opts) -> frequencies [Hz]`` to evaluate the response at.
     description : str
+    unit : str, optional
+        The unit of the value, when not the domain's (e.g. ``m/s^2``).
 
     Returns
     -------
@@ -122,7 +129,7 @@ def register_aggregate(name: str, evaluate: Evaluate, *, options: type[Aggregate
         raise ValueError(f"aggregate {name!r} is already registered")
     if not (isinstance(options, type) and issubclass(options, AggregateOptions)):
         raise TypeError("options must be a subclass of AggregateOptions")
-    AGGREGATES[name] = agg = Aggregate(name, evaluate, options, domain, points, description)
+    AGGREGATES[name] = agg = Aggregate(name, evaluate, options, domain, points, description, unit)
     return agg
 
 

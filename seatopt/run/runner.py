@@ -78,6 +78,10 @@ def _term_unit(exp: Resolved, name: str) -> str:
     """A frequency term is a transmissibility (1); a static term a displacement [m] or
     angle [rad]."""
     t = {**exp.terms, **exp.constraints}[name]
+    from seatopt.design.terms import AGGREGATES
+
+    if AGGREGATES[t.aggregate].unit is not None:  # e.g. a comfort aggregate: m/s^2, m
+        return AGGREGATES[t.aggregate].unit
     if t.domain == "frequency":
         return "1"
     kinds = {exp.model.spec.dofs[q].kind for q in exp.model.spec.outputs[t.output].response
