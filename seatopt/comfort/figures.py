@@ -108,14 +108,15 @@ def transmissibility_figure(path: Path, designs: list[tuple[str, object, np.ndar
                 H = np.abs(model.frf(f, P, outputs=[out]))[0, 0]
                 ax.semilogx(f, H, lw=1.4, label=label)
         if out in bands:
-            ax.axvspan(*bands[out], color="0.88", zorder=0, label="Table 11 band")
+            ax.axvspan(*bands[out], color="0.88", zorder=0, label="Table 11 objective band")
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel(f"|{out}|")
         ax.set_xlim(fmin, fmax)
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
-    fig.suptitle("transmissibility on 0.1-20 Hz")
+    names = ", ".join(dict.fromkeys(m.name for _, m, _ in designs))
+    fig.suptitle(f"{names}: transmissibility on {fmin:g}-{fmax:g} Hz (shaded: the paper's objective bands)")
     try:
         with atomic_open(path, "wb") as fh:
             fig.savefig(fh, dpi=100, format="png")
