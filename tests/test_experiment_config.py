@@ -82,7 +82,7 @@ def test_load_experiment_does_not_modify_the_mapping_it_is_given():
 # --------------------------------------------------------------------------- shipped experiments
 
 def test_the_ten_cells_are_shipped():
-    assert sorted(p.stem for p in EXPERIMENTS.glob("*.yaml")) == sorted(CELLS)
+    assert set(CELLS) <= {p.stem for p in EXPERIMENTS.glob("*.yaml")}
 
 
 @pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.yaml")) + sorted(EXPERIMENTS.glob("base/*.yaml")),
@@ -92,7 +92,11 @@ def test_every_shipped_experiment_validates(path):
         warnings.simplefilter("error", NominalOutsideBounds)  # nominal seats lie inside the bounds
         exp = load_experiment(path)
     assert exp.source == path
-    assert len(exp.names) == (16 if exp.model.name == "headrest10" else 12)
+    table = TABLE4 if exp.model.name == "headrest10" else TABLE5
+    if path.stem in CELLS or "base" in path.parts:
+        assert len(exp.names) == len(table)
+    else:  # other studies (e.g. comfort) may vary a subset, within the paper's bounds
+        assert bounds(exp) == {n: tuple(map(float, table[n])) for n in exp.names}
     assert np.all(exp.lower < exp.upper)
     assert exp.integer.all()  # the paper's GA uses integer variables
     if "base" not in path.parts:
