@@ -86,3 +86,16 @@ def test_a_small_comfort_run_stores_metrics_with_units(tmp_path, capsys):
     assert v["travel"][0] == pytest.approx(row["travel"], rel=1e-12)
     assert main(["validate", str(p)]) == 0
     assert "frequencies of its own, 0.1-80 Hz" in capsys.readouterr().out
+
+
+def test_comfort_terms_do_not_depend_on_the_batch():
+    """The GA's reproducibility needs each design's value independent of its batch."""
+    exp = load_experiment("headrest10_comfort_roadC")
+    prob = Problem(exp)
+    rng = np.random.default_rng(3)
+    X = np.round(np.exp(rng.uniform(np.log(exp.lower), np.log(exp.upper), (9, len(exp.names)))))
+    batch = prob.values(X)
+    for i in (0, 4, 8):
+        one = prob.values(X[i:i + 1])
+        for k in batch:
+            assert one[k][0] == batch[k][i], k
