@@ -131,3 +131,21 @@ def test_cli_bad_input_one_line_exit_2(argv, says, capsys, tmp_path):
     err = capsys.readouterr().err.strip()
     assert says in err and len(err.splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_a_run_folder_gives_its_best_feasible_optimum(tmp_path):
+    from seatopt.comfort.cli import design_from
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "run.json").write_text(json.dumps({
+        "experiment": "x", "model_file": None,
+        "config": {"model": {"name": "harsha9", "parameters": {"k21": 2500.0}}, "variables": {"k2v": {}}}}))
+    pd.DataFrame({"seed": [0, 1, 2], "objective": [0.5, 0.7, 0.6], "feasible": [False, True, True],
+                  "k2v": [20000.0, 30000.0, 40000.0]}).to_parquet(run / "optima.parquet")
+    model, P, label, info = design_from(str(run), {})
+    assert label == "x seed 2 optimum" and info["run_seed"] == 2
+    row = dict(zip(model.param_names, P[0], strict=True))
+    assert row["k2v"] == 40000.0 and row["k21"] == 2500.0  # the optimum on the experiment's base
+    _, P1, _, _ = design_from(str(run), {"k1v": 5000.0}, run_seed=0)
+    assert dict(zip(model.param_names, P1[0], strict=True))["k2v"] == 20000.0

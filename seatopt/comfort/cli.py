@@ -17,8 +17,8 @@ def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
     """``(model, parameter row (1, P), label, info)`` for a model name/path or a run folder.
 
     A run folder (holding ``run.json`` and ``optima.parquet``) gives its model with the
-    experiment's parameter overrides and the optimum of its best seed (lowest objective,
-    then lowest seed), or of ``run_seed``. ``sets`` overrides parameters on top.
+    experiment's parameter overrides and the optimum of its best seed (feasible first, then
+    lowest objective, then lowest seed), or of ``run_seed``. ``sets`` overrides parameters on top.
     """
     from seatopt import load_model
 
@@ -32,8 +32,10 @@ def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
         model_file = Path(run.get("model_file") or "")
         model = load_model(model_file if model_file.is_file() else cfg["model"]["name"])
         optima = pd.read_parquet(optima_file)
-        if run_seed is None:
-            best = optima.sort_values(["objective", "seed"]).iloc[0]
+        if run_seed is None:  # a feasible seed first (constrained runs), then the lowest objective
+            key = optima.assign(_infeasible=~optima["feasible"].astype(bool)) if "feasible" in optima \
+                else optima.assign(_infeasible=False)
+            best = key.sort_values(["_infeasible", "objective", "seed"]).iloc[0]
         else:
             if run_seed not in set(optima["seed"]):
                 raise ConfigError(f"the run has no seed {run_seed}", field="--run-seed",
