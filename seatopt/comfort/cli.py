@@ -80,7 +80,8 @@ def spec_from(args: argparse.Namespace, model):
     except Exception as exc:
         raise ConfigError(f"invalid road ({exc.__class__.__name__})", field="--road/--speed/--vehicle",
                           found=str(data)) from None
-    return spec.model_copy(update={"input": {**spec.input, u: road}, "name": f"{spec.name}+road"})
+    name = f"road_{road.road_class}_{road.speed:g}" + ("_frame" if road.quarter_car is None else "")
+    return spec.model_copy(update={"input": {**spec.input, u: road}, "name": name})
 
 
 def _common(p: argparse.ArgumentParser, many: bool = False) -> None:
@@ -89,7 +90,8 @@ def _common(p: argparse.ArgumentParser, many: bool = False) -> None:
                    "best seed's optimum" + ("; several give one report" if many else ""))
     p.add_argument("--comfort", default="road_C_20", help="comfort spec in configs/comfort or a "
                    ".yaml (inputs, grid, measures); default road_C_20")
-    p.add_argument("--road", choices=list("ABCDEFGH"), help="ISO 8608 road class on the vertical input")
+    p.add_argument("--road", choices=list("ABCDEFGH"),
+                   help="ISO 8608 road class on the model's vertical input (replaces the spec's)")
     p.add_argument("--speed", type=float, help="vehicle speed [m/s] for --road (default 20)")
     p.add_argument("--vehicle", choices=["golden_car", "none"],
                    help="road through the Golden Car quarter vehicle (default) or on the frame as is")
@@ -118,8 +120,8 @@ def cmd_ride(args: argparse.Namespace) -> int:
     model, P, label, info = design_from(args.target, _parse_set(args.set), args.run_seed)
     spec = spec_from(args, model)
     res = ride(model, spec, P, duration=args.duration, fs=args.fs, seed=args.seed, warmup=args.warmup)
-    out = Path(args.out or f"runs/ride/{Path(args.target).name if Path(args.target).is_dir() else model.name}"
-               f"_{spec.name}_s{args.seed}")
+    stem = info.get("experiment", model.name)  # a run: its experiment's name
+    out = Path(args.out or f"runs/ride/{stem}_{spec.name}_s{args.seed}")
     meta = {"model": model.name, "model_file": str(model.source), "design": label, **info,
             "comfort": spec.model_dump(mode="json"), **res.info, **provenance.record()}
     write_parquet(res.histories, out / "ride.parquet", units=res.units, metadata=meta)
@@ -198,7 +200,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--fs", type=float, default=1000.0, help="sampling rate [Hz] (1000)")
     r.add_argument("--warmup", type=float, default=10.0, help="discarded lead-in [s] (10)")
     r.add_argument("--seed", type=int, default=0, help="seed of the input's random phases (0)")
-    r.add_argument("--out", help="output folder (default runs/ride/<target>_<spec>_s<seed>)")
+    r.add_argument("--out", help="output folder (default runs/ride/<model or experiment>_<input>_s<seed>)")
     r.set_defaults(func=cmd_ride)
 
     c = sub.add_parser("comfort", help="spectral comfort metrics (a_w, SEAT, travel, category) "
