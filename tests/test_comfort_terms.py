@@ -99,3 +99,18 @@ def test_comfort_terms_do_not_depend_on_the_batch():
         one = prob.values(X[i:i + 1])
         for k in batch:
             assert one[k][0] == batch[k][i], k
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, best", [("harsha9", 1.0068), ("headrest10", 0.8556)])
+def test_shipped_comfort_experiment_one_seed(tmp_path, name, best):
+    """One full seed of the shipped experiment: feasible, far below the nominal seat's head
+    a_w, and within 2% of the best of the README's three seeds."""
+    from seatopt.run.runner import Job, run_jobs
+
+    (exp,) = run_jobs([Job(f"{name}_comfort_roadC", overrides={"output": str(tmp_path)}, seeds=(0,))],
+                      progress=None)
+    row = pd.read_parquet(exp.run_dir / "optima.parquet").iloc[0]
+    assert row["feasible"] and row["travel"] <= 0.002
+    assert row["head_a_w"] == pytest.approx(best, rel=0.02)
+    assert row["head_a_w"] < 0.6 * Problem(exp).values(exp.base[Problem(exp).var_index][None])["head_a_w"][0]
