@@ -1,9 +1,9 @@
-"""CLI commands for experiments and studies: ``run``, ``validate``, ``table11``."""
+"""CLI commands for experiments and studies: ``run``, ``validate``, ``table11``, ``sweep``,
+``collect``."""
 
 from __future__ import annotations
 
 import argparse
-import os
 import warnings
 
 from seatopt.errors import ConfigError
@@ -11,10 +11,9 @@ from seatopt.errors import ConfigError
 
 def default_workers() -> int:
     """All cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+    from seatopt.run.executors import default_workers as cores
+
+    return cores()
 
 
 def _seeds(text: str | None) -> list[int] | None:
@@ -85,12 +84,18 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     import pandas as pd
 
+    from seatopt.run.executors import make_executor
     from seatopt.run.runner import Job, run_jobs
 
     seeds = _seeds(args.seeds)
     jobs = [Job(c, overrides=_overrides(args.set), seeds=tuple(seeds) if seeds else None)
             for c in args.config]
-    for exp in run_jobs(jobs, workers=args.workers):
+    executor = make_executor(args.workers, args.scheduler)
+    try:
+        exps = run_jobs(jobs, executor=executor)
+    finally:
+        executor.close()
+    for exp in exps:
         optima = pd.read_parquet(exp.run_dir / "optima.parquet")
         y = optima["objective"]
         print(f"{exp.config.name}: best {y.min():.5g}, median {y.median():.5g}, worst {y.max():.5g} "
@@ -107,6 +112,42 @@ def cmd_table11(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from seatopt.run.executors import make_executor
+    from seatopt.studies.sweep import load_sweep, run_sweep
+
+    load_sweep(args.file)  # a bad file fails before anything starts (a scheduler included)
+    seeds = _seeds(args.seeds)
+    executor = make_executor(args.workers, args.scheduler)
+    try:
+        folder = run_sweep(args.file, seeds=seeds, overrides=_overrides(args.set), out=args.out,
+                           executor=executor, seeds_per_unit=args.seeds_per_task)
+    finally:
+        executor.close()
+    import pandas as pd
+
+    table = pd.read_parquet(folder / "sweep.parquet")
+    print((folder / "sweep.md").read_text().split("\n## ", 1)[0].strip())
+    cols = [c for c in table.columns if c in ("objective.w1", "objective.w2")] or []
+    show = [*cols, "experiment", "best", "median", *[c for c in table.columns if c.startswith("rms_")]]
+    print(table[[c for c in dict.fromkeys(show) if c in table.columns]].to_string(index=False))
+    return 0
+
+
+def cmd_collect(args: argparse.Namespace) -> int:
+    from seatopt.run import provenance
+    from seatopt.run.store import write_parquet
+    from seatopt.studies.sweep import collect
+
+    table = collect(args.dirs)
+    if table.empty:
+        raise ConfigError("no finished run folder (run.json beside optima.parquet) under "
+                          + ", ".join(args.dirs), field="DIR")
+    write_parquet(table, args.out, metadata={"collected_from": args.dirs, **provenance.record()})
+    print(f"wrote {args.out}: {len(table)} run(s)")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the experiment commands to the ``seatopt`` parser."""
     r = sub.add_parser("run", help="run experiment file(s): GA over seeds, results to runs/")
@@ -115,7 +156,28 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--workers", type=int, default=default_workers(), help="processes (all cores)")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a config field, e.g. objective.w1=0.3 (repeatable)")
+    r.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask cluster, e.g. tcp://127.0.0.1:8786 (instead of local processes)")
     r.set_defaults(func=cmd_run)
+
+    w = sub.add_parser("sweep", help="run a sweep file: every point a run folder, then sweep.parquet/md/png")
+    w.add_argument("file", help="sweep name in configs/sweeps or .yaml path")
+    w.add_argument("--seeds", help="N (0..N-1), A:B or a comma list; default: the sweep's, else each file's")
+    w.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a config field at every point, e.g. optimizer.max_generations=20")
+    w.add_argument("--out", default=None, help="parent of the sweep's folder (default: the file's output)")
+    w.add_argument("--workers", type=int, default=default_workers(),
+                   help="local processes (all cores); 1 runs in this process")
+    w.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask cluster, e.g. tcp://127.0.0.1:8786 (instead of local processes)")
+    w.add_argument("--seeds-per-task", type=int, default=None, metavar="N",
+                   help="seeds per unit of work (default: split to keep every worker busy)")
+    w.set_defaults(func=cmd_sweep)
+
+    c = sub.add_parser("collect", help="gather the optima of run folders into one Parquet table")
+    c.add_argument("dirs", nargs="+", metavar="DIR", help="folders searched for run folders")
+    c.add_argument("--out", required=True, help="output .parquet file")
+    c.set_defaults(func=cmd_collect)
 
     v = sub.add_parser("validate", help="check an experiment file and show what it resolves to")
     v.add_argument("config")

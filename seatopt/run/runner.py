@@ -13,11 +13,11 @@ resolved model). Inside:
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,11 +29,15 @@ from threadpoolctl import threadpool_limits
 from seatopt.config.schema import UNITS, Grid
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
+from seatopt.errors import ConfigError
 from seatopt.optimize.ga import SeedResult, run_ga
 from seatopt.run import provenance
+from seatopt.run.executors import Executor, ProcessExecutor, SerialExecutor
+from seatopt.run.progress import Progress
 from seatopt.run.store import read_metadata, write_json, write_parquet
 
 CURVE_GRID = Grid(fmin=0.5, fmax=20.0, df=0.01)  # the curves stored with every run (Figs. 3-8)
+FINAL_FILES = ("optima.parquet", "history.parquet", "curves.parquet", "run.json")
 METRIC_UNITS = {"objective": "1", "rms_sth": "1", "max_sth": "1", "rms_sth_x": "1", "max_sth_x": "1",
                 "wall_s": "s", "grid_rel_change": "1"}
 
@@ -140,29 +144,11 @@ def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
     return rows
 
 
-def _ignore_sigint() -> None:
-    """Worker set-up: Ctrl-C is left to the parent, which stops the workers (no traceback
-    per worker), and BLAS runs one thread per process (the batches are small; several
-    threads per process only compete with the other workers)."""
-    import signal
+def assemble(exp: Resolved, started: str | None = None, overrides: dict[str, Any] | None = None) -> Path:
+    """Write optima, history, curves and run.json of a run whose seeds are all finished.
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threadpool_limits(limits=1)
-
-
-def _exit_if_orphaned(parent: int) -> None:
-    """A worker whose parent died (killed, out of memory) stops instead of running on."""
-    if os.getppid() != parent:
-        os._exit(1)
-
-
-def _worker(job: Job, parent: int) -> list[dict[str, Any]]:
-    return run_seeds(job, progress=lambda msg: print(f"  {msg}", flush=True),
-                     on_generation=lambda *_: _exit_if_orphaned(parent))
-
-
-def assemble(exp: Resolved, started: str | None = None) -> Path:
-    """Write optima, history, curves and run.json of a run whose seeds are all finished."""
+    ``overrides`` (dotted field -> value, as given to :class:`Job`) are recorded in
+    ``run.json`` so that ``seatopt collect`` can tell the runs of one file apart."""
     seeds = exp.config.optimizer.seeds
     files = finished_seeds(exp)
     missing = [s for s in seeds if s not in files]
@@ -183,6 +169,7 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
         "config": exp.config.model_dump(mode="json"),
         "config_hash": exp.hash,
         "config_file": str(exp.source) if exp.source else None,
+        "overrides": {k: v for k, v in (overrides or {}).items() if k != "output"},
         "model_file": str(exp.model.source),
         "seeds": seeds,
         "summary": {"best": float(y.min()), "median": float(np.median(y)), "worst": float(y.max())},
@@ -228,17 +215,110 @@ def check_writable(exp: Resolved) -> None:
                    found=str(exp.config.output))
 
 
-def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
-             progress: Callable[[str], None] | None = print) -> list[Resolved]:
+@dataclass(frozen=True)
+class Unit:
+    """A unit of work: some seeds of one experiment, run in lockstep in one process.
+
+    ``job`` names absolute paths (a worker may run elsewhere, in another folder), and
+    ``config_hash`` is what this process resolved: a worker that resolves the job to
+    anything else (other files, other package versions) refuses to run it.
+    """
+
+    job: Job
+    config_hash: str
+    key: int
+
+
+REPORT_EVERY_S = 0.25  # a unit's progress events, at most this often (and at every seed's end)
+
+
+def run_unit(unit: Unit, report: Callable[[dict], None]) -> list[int]:
+    """Run a unit's unfinished seeds (where the executor put it), reporting progress.
+
+    Events sent: ``{"key", "done"}`` (seed-generations done, cumulative) about every
+    :data:`REPORT_EVERY_S` and ``{"key", "msg"}`` per finished seed. Returns the seeds run.
+    """
+    exp = unit.job.resolve()
+    if exp.hash != unit.config_hash:
+        raise ConfigError(f"{exp.config.name}: this worker resolves the experiment to config hash "
+                          f"{exp.hash}, the sweep's process to {unit.config_hash}: the worker sees "
+                          "other config files or other package versions", file=exp.source)
+    max_gen = exp.config.optimizer.max_generations
+    todo = [s for s in exp.config.optimizer.seeds if s not in finished_seeds(exp)]
+    state = {"finished": 0, "running": len(todo), "gen": 0, "last": 0.0}
+
+    def send(force: bool = False) -> None:
+        now = time.monotonic()
+        if force or now - state["last"] >= REPORT_EVERY_S:
+            state["last"] = now
+            report({"key": unit.key, "done": state["finished"] * max_gen + state["running"] * state["gen"]})
+
+    def on_generation(running: int, gen: int) -> None:
+        state["running"], state["gen"] = running, gen
+        send()
+
+    def on_seed(msg: str) -> None:
+        state["finished"] += 1
+        state["running"] -= 1
+        report({"key": unit.key, "msg": msg})
+        send(force=True)
+
+    rows = run_seeds(unit.job, progress=on_seed, on_generation=on_generation)
+    state["finished"], state["running"] = len(todo), 0
+    send(force=True)
+    return [int(r["seed"]) for r in rows]
+
+
+def assembled(exp: Resolved) -> bool:
+    """Whether the run folder of ``exp`` is complete for its config and seeds."""
+    d = exp.run_dir
+    if not all((d / f).is_file() for f in FINAL_FILES):
+        return False
+    try:
+        rj = json.loads((d / "run.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return rj.get("config_hash") == exp.hash and rj.get("seeds") == list(exp.config.optimizer.seeds)
+
+
+def split_seeds(seeds: Sequence[int], groups: int) -> list[tuple[int, ...]]:
+    """``seeds`` in ``groups`` contiguous groups of nearly equal size (none empty)."""
+    groups = max(1, min(groups, len(seeds)))
+    bounds = np.linspace(0, len(seeds), groups + 1).round().astype(int)
+    return [tuple(seeds[a:b]) for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b > a]
+
+
+def _portable(job: Job, exp: Resolved) -> Job:
+    """``job`` with absolute paths (config file and output folder), for any worker's cwd."""
+    overrides = dict(job.overrides or {})
+    overrides["output"] = str(Path(exp.config.output).absolute())
+    source = str(Path(exp.source).absolute()) if exp.source is not None else job.source
+    return Job(source, overrides, tuple(exp.config.optimizer.seeds))
+
+
+def run_jobs(jobs: Sequence[Job], *, workers: int = 1, progress: Callable[[str], None] | None = print,
+             executor: Executor | None = None, seeds_per_unit: int | None = None,
+             live: bool | None = None, label: str = "experiment") -> list[Resolved]:
     """Run every job's unfinished seeds, then assemble each run folder.
 
     Parameters
     ----------
     jobs : sequence of Job
     workers : int
-        Processes; 1 runs in this process. Results do not depend on it.
+        Processes when no ``executor`` is given; 1 runs in this process. Results do not
+        depend on it.
     progress : callable, optional
-        Receives one line per finished seed.
+        Receives log lines (one per finished seed, and a status line now and then).
+    executor : Executor, optional
+        Where the units of work run (:mod:`seatopt.run.executors`).
+    seeds_per_unit : int, optional
+        Seeds per unit of work; default: whole experiments when there are at least as
+        many as the executor's workers, else each split to keep every worker busy.
+    live : bool, optional
+        A live progress line on stderr; default: when ``progress`` is ``print`` and
+        stderr is a terminal.
+    label : str
+        What the jobs are called in log lines ("experiment", "point").
 
     Returns
     -------
@@ -247,35 +327,95 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
     exps = [j.resolve() for j in jobs]  # validate everything before starting anything
     for e in exps:
         check_writable(e)
+    return run_resolved(list(zip(jobs, exps, strict=True)), workers=workers, progress=progress,
+                        executor=executor, seeds_per_unit=seeds_per_unit, live=live, label=label)
+
+
+def run_resolved(pairs: Sequence[tuple[Job, Resolved]], *, workers: int = 1,
+                 progress: Callable[[str], None] | None = print, executor: Executor | None = None,
+                 seeds_per_unit: int | None = None, live: bool | None = None,
+                 label: str = "experiment") -> list[Resolved]:
+    """:func:`run_jobs` for jobs already resolved and checked (each with its Resolved)."""
+    own = executor is None
+    if executor is None:
+        executor = SerialExecutor() if workers <= 1 else ProcessExecutor(workers)
+    try:
+        return _run(pairs, executor, progress, seeds_per_unit, live, label)
+    finally:
+        if own:
+            executor.close()
+
+
+def _run(pairs, executor, progress, seeds_per_unit, live, label) -> list[Resolved]:
     started = provenance.now()
-    left = [len(e.config.optimizer.seeds) - len(finished_seeds(e)) for e in exps]
-    todo = [(j, e) for j, e, n in zip(jobs, exps, left, strict=True) if n]
-    n_seeds = sum(left)
+    work = []  # (job index, job, exp, seeds left)
+    reused = 0
+    for i, (job, exp) in enumerate(pairs):
+        done = finished_seeds(exp)
+        reused += len(done)
+        left = [s for s in exp.config.optimizer.seeds if s not in done]
+        if left:
+            work.append((i, job, exp, left))
+    n_seeds = sum(len(w[3]) for w in work)
+    if seeds_per_unit is None:
+        groups = 1 if len(work) >= executor.workers else -(-executor.workers // max(len(work), 1))
+    units, tasks, total = [], [], {}
+    for i, job, exp, left in work:
+        n_groups = groups if seeds_per_unit is None else -(-len(left) // seeds_per_unit)
+        portable = _portable(job, exp)
+        for group in split_seeds(left, n_groups):
+            unit = Unit(Job(portable.source, portable.overrides, group), exp.hash, len(units))
+            units.append((i, unit))
+            tasks.append((run_unit, (unit,)))
+            total[unit.key] = len(group) * exp.config.optimizer.max_generations
     if progress and n_seeds:
-        progress(f"running {n_seeds} seed(s) of {len(todo)} experiment(s) on {workers} process(es)")
+        if reused:
+            progress(f"reusing {reused} finished seed(s)")
+        progress(f"running {n_seeds} seed(s) of {len(work)} {label}(s) in {len(units)} unit(s) "
+                 f"on {executor.describe()}")
     t0 = time.perf_counter()
-    if workers <= 1 or len(todo) <= 1:
-        for j, _ in todo:
-            run_seeds(j, progress=(lambda m: progress("  " + m)) if progress else None)
-    else:
-        pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
-        try:
-            pending = {pool.submit(_worker, j, os.getpid()) for j, _ in todo}
-            while pending:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    fut.result()
-        except BaseException:
-            # Ctrl-C or an error: stop the workers now. Finished seeds are already saved
-            # atomically; a seed in progress is simply run again next time.
-            for proc in list(getattr(pool, "_processes", {}).values()):
-                proc.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
-    for e in exps:
-        assemble(e, started)
+    if live is None:
+        live = progress is print and sys.stderr.isatty()
+    bar = Progress(sum(total.values()), emit=progress if n_seeds else None, live=bool(live),
+                   desc=f"{len(work)} {label}(s)")
+    units_left = {}
+    for i, _ in units:
+        units_left[i] = units_left.get(i, 0) + 1
+    seeds_done = [0]
+
+    def on_event(event: dict) -> None:
+        if "msg" in event:
+            seeds_done[0] += 1
+            bar.message("  " + event["msg"])
+        if "done" in event:
+            finished = len(work) - len(units_left)
+            bar.update(event["key"], event["done"],
+                       f"{label}s {finished}/{len(work)}, seeds {seeds_done[0]}/{n_seeds}")
+
+    try:
+        for k, _ in executor.run(tasks, on_event):
+            i, unit = units[k]
+            bar.update(unit.key, total[unit.key])
+            units_left[i] -= 1
+            if units_left[i] == 0:
+                del units_left[i]
+                _assemble_checked(pairs[i], started)
+    finally:
+        bar.close()
+    for job, exp in pairs:  # complete runs whose seeds were all finished before
+        if not assembled(exp):
+            _assemble_checked((job, exp), started)
     if progress and n_seeds:
         progress(f"done in {time.perf_counter() - t0:.1f} s")
     sys.stdout.flush()
-    return exps
+    return [exp for _, exp in pairs]
+
+
+def _assemble_checked(pair: tuple[Job, Resolved], started: str) -> None:
+    job, exp = pair
+    missing = [s for s in exp.config.optimizer.seeds if s not in finished_seeds(exp)]
+    if missing:
+        raise ConfigError(f"seeds {missing} of {exp.config.name} ran but their files are not in "
+                          f"{exp.run_dir.absolute()}: the workers must write to a folder this "
+                          "process sees at the same path (a shared filesystem)", field="--scheduler")
+    assemble(exp, started, overrides=job.overrides)

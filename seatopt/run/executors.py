@@ -1,0 +1,246 @@
+"""Where units of work run: this process, a local process pool, or a Dask cluster.
+
+The sweeper (:mod:`seatopt.studies.sweep`) decides *what* to run; an executor decides
+*where* (the split of Hydra's Sweeper and Launcher). Every executor has the same small
+interface:
+
+``executor.run(tasks, on_event)``
+    ``tasks`` is a sequence of ``(fn, args)``; each is called as
+    ``fn(*args, report=report)`` somewhere, and ``run`` yields ``(index, result)`` as
+    tasks finish, in any order. ``report(event)`` sends a small dict (str, int and
+    float values) back to this process, where ``on_event(event)`` receives it while the
+    tasks run (progress). An exception in a task is raised from ``run`` after the other
+    tasks are stopped; so is Ctrl-C.
+``executor.workers``
+    How many tasks it runs at once (for splitting work).
+``executor.describe()``
+    One phrase for log lines (``"2 process(es)"``).
+
+Results must not depend on the executor: a task pins BLAS to one thread wherever it runs
+(:func:`seatopt.run.runner.run_seeds`), and the GA's numbers depend on the config and
+seed alone.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import queue
+import signal
+import time
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any, Protocol
+
+from threadpoolctl import threadpool_limits
+
+from seatopt.errors import ConfigError
+
+Task = tuple[Callable[..., Any], tuple]
+Event = dict[str, Any]
+POLL_S = 0.2  # how often the parent looks for finished tasks and progress events
+
+
+class Executor(Protocol):
+    """Runs tasks and relays their progress events (see the module docstring)."""
+
+    workers: int
+
+    def describe(self) -> str: ...
+
+    def run(self, tasks: Sequence[Task], on_event: Callable[[Event], None]) -> Iterator[tuple[int, Any]]:
+        ...
+
+    def close(self) -> None: ...
+
+
+class SerialExecutor:
+    """Every task in this process, one after the other."""
+
+    workers = 1
+
+    def describe(self) -> str:
+        return "1 process(es)"
+
+    def run(self, tasks: Sequence[Task], on_event: Callable[[Event], None]) -> Iterator[tuple[int, Any]]:
+        for i, (fn, args) in enumerate(tasks):
+            yield i, fn(*args, report=on_event)
+
+    def close(self) -> None:
+        pass
+
+
+# ----------------------------------------------------------------------------- process pool
+
+_QUEUE: Any = None
+_PARENT: int | None = None
+_LIMITS: Any = None  # kept alive: BLAS stays at one thread for the worker's life
+
+
+def _pool_init(events: Any, parent: int) -> None:
+    """Worker set-up: Ctrl-C is left to the parent, which stops the workers (no traceback
+    per worker); BLAS runs one thread per process; progress goes to ``events``."""
+    global _QUEUE, _PARENT, _LIMITS
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _LIMITS = threadpool_limits(limits=1)
+    _QUEUE, _PARENT = events, parent
+
+
+class _PoolReport:
+    """``report`` inside a pool worker: events go to the parent through a queue. A worker
+    whose parent died (killed, out of memory) stops here instead of running on."""
+
+    def __call__(self, event: Event) -> None:
+        if os.getppid() != _PARENT:
+            os._exit(1)
+        _QUEUE.put(event)
+
+
+def _drain(q: Any, on_event: Callable[[Event], None], wait_s: float = 0.0) -> None:
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            left = deadline - time.monotonic()
+            on_event(q.get(timeout=left) if left > 0 else q.get_nowait())
+        except queue.Empty:
+            return
+
+
+class ProcessExecutor:
+    """A local pool of processes (all cores by default); nothing to start beforehand."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        if workers is None:
+            workers = default_workers()
+        if workers < 1:
+            raise ConfigError("the number of workers must be >= 1", field="--workers", found=str(workers))
+        self.workers = workers
+
+    def describe(self) -> str:
+        return f"{self.workers} process(es)"
+
+    def run(self, tasks: Sequence[Task], on_event: Callable[[Event], None]) -> Iterator[tuple[int, Any]]:
+        if not tasks:
+            return
+        ctx = multiprocessing.get_context()
+        events = ctx.Queue()
+        pool = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), mp_context=ctx,
+                                   initializer=_pool_init, initargs=(events, os.getpid()))
+        try:
+            index = {pool.submit(fn, *args, report=_PoolReport()): i for i, (fn, args) in enumerate(tasks)}
+            pending = set(index)
+            while pending:
+                finished, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+                _drain(events, on_event)
+                for fut in finished:
+                    result = fut.result()
+                    _drain(events, on_event, 0.05)  # the task's last events, sent before its result
+                    yield index[fut], result
+        except BaseException:
+            # Ctrl-C or an error: stop the workers now. Finished seeds are already saved
+            # atomically; a seed in progress is simply run again next time.
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+        events.close()
+
+    def close(self) -> None:
+        pass
+
+
+def default_workers() -> int:
+    """All cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+# ----------------------------------------------------------------------------- Dask
+
+def _dask_call(fn: Callable[..., Any], args: tuple, topic: str) -> Any:
+    """A task on a Dask worker: BLAS at one thread for the worker's life, progress events
+    to the client through the scheduler's event log (``Worker.log_event``)."""
+    global _LIMITS
+    from distributed import get_worker
+
+    if _LIMITS is None:
+        _LIMITS = threadpool_limits(limits=1)
+    worker = get_worker()
+    return fn(*args, report=lambda event: worker.log_event(topic, event))
+
+
+class DaskExecutor:
+    """Tasks on a running Dask distributed cluster (``dask scheduler`` + ``dask worker``).
+
+    Parameters
+    ----------
+    address : str
+        The scheduler's address, e.g. ``tcp://127.0.0.1:8786``.
+    timeout : float
+        Seconds to wait for the scheduler [s].
+
+    The workers need seatopt installed (the same version) and must see this machine's
+    files at the same paths (run folders are written by the workers and read here).
+    """
+
+    def __init__(self, address: str, timeout: float = 10.0) -> None:
+        from distributed import Client
+
+        self.address = address
+        try:
+            self.client = Client(address, timeout=timeout, set_as_default=False)
+        except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
+            raise ConfigError(f"cannot reach the Dask scheduler at {address!r} ({exc.__class__.__name__}: "
+                              f"{str(exc).splitlines()[0] if str(exc) else 'no answer'})",
+                              field="--scheduler",
+                              expected="the address of a running `dask scheduler`, e.g. "
+                                       "tcp://127.0.0.1:8786") from None
+        self.workers = max(1, sum(self.client.nthreads().values()))
+
+    def describe(self) -> str:
+        n = len(self.client.nthreads())
+        return f"the Dask scheduler {self.address} ({n} worker(s), {self.workers} thread(s))"
+
+    def run(self, tasks: Sequence[Task], on_event: Callable[[Event], None]) -> Iterator[tuple[int, Any]]:
+        if not tasks:
+            return
+        topic = f"seatopt-progress-{uuid.uuid4().hex}"
+        events: queue.SimpleQueue = queue.SimpleQueue()
+        self.client.subscribe_topic(topic, lambda ev: events.put(ev[1]))
+        futures = [self.client.submit(_dask_call, fn, args, topic, pure=False,
+                                      key=f"seatopt-{topic[-8:]}-{i}")
+                   for i, (fn, args) in enumerate(tasks)]
+        try:
+            pending = dict(enumerate(futures))
+            while pending:
+                _drain(events, on_event)
+                finished = [i for i, f in pending.items() if f.done()]
+                for i in finished:
+                    result = pending.pop(i).result()
+                    _drain(events, on_event, 0.05)
+                    yield i, result
+                if pending and not finished:
+                    time.sleep(POLL_S)
+        except BaseException:
+            self.client.cancel(futures)
+            raise
+        finally:
+            self.client.unsubscribe_topic(topic)
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
+    """The executor the command line asks for: Dask with ``scheduler``, else a process
+    pool of ``workers`` (all cores when None), serial for one worker."""
+    if scheduler:
+        return DaskExecutor(scheduler)
+    workers = default_workers() if workers is None else workers
+    if workers < 1:
+        raise ConfigError("the number of workers must be >= 1", field="--workers", found=str(workers))
+    return SerialExecutor() if workers == 1 else ProcessExecutor(workers)

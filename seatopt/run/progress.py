@@ -1,0 +1,93 @@
+"""Progress of GA runs: done, left and time left, updated per generation (tqdm).
+
+Work is counted in *seed-generations*: a seed with a budget of ``max_generations`` is that
+many; a seed that stops early (stall) counts its whole budget as done when it stops. On a
+terminal a live line on stderr shows it; elsewhere (CI, a log file) the messages are
+printed as they come and a plain status line every ``interval`` seconds.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Hashable
+
+from tqdm import tqdm
+
+BAR = ("{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} seed-generations "
+       "[{elapsed}<{remaining}]{postfix}")
+PLAIN = ("{desc}: {percentage:3.0f}% of {total_fmt} seed-generations, {elapsed} elapsed, "
+         "{remaining} left{postfix}")
+
+
+class Progress:
+    """Done/left/ETA of a batch of units of work.
+
+    Parameters
+    ----------
+    total : int
+        Seed-generations to run.
+    emit : callable, optional
+        Where message and status lines go (``print``); None shows nothing.
+    live : bool
+        A live tqdm line on stderr (for a terminal) instead of status lines.
+    interval : float
+        Seconds between status lines when not live [s].
+    desc : str
+        The line's label.
+    """
+
+    def __init__(self, total: int, *, emit: Callable[[str], None] | None, live: bool,
+                 interval: float = 30.0, desc: str = "GA") -> None:
+        self.total, self.emit, self.interval, self.desc = max(int(total), 0), emit, interval, desc
+        self.done: dict[Hashable, int] = {}
+        self.t0 = self._last = time.monotonic()
+        self.postfix = ""
+        self.bar = None
+        if live and emit is not None:
+            tqdm.monitor_interval = 0  # no monitor thread (it would be forked into workers)
+            self.bar = tqdm(total=self.total, file=sys.stderr, desc=desc, bar_format=BAR,
+                            dynamic_ncols=True, smoothing=0.05, mininterval=0.5)
+
+    @property
+    def n(self) -> int:
+        return sum(self.done.values())
+
+    def update(self, key: Hashable, done: int, postfix: str | None = None) -> None:
+        """Unit ``key`` has ``done`` seed-generations done (cumulative; never goes back)."""
+        old = self.done.get(key, 0)
+        if done > old:
+            self.done[key] = done
+            if self.bar is not None:
+                self.bar.update(done - old)
+        if postfix is not None:
+            self.set_postfix(postfix)
+        if self.bar is None and self.emit and time.monotonic() - self._last >= self.interval:
+            self.status()
+
+    def set_postfix(self, text: str) -> None:
+        self.postfix = text
+        if self.bar is not None:
+            self.bar.set_postfix_str(text, refresh=False)
+
+    def status(self) -> None:
+        """Print a plain status line now."""
+        self._last = time.monotonic()
+        if self.emit:
+            self.emit(tqdm.format_meter(min(self.n, self.total), self.total, time.monotonic() - self.t0,
+                                        prefix=self.desc, bar_format=PLAIN,
+                                        postfix=self.postfix or None))
+
+    def message(self, text: str) -> None:
+        """A line of its own (a finished seed), above the live line."""
+        if self.emit is None:
+            return
+        if self.bar is not None:
+            self.bar.write(text, file=sys.stdout)
+        else:
+            self.emit(text)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None

@@ -1,0 +1,425 @@
+"""Sweeps from YAML (``seatopt sweep``) and collecting run folders (``seatopt collect``).
+
+A sweep file (``configs/sweeps/*.yaml``, schema :class:`~seatopt.config.schema.Sweep`)
+names base experiments and axes over dotted config fields. Every point (one base
+experiment, one value per axis) is an ordinary run folder,
+``<out>/<sweep>/<experiment>__<field>_<value>/<run-id>/``, run through an executor
+(:mod:`seatopt.run.executors`) with the work spread over points and seeds, and resumable
+like any run. The sweep then writes, in ``<out>/<sweep>/``:
+
+* ``sweep.parquet``: one row per point and base experiment: one column per swept field
+  (its dotted path), ``experiment``, ``point``, ``model``, best, median and worst objective
+  over seeds, the best seed and its variables, RMS and max of every band's output at it,
+  and ``run_dir`` (relative to the sweep folder); units in the Parquet metadata.
+* ``sweep.md``: the same as text, with the optimal designs.
+* ``sweep.png``: the optimum's metrics against the swept value for every base experiment;
+  for a sweep of ``objective.w1``, the trade-off RMS(STH_x) against RMS(STH), each point
+  labelled with its w1.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from seatopt.config import extends, paths
+from seatopt.config.schema import UNITS, Sweep, validate
+from seatopt.config.yamlio import Lines, locate, tag_lines
+from seatopt.design.experiment import Resolved, load_experiment
+from seatopt.errors import ConfigError, SeatoptError
+from seatopt.run import provenance
+from seatopt.run.executors import Executor
+from seatopt.run.runner import Job, assembled, check_writable, finished_seeds, run_resolved
+from seatopt.run.store import read_metadata, write_parquet, write_text
+
+WEIGHTS = ("objective.w1", "objective.w2")
+MAX_NAME = 150  # longer point names are shortened with a hash of their values
+
+
+# ----------------------------------------------------------------------------- reading
+
+def _merge(base: dict, patch: dict, file: Path, lines: Lines) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in patch.items():
+        # axes and set merge by field (the extending file wins); everything else is replaced
+        out[k] = {**out[k], **v} if k in ("axes", "set") and isinstance(v, dict) and \
+            isinstance(out.get(k), dict) else v
+    return out
+
+
+def load_sweep(source: str | Path) -> tuple[Sweep, Path, dict]:
+    """Read and validate a sweep file (a name in ``configs/sweeps`` or a path).
+
+    A sweep file may ``extends:`` another; ``axes`` and ``set`` merge field by field.
+
+    Returns
+    -------
+    sweep, file, lines : the validated sweep, its path, and ``(file, line)`` per field.
+    """
+    file = paths.resolve(source, "sweeps")
+    merged, chain = extends.resolve(file, "sweeps", ConfigError, "sweep", _merge)
+    lines: dict = {}
+    for f, _, ln in chain:
+        lines.update(tag_lines(ln, f))
+    return validate(Sweep, merged, file=file, lines=lines), Path(file), lines
+
+
+@dataclass
+class Point:
+    """One point of a sweep on one base experiment."""
+
+    base_file: Path
+    base_name: str
+    values: dict[str, Any]  # swept field -> value (with a weight that follows the other)
+    swept: tuple[str, ...]  # the fields that are axes (values also holds derived weights)
+    name: str
+    overrides: dict[str, Any]
+
+
+def _fmt(value: Any) -> str:
+    """A value as it appears in a folder name."""
+    if isinstance(value, bool) or value is None:
+        return str(value).lower()
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return np.format_float_positional(value, trim="-")
+    if isinstance(value, (list, tuple)):
+        return "-".join(_fmt(v) for v in value)
+    if isinstance(value, dict):
+        return "-".join(f"{k}-{_fmt(v)}" for k, v in value.items())
+    return str(value)
+
+
+def point_name(base: str, values: dict[str, Any]) -> str:
+    """``<base>__<field>_<value>__...``: a folder name that says which point it is."""
+    text = "__".join([base, *(f"{k}_{_fmt(v)}" for k, v in values.items())])
+    text = re.sub(r"[^A-Za-z0-9_.-]", "_", text)
+    if len(text) > MAX_NAME:
+        digest = hashlib.sha256(json.dumps(values, sort_keys=True, default=str).encode()).hexdigest()[:10]
+        text = f"{text[:MAX_NAME - 12]}__{digest}"
+    return text
+
+
+def _where(lines: dict, loc: tuple) -> dict:
+    hit = locate(lines, loc)
+    return {"file": hit[0] if hit else None, "line": hit[1] if hit else None}
+
+
+def _combos(sweep: Sweep) -> list[dict[str, Any]]:
+    fields = list(sweep.axes)
+    values = [sweep.values(f) for f in fields]
+    rows = itertools.product(*values) if sweep.mode == "product" else zip(*values, strict=True)
+    return [dict(zip(fields, r, strict=True)) for r in rows]
+
+
+def _with_weights(values: dict[str, Any], fixed: set[str]) -> dict[str, Any]:
+    """Sweeping one weight alone sets the other to 1 minus it (rounded to 12 digits)."""
+    out = dict(values)
+    for mine, other in (WEIGHTS, WEIGHTS[::-1]):
+        if mine in values and other not in values and other not in fixed:
+            v = values[mine]
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                out[other] = float(f"{1 - v:.12g}")
+    return out
+
+
+def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] | None = None,
+           out: Path) -> list[Point]:
+    """Every point of ``sweep``, base experiment by base experiment (not validated yet)."""
+    overrides = dict(overrides or {})
+    for key in overrides:
+        if key in sweep.axes:
+            raise ConfigError(f"--set {key}: this field is an axis of the sweep", field="--set",
+                              **_where(lines, ("axes", key)))
+    fixed = set(sweep.set) | set(overrides)
+    points = []
+    for i, base in enumerate(sweep.experiments):
+        where = _where(lines, ("experiments", i))
+        try:
+            if paths.looks_like_path(base):
+                base_file = (file.parent / base).resolve()
+                if not base_file.is_file():
+                    raise ConfigError(f"the experiment file does not exist: {base_file}")
+            else:
+                base_file = paths.resolve(base, "experiments").resolve()
+        except SeatoptError as exc:
+            raise ConfigError(exc.message, field=f"experiments.{i}", expected=exc.expected or
+                              "an experiment name or a path relative to this file", **where) from None
+        base_name = load_experiment(base_file).config.name
+        names: dict[str, dict] = {}
+        for combo in _combos(sweep):
+            values = _with_weights(combo, fixed)
+            name = point_name(base_name, combo)
+            if name in names:
+                raise ConfigError(f"two points get the folder name {name!r} ({names[name]} and {combo})",
+                                  field="axes", expected="values that differ in letters or digits",
+                                  **_where(lines, ("axes",)))
+            names[name] = combo
+            ov = {**sweep.set, **overrides, **values, "name": name, "output": str(out)}
+            points.append(Point(base_file, base_name, values, tuple(combo), name, ov))
+    return points
+
+
+def _resolve_point(p: Point, seeds: Sequence[int] | None, sweep: Sweep, lines: dict,
+                   cli: dict[str, Any]) -> tuple[Job, Resolved]:
+    """Validate one point; an error caused by a swept or set value is reported against the
+    sweep file (or ``--set``), naming the point."""
+    job = Job(str(p.base_file), p.overrides, tuple(seeds) if seeds else None)
+    try:
+        exp = job.resolve()
+        check_writable(exp)
+        return job, exp
+    except SeatoptError as exc:
+        field = exc.field or ""
+
+        def hits(key: str) -> bool:
+            return bool(field) and (field == key or field.startswith(key + ".")
+                                    or key.startswith(field + "."))
+
+        point = ", ".join(f"{k}={v}" for k, v in p.values.items())
+        for key in p.values:
+            if hits(key):
+                axis = key if key in sweep.axes else next(k for k in p.swept if k in WEIGHTS)
+                raise ConfigError(f"at the point {point} of {p.base_name}: {exc.message}",
+                                  field=f"axes.{axis}", expected=exc.expected, found=exc.found,
+                                  **_where(lines, ("axes", axis))) from None
+        for key in cli:
+            if hits(key):
+                raise ConfigError(f"{p.base_name}: {exc.message}", field=f"--set {key}",
+                                  expected=exc.expected, found=exc.found) from None
+        for key in sweep.set:
+            if hits(key):
+                raise ConfigError(f"{p.base_name}: {exc.message}", field=f"set.{key}",
+                                  expected=exc.expected, found=exc.found, **_where(lines, ("set", key))
+                                  ) from None
+        raise
+
+
+# ----------------------------------------------------------------------------- running
+
+def run_sweep(source: str | Path, *, seeds: Sequence[int] | None = None,
+              overrides: dict[str, Any] | None = None, out: str | Path | None = None,
+              executor: Executor | None = None, workers: int = 1, seeds_per_unit: int | None = None,
+              progress: Callable[[str], None] | None = print, live: bool | None = None) -> Path:
+    """Run a sweep file's points (resuming finished ones), then write its tables and figure.
+
+    Parameters
+    ----------
+    source : str or Path
+        Sweep name in ``configs/sweeps`` or a path.
+    seeds : sequence of int, optional
+        Seeds of every point (default: the sweep's ``seeds``, else each experiment's).
+    overrides : dict, optional
+        Dotted field -> value for every point (``--set``), e.g. a smaller budget.
+    out : path, optional
+        Parent of the sweep's folder (default: the sweep's ``output``).
+    executor : Executor, optional
+        Where the work runs; default a process pool of ``workers`` (serial for 1).
+    seeds_per_unit : int, optional
+        Seeds per unit of work (see :func:`seatopt.run.runner.run_jobs`).
+
+    Returns
+    -------
+    Path of the sweep's folder ``<out>/<name>/``.
+    """
+    sweep, file, lines = load_sweep(source)
+    folder = Path(out if out is not None else sweep.output) / sweep.name
+    seeds = list(seeds) if seeds else sweep.seeds
+    cli = dict(overrides or {})
+    points = expand(sweep, file, lines, overrides=cli, out=folder)
+    pairs = [_resolve_point(p, seeds, sweep, lines, cli) for p in points]  # all, before any runs
+    complete = sum(assembled(e) for _, e in pairs)
+    n_total = sum(len(e.config.optimizer.seeds) for _, e in pairs)
+    n_done = sum(len(finished_seeds(e)) for _, e in pairs)
+    if progress:
+        progress(f"sweep {sweep.name}: {len(points)} point(s) ({len(sweep.experiments)} experiment(s) x "
+                 f"{len(points) // len(sweep.experiments)}), {n_total} seed(s); reused {complete} complete "
+                 f"point(s) and {n_done} finished seed(s); {n_total - n_done} seed(s) to run -> {folder}")
+    exps = run_resolved(pairs, workers=workers, executor=executor, progress=progress,
+                        seeds_per_unit=seeds_per_unit, live=live, label="point")
+    rows = []
+    for p, exp in zip(points, exps, strict=True):
+        row = optimum_row(exp.run_dir)
+        rows.append({**{k: _cell(v) for k, v in p.values.items()}, "experiment": p.base_name,
+                     "point": p.name, **row, "run_dir": str(exp.run_dir.relative_to(folder))})
+    table = pd.DataFrame(rows)
+    units = {**_point_units(exps, list(points[0].values)), **_row_units(exps)}
+    meta = {"sweep": sweep.name, "sweep_file": str(file), "axes": list(sweep.axes), "mode": sweep.mode,
+            "set": sweep.set, "overrides": cli, "seeds": seeds,
+            "config_hashes": {p.name: e.hash for p, e in zip(points, exps, strict=True)},
+            **provenance.record()}
+    write_parquet(table, folder / "sweep.parquet", units=units, metadata=meta)
+    aggs = {getattr(e.config.objective, "aggregate", "rms") for e in exps}
+    fig = sweep_figure(folder / "sweep.png", table, sweep, aggregate=aggs.pop() if len(aggs) == 1 else "rms")
+    md = report(sweep, table, {p.base_name: list(e.names) for p, e in zip(points, exps, strict=True)}, fig)
+    write_text(folder / "sweep.md", md)
+    if progress:
+        progress(f"wrote {folder}/sweep.parquet, sweep.md, {fig.name}")
+    return folder
+
+
+def _cell(v: Any) -> Any:
+    """A swept value as a table cell: numbers and text as they are, others as JSON."""
+    return v if isinstance(v, (int, float, str, bool)) or v is None else json.dumps(v)
+
+
+def field_unit(exp: Resolved, field: str) -> str | None:
+    """The SI unit of a dotted config field, where the schema or the model says it."""
+    parts = field.split(".")
+    m = exp.model
+    if field in WEIGHTS:
+        return "1"
+    if len(parts) == 3 and parts[:2] == ["model", "parameters"] and parts[2] in m.param_index:
+        return UNITS[m.kinds[m.param_index[parts[2]]]]
+    if len(parts) == 3 and parts[0] == "variables" and parts[2] in ("lower", "upper") \
+            and parts[1] in m.param_index:
+        return UNITS[m.kinds[m.param_index[parts[1]]]]
+    if parts[:2] in (["objective", "grid"], ["objective", "bands"]) and parts[-1] in ("fmin", "fmax", "df"):
+        return "Hz"
+    return None
+
+
+def _point_units(exps: Sequence[Resolved], fields: list[str]) -> dict[str, str]:
+    out = {}
+    for f in fields:
+        u = field_unit(exps[0], f)
+        if u is not None:
+            out[f] = u
+    return out
+
+
+def _row_units(exps: Sequence[Resolved]) -> dict[str, str]:
+    units = {"best": "1", "median": "1", "worst": "1"}
+    for e in exps:
+        units.update(read_metadata(e.run_dir / "optima.parquet").get("units", {}))
+    for k in ("objective", "wall_s", "grid_rel_change"):
+        units.pop(k, None)
+    return units
+
+
+# ----------------------------------------------------------------------------- one row per run
+
+def optimum_row(run_dir: str | Path) -> dict[str, Any]:
+    """The optimum of a finished run folder: best, median and worst objective over seeds,
+    the best seed, its variables and band metrics."""
+    d = Path(run_dir)
+    optima = pd.read_parquet(d / "optima.parquet")
+    rj = json.loads((d / "run.json").read_text())
+    y = optima["objective"]
+    best = optima.loc[y.idxmin()]
+    metrics = [c for c in optima.columns if c.startswith(("rms_", "max_"))]
+    variables = sorted(rj["config"]["variables"])
+    return {"model": best["model"], "run_id": rj["config_hash"], "n_seeds": len(optima),
+            "best": float(y.min()), "median": float(y.median()), "worst": float(y.max()),
+            "best_seed": int(best["seed"]), **{m: float(best[m]) for m in metrics},
+            **{v: float(best[v]) for v in variables}}
+
+
+def _flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(obj, dict):
+        out = {}
+        for k, v in obj.items():
+            out.update(_flatten(v, f"{prefix}{k}."))
+        return out or {prefix[:-1]: {}}
+    return {prefix[:-1]: obj}
+
+
+def _overridden(rj: dict) -> dict[str, Any]:
+    """A run's overridden fields: recorded in run.json, or else found by comparing its
+    config with the config file's (for runs made before overrides were recorded)."""
+    if "overrides" in rj:
+        return {k: v for k, v in rj["overrides"].items() if k not in ("name", "output")}
+    file = rj.get("config_file")
+    if not file or not Path(file).is_file():
+        return {}
+    try:
+        plain = load_experiment(file).config.model_dump(mode="json")
+    except SeatoptError:
+        return {}
+    a, b = _flatten(plain), _flatten(rj["config"])
+    skip = ("name", "output", "optimizer.seeds", "description")
+    return {k: b[k] for k in b if k not in skip and a.get(k, object()) != b[k]}
+
+
+def find_runs(dirs: Sequence[str | Path]) -> list[Path]:
+    """Finished run folders (``run.json`` beside ``optima.parquet``) under ``dirs``."""
+    found = []
+    for d in dirs:
+        d = Path(d)
+        if not d.is_dir():
+            raise ConfigError("no such folder", file=d, expected="a folder of run folders")
+        for rj in sorted(d.rglob("run.json")):
+            if (rj.parent / "optima.parquet").is_file() and rj.parent not in found:
+                found.append(rj.parent)
+    return found
+
+
+def collect(dirs: Sequence[str | Path]) -> pd.DataFrame:
+    """The optima of every finished run folder under ``dirs``, one row per run, with the
+    fields each run overrode (one column per dotted path) first."""
+    rows, fields = [], []
+    for d in find_runs(dirs):
+        rj = json.loads((d / "run.json").read_text())
+        ov = {k: _cell(v) for k, v in _overridden(rj).items()}
+        fields += [k for k in ov if k not in fields]
+        rows.append({**ov, "experiment": rj["experiment"], **optimum_row(d), "run_dir": str(d)})
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    return table[fields + [c for c in table.columns if c not in fields]]
+
+
+# ----------------------------------------------------------------------------- report
+
+def _num(v: Any, nd: int = 4) -> str:
+    if isinstance(v, (float, np.floating)):
+        return "—" if not np.isfinite(v) else f"{v:.{nd}g}"
+    return str(v)
+
+
+def report(sweep: Sweep, table: pd.DataFrame, variables: dict[str, list[str]], figure: Path) -> str:
+    """Markdown summary of a sweep: metrics and optimal designs per point (``variables``:
+    base experiment -> its design variables)."""
+    fields = [c for c in table.columns if c in sweep.axes or c in WEIGHTS]
+    metrics = [c for c in table.columns if c.startswith(("rms_", "max_"))]
+    L = [f"# Sweep {sweep.name}", "", sweep.description.strip(), "",
+         f"Axes: {', '.join(sweep.axes)} ({sweep.mode}); {len(table)} points; "
+         f"seeds per point: {int(table['n_seeds'].iloc[0])}. Best and median objective over "
+         "seeds; metrics and variables at the best seed. Figure: "
+         f"[{figure.name}]({figure.name}).", ""]
+    for name, g in table.groupby("experiment", sort=False):
+        model = g["model"].iloc[0]
+        L += [f"## {name} ({model})", "",
+              "| " + " | ".join(fields + ["best", "median"] + metrics) + " |",
+              "|" + "---|" * (len(fields) + 2 + len(metrics))]
+        for _, r in g.iterrows():
+            L.append("| " + " | ".join(_num(r[c]) for c in fields + ["best", "median"] + metrics) + " |")
+        names = variables[name]
+        L += ["", "Optimal design (best seed):", "",
+              "| " + " | ".join(fields + names) + " |", "|" + "---|" * (len(fields) + len(names))]
+        for _, r in g.iterrows():
+            L.append("| " + " | ".join([_num(r[c]) for c in fields] + [f"{r[v]:g}" for v in names]) + " |")
+        spread = {v: float(g[v].max() / g[v].min()) if g[v].min() > 0 else np.inf for v in names}
+        L += ["", "Largest / smallest value of each variable over the points: " +
+              ", ".join(f"{v} {s:.3g}" for v, s in spread.items()) + ".", ""]
+    return "\n".join(L) + "\n"
+
+
+def sweep_figure(path: Path, table: pd.DataFrame, sweep: Sweep, aggregate: str = "rms") -> Path:
+    """The optimum's metrics against the swept value, one line per base experiment (and
+    per value of the other axes); for a sweep of the weights, also the trade-off."""
+    from seatopt.plots import sweep_figure as draw
+
+    return draw(path, table, list(sweep.axes), aggregate=aggregate, title=f"Sweep {sweep.name}: "
+                f"{sweep.description.strip().splitlines()[0] if sweep.description.strip() else ''}")
