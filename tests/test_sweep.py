@@ -17,7 +17,7 @@ import pytest
 from helpers import seatopt_exe
 
 from seatopt.cli import main
-from seatopt.config.schema import Range, Sweep, validate
+from seatopt.config.schema import Range
 from seatopt.errors import ConfigError
 from seatopt.run.executors import DaskExecutor, ProcessExecutor, SerialExecutor, make_executor
 from seatopt.run.progress import Progress
@@ -81,15 +81,16 @@ def test_unknown_keys_and_zip_lengths(tmp_path):
     with pytest.raises(ConfigError, match="unknown key.*allowed here: axes") as exc:
         load_sweep(f)
     assert (exc.value.field, exc.value.line) == ("colour", 4)
-    f = write_sweep(tmp_path, "experiments: [harsha9_rms_w0.5]\nmode: zip\naxes:\n  objective.w1: [0.1, 0.2]\n"
-                              "  optimizer.population: [10, 20, 30]\n")
+    f = write_sweep(tmp_path, "experiments: [harsha9_rms_w0.5]\nmode: zip\naxes:\n"
+                              "  objective.w1: [0.1, 0.2]\n  optimizer.population: [10, 20, 30]\n")
     with pytest.raises(ConfigError, match="one length") as exc:
         load_sweep(f)
     assert (exc.value.field, exc.value.line) == ("axes.optimizer.population", 6)
 
 
 def test_a_bad_sweep_file_on_the_command_line_is_one_line_and_status_2(tmp_path, capsys):
-    f = write_sweep(tmp_path, "experiments: [harsha9_rms_w0.5]\naxes: {objective.w1: {from: 0, to: 1, step: 0.3}}\n")
+    f = write_sweep(tmp_path, "experiments: [harsha9_rms_w0.5]\n"
+                              "axes: {objective.w1: {from: 0, to: 1, step: 0.3}}\n")
     assert main(["sweep", str(f), "--workers", "1"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "Traceback" not in err
@@ -272,7 +273,8 @@ def test_the_sweep_outputs(serial_sweep):
     for col in ("model", "best", "median", "best_seed", "rms_sth", "max_sth", "rms_sth_x", "max_sth_x",
                 "k1v", "k5h", "run_dir"):
         assert col in t.columns, col
-    assert t.loc[t.model == "harsha9", "k5h"].isna().all() and t.loc[t.model == "headrest10", "k5h"].notna().all()
+    assert t.loc[t.model == "harsha9", "k5h"].isna().all()
+    assert t.loc[t.model == "headrest10", "k5h"].notna().all()
     for _, r in t.iterrows():
         optima = pd.read_parquet(serial_sweep / r.run_dir / "optima.parquet")
         assert r.best == optima.objective.min() and r["median"] == optima.objective.median()
