@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install test test-all lint table11 bench refresh-reference clean
+.PHONY: install test test-all lint table11 sweep bench refresh-reference clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,9 @@ test-all: lint  ## every test, including the slow ones
 
 table11: $(STAMP)  ## reproduce the study's Table 11 into runs/table11/
 	$(VENV)/bin/seatopt table11
+
+sweep: $(STAMP)  ## the shipped w1/w2 sweep, both models -> runs/sweeps/w1w2/ (SWEEP_ARGS="--set ...")
+	$(VENV)/bin/seatopt sweep configs/sweeps/w1w2.yaml $(SWEEP_ARGS)
 
 bench: $(STAMP)  ## print evaluation-speed figures (see BENCHMARKS.md)
 	$(VENV)/bin/seatopt bench

@@ -8,11 +8,28 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from seatopt.run.store import atomic_open  # noqa: E402
 
 LABELS = {"sth_x": "horizontal STH$_x$ = |(X8 + l\u0398)/Xb|", "sth": "vertical STH = |X9/Z0|"}
+
+
+def _clusters(x, y, labels: list, table: pd.DataFrame, aggregate: str) -> list:
+    """Consecutive points closer than 1.5% of the plot's span, merged under one label
+    (``0.1–0.9``), so that nearly equal optima do not print their labels on each other."""
+    span_x = np.ptp(table[f"{aggregate}_sth"]) or 1.0
+    span_y = np.ptp(table[f"{aggregate}_sth_x"]) or 1.0
+    groups: list = []
+    for xv, yv, w in zip(x, y, labels, strict=True):
+        if groups:
+            (x0, y0), ws = groups[-1]
+            if abs(xv - x0) < 0.015 * span_x and abs(yv - y0) < 0.015 * span_y:
+                ws.append(w)
+                continue
+        groups.append(((xv, yv), [w]))
+    return groups
 
 
 def sweep_figure(path: Path, table: pd.DataFrame, axes: list[str], *, aggregate: str = "rms",
@@ -50,8 +67,9 @@ def sweep_figure(path: Path, table: pd.DataFrame, axes: list[str], *, aggregate:
         if tradeoff:
             h, v = g[f"{aggregate}_sth_x"].to_numpy(), g[f"{aggregate}_sth"].to_numpy()
             axs[0].plot(v, h, "o-", color=color, label=label, ms=4, lw=1.2)
-            for xv, yv, w in zip(v, h, g[x_field], strict=True):
-                axs[0].annotate(f"{w:g}", (xv, yv), textcoords="offset points", xytext=(4, 3),
+            for (xv, yv), ws in _clusters(v, h, g[x_field].tolist(), table, aggregate):
+                text = f"{ws[0]:g}" if len(ws) == 1 else f"{ws[0]:g}\u2013{ws[-1]:g}"
+                axs[0].annotate(text, (xv, yv), textcoords="offset points", xytext=(4, 3),
                                 fontsize=7, color=color)
         else:
             axs[0].plot(x, g["best"], "o-", color=color, label=label, ms=4)

@@ -347,6 +347,9 @@ def run_resolved(pairs: Sequence[tuple[Job, Resolved]], *, workers: int = 1,
 
 
 def _run(pairs, executor, progress, seeds_per_unit, live, label) -> list[Resolved]:
+    if seeds_per_unit is not None and seeds_per_unit < 1:
+        raise ConfigError("seeds per unit of work must be >= 1", field="--seeds-per-task",
+                          found=str(seeds_per_unit))
     started = provenance.now()
     work = []  # (job index, job, exp, seeds left)
     reused = 0
@@ -400,6 +403,8 @@ def _run(pairs, executor, progress, seeds_per_unit, live, label) -> list[Resolve
             if units_left[i] == 0:
                 del units_left[i]
                 _assemble_checked(pairs[i], started)
+            bar.set_postfix(f"{label}s {len(work) - len(units_left)}/{len(work)}, "
+                            f"seeds {seeds_done[0]}/{n_seeds}")
     finally:
         bar.close()
     for job, exp in pairs:  # complete runs whose seeds were all finished before
