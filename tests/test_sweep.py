@@ -459,3 +459,34 @@ def test_collect_finds_overrides_of_runs_without_a_record(tmp_path):
     t = collect([tmp_path])
     assert t.loc[0, "optimizer.population"] == 8 and t.loc[0, "optimizer.max_generations"] == 3
     assert "output" not in t.columns and "name" not in t.columns
+
+
+# ---------------------------------------------------------------------------- why w1 hardly matters
+
+@pytest.mark.parametrize("name", ["harsha9_rms_w0.5", "headrest10_rms_w0.5"])
+def test_vertical_and_horizontal_metrics_depend_on_disjoint_seat_variables(name):
+    """What the README's reading of the w1/w2 sweep rests on: STH depends on the seat's
+    vertical variables (*v) alone and STH_x on the horizontal ones (*h) alone, so
+    w1 * f_h(x_h) + w2 * f_v(x_v) has the same minimiser for every 0 < w1 < 1."""
+    from seatopt.design.experiment import load_experiment
+    from seatopt.design.problem import Problem
+
+    exp = load_experiment(name)
+    prob = Problem(exp)
+    rng = np.random.default_rng(0)
+
+    def designs() -> np.ndarray:
+        return np.round(np.exp(rng.uniform(np.log(exp.lower), np.log(exp.upper), (40, len(exp.names)))))
+
+    h = [i for i, n in enumerate(exp.names) if n.endswith("h")]
+    v = [i for i, n in enumerate(exp.names) if n.endswith("v")]
+    assert sorted(h + v) == list(range(len(exp.names)))
+    X = designs()
+    base = prob.metrics(X)
+    for moved, same, changed in ((h, "sth", "sth_x"), (v, "sth_x", "sth")):
+        Y = X.copy()
+        Y[:, moved] = designs()[:, moved]
+        m = prob.metrics(Y)
+        for agg in ("rms", "max"):
+            np.testing.assert_allclose(m[f"{agg}_{same}"], base[f"{agg}_{same}"], rtol=1e-12, atol=0)
+            assert np.all(np.abs(m[f"{agg}_{changed}"] / base[f"{agg}_{changed}"] - 1) > 1e-6)
