@@ -318,6 +318,17 @@ def test_dask_local_cluster_gives_the_serial_numbers(serial_sweep, tmp_path):
                 list(ex.run([(_fail, (3,))], lambda e: None))
         finally:
             ex.close()
+        # `seatopt run --scheduler`: the same numbers as the sweep's point
+        sets = ["optimizer.population=8", "optimizer.max_generations=6", "objective.grid.df=0.02",
+                "objective.w1=0.2", "objective.w2=0.8", f"output={tmp_path / 'run'}"]
+        assert main(["run", f"{EXPERIMENTS}/harsha9_rms_w0.5.yaml", "--scheduler", cluster.scheduler_address,
+                     "--seeds", "2", *[a for s in sets for a in ("--set", s)]]) == 0
+    (run_dir,) = (tmp_path / "run" / "harsha9_rms_w0.5").iterdir()
+    point = serial_sweep / "harsha9_rms_w0.5__objective.w1_0.2"
+    (point_dir,) = point.iterdir()
+    a = pd.read_parquet(run_dir / "optima.parquet").drop(columns=["wall_s", "experiment", "run_id"])
+    b = pd.read_parquet(point_dir / "optima.parquet").drop(columns=["wall_s", "experiment", "run_id"])
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
     assert_same_sweep(folder, serial_sweep)
 
 
