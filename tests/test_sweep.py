@@ -501,3 +501,23 @@ def test_vertical_and_horizontal_metrics_depend_on_disjoint_seat_variables(name)
         for agg in ("rms", "max"):
             np.testing.assert_allclose(m[f"{agg}_{same}"], base[f"{agg}_{same}"], rtol=1e-12, atol=0)
             assert np.all(np.abs(m[f"{agg}_{changed}"] / base[f"{agg}_{changed}"] - 1) > 1e-6)
+
+
+def test_a_wildcard_sweeps_the_bounds_scale_of_every_variable(tmp_path):
+    sweep, file, lines = load_sweep(write_sweep(tmp_path, "experiments: [headrest10_rms_w0.5]\n"
+                                                          "axes:\n  variables.*: [{scale: [0.5, 2]}]\n"))
+    (p,) = expand(sweep, file, lines, out=tmp_path / "out")
+    assert p.name == "headrest10_rms_w0.5__variables.all_scale-0.5-2"
+    e = Job(str(p.base_file), p.overrides).resolve()
+    nominal = e.base[[e.model.param_index[n] for n in e.names]]
+    assert len(e.names) == 16
+    np.testing.assert_array_equal(e.lower, np.ceil(0.5 * nominal))
+    np.testing.assert_array_equal(e.upper, np.floor(2 * nominal))
+    f = write_sweep(tmp_path, "experiments: [harsha9_rms_w0.5]\naxes:\n  variables.*: [{scale: [2, 1]}]\n")
+    with pytest.raises(ConfigError, match="at the point variables.*=.*must be below") as exc:
+        run_sweep(f, progress=None)
+    assert (exc.value.field, exc.value.line) == ("axes.variables.*", 4)
+    f = write_sweep(tmp_path, "experiments: [harsha9_rms_w0.5]\naxes:\n  model.parameters.*.x: [1]\n")
+    with pytest.raises(ConfigError, match="matches no field") as exc:
+        load_sweep(f) and run_sweep(f, progress=None)
+    assert exc.value.field == "axes.model.parameters.*.x"

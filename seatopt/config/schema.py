@@ -574,7 +574,7 @@ class Study(Strict):
 # --------------------------------------------------------------------------- sweep files
 
 SWEEP_FORBIDDEN_FIELDS = ("name", "output", "description", "optimizer.seeds")
-_DOTTED_RE = r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*"
+_DOTTED_RE = r"[A-Za-z_][A-Za-z0-9_]*(\.([A-Za-z0-9_]+|\*))*"  # '*': every key at that level
 MAX_SWEEP_VALUES = 10_000
 
 
@@ -619,7 +619,9 @@ class Sweep(Strict):
     """A sweep file (``configs/sweeps/``): base experiments and axes over dotted fields.
 
     Every point is ``base experiment + set + one value per axis`` (the product of the
-    axes, or their values taken side by side with ``mode: zip``). Sweeping
+    axes, or their values taken side by side with ``mode: zip``). A ``*`` in a field path
+    stands for every key at that level of the base experiment (``variables.*.scale``: the
+    bounds' scale of every variable at once). Sweeping
     ``objective.w1`` without ``objective.w2`` sets ``w2 = 1 - w1`` (and the other way
     round), unless the other weight is an axis too or given in ``set``.
     """
@@ -675,7 +677,8 @@ class Sweep(Strict):
 
         for key, v in value.items():
             if not re.fullmatch(_DOTTED_RE, key):
-                raise Located((key,), f"{key!r} is not a dotted field path (e.g. objective.w1)")
+                raise Located((key,), f"{key!r} is not a dotted field path (e.g. objective.w1, "
+                                      "variables.*.scale)")
             if key in SWEEP_FORBIDDEN_FIELDS or key.startswith("optimizer.seeds."):
                 raise Located((key,), f"{key!r} cannot be swept or set here (the sweep names the "
                                       "points and their folders; seeds are 'seeds:' or --seeds)")

@@ -103,7 +103,7 @@ def _fmt(value: Any) -> str:
 
 def point_name(base: str, values: dict[str, Any]) -> str:
     """``<base>__<field>_<value>__...``: a folder name that says which point it is."""
-    text = "__".join([base, *(f"{k}_{_fmt(v)}" for k, v in values.items())])
+    text = "__".join([base, *(f"{k.replace('*', 'all')}_{_fmt(v)}" for k, v in values.items())])
     text = re.sub(r"[^A-Za-z0-9_.-]", "_", text)
     if len(text) > MAX_NAME:
         digest = hashlib.sha256(json.dumps(values, sort_keys=True, default=str).encode()).hexdigest()[:10]
@@ -156,7 +156,9 @@ def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] |
         except SeatoptError as exc:
             raise ConfigError(exc.message, field=f"experiments.{i}", expected=exc.expected or
                               "an experiment name or a path relative to this file", **where) from None
-        base_name = load_experiment(base_file).config.name
+        base = load_experiment(base_file)
+        base_name, base_cfg = base.config.name, base.config.model_dump(mode="json")
+        paths_of = {k: _concrete(k, base_cfg, lines) for k in [*sweep.set, *sweep.axes]}
         names: dict[str, dict] = {}
         for combo in _combos(sweep):
             values = _with_weights(combo, fixed)
@@ -166,9 +168,45 @@ def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] |
                                   field="axes", expected="values that differ in letters or digits",
                                   **_where(lines, ("axes",)))
             names[name] = combo
-            ov = {**sweep.set, **overrides, **values, "name": name, "output": str(out)}
+            ov = {**_spread(sweep.set, paths_of), **overrides, **_spread(values, paths_of),
+                  "name": name, "output": str(out)}
             points.append(Point(base_file, base_name, values, tuple(combo), name, ov))
     return points
+
+
+def _concrete(key: str, cfg: dict, lines: dict) -> list[str]:
+    """The fields a (possibly wildcard) path names in a base experiment's config:
+    ``variables.*.scale`` -> ``variables.k1v.scale``, ``variables.k1h.scale``, ..."""
+    if "*" not in key:
+        return [key]
+    found = [""]
+    node_of = {"": cfg}
+    for part in key.split("."):
+        nxt = []
+        for prefix in found:
+            node = node_of[prefix]
+            keys = list(node) if part == "*" and isinstance(node, dict) else [part]
+            for k in keys:
+                path = f"{prefix}.{k}" if prefix else k
+                nxt.append(path)
+                node_of[path] = node.get(k, {}) if isinstance(node, dict) else {}
+        found = nxt
+    if not found:
+        section = "axes" if ("axes", key) in lines else "set"
+        raise ConfigError(f"{key!r} matches no field of the base experiment", field=f"{section}.{key}",
+                          **_where(lines, (section, key)))
+    return found
+
+
+def _spread(values: dict[str, Any], paths_of: dict[str, list[str]]) -> dict[str, Any]:
+    """Dotted field -> value, with every wildcard path replaced by the fields it names."""
+    return {p: v for k, v in values.items() for p in paths_of.get(k, [k])}
+
+
+def _matches(pattern: str, field: str) -> bool:
+    """Whether ``field`` lies on (above or below) the path ``pattern`` (``*``: any key)."""
+    a, b = pattern.split("."), field.split(".")
+    return all(x == y or x == "*" for x, y in zip(a, b, strict=False))
 
 
 def _resolve_point(p: Point, seeds: Sequence[int] | None, sweep: Sweep, lines: dict,
@@ -184,8 +222,7 @@ def _resolve_point(p: Point, seeds: Sequence[int] | None, sweep: Sweep, lines: d
         field = exc.field or ""
 
         def hits(key: str) -> bool:
-            return bool(field) and (field == key or field.startswith(key + ".")
-                                    or key.startswith(field + "."))
+            return bool(field) and _matches(key, field)
 
         point = ", ".join(f"{k}={v}" for k, v in p.values.items())
         for key in p.values:
