@@ -354,7 +354,6 @@ def test_an_interrupted_sweep_resumes_and_a_finished_one_reruns_in_seconds(seria
             assert proc.poll() is None, (tmp_path / "log.txt").read_text()
             assert time.monotonic() - t0 < 120
             time.sleep(0.005)
-        time.sleep(0.05)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)

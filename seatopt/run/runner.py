@@ -1,4 +1,6 @@
-"""Run experiments into run folders, resumably, on one or several processes.
+"""Run experiments into run folders, resumably, through an executor (this process, a local
+process pool or a Dask cluster: :mod:`seatopt.run.executors`), with the work split into
+units of (experiment, group of seeds) and progress reported per generation.
 
 A run folder is ``<output>/<experiment>/<run-id>/`` where the run id is the hash of
 everything that determines the numbers (config minus seeds and output folder, plus the
