@@ -520,3 +520,14 @@ def test_a_wildcard_sweeps_the_bounds_scale_of_every_variable(tmp_path):
     with pytest.raises(ConfigError, match="matches no field") as exc:
         load_sweep(f) and run_sweep(f, progress=None)
     assert exc.value.field == "axes.model.parameters.*.x"
+
+
+def test_points_that_would_share_a_folder_are_refused(tmp_path):
+    f = write_sweep(tmp_path, "experiments: [harsha9_rms_w0.5]\naxes:\n  model.name: [a/b, a_b]\n")
+    with pytest.raises(ConfigError, match="two points get the folder name") as exc:
+        run_sweep(f, progress=None)
+    assert exc.value.field == "axes" and exc.value.line == 3
+    f = write_sweep(tmp_path, f"experiments: [harsha9_rms_w0.5, {EXPERIMENTS}/harsha9_rms_w0.5.yaml]\n"
+                              "axes: {objective.w1: [0.1]}\n")
+    with pytest.raises(ConfigError, match="two points get the folder name"):
+        run_sweep(f, progress=None)

@@ -144,6 +144,7 @@ def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] |
                               **_where(lines, ("axes", key)))
     fixed = set(sweep.set) | set(overrides)
     points = []
+    names: dict[str, dict] = {}  # folder name -> point, over all base experiments
     for i, base in enumerate(sweep.experiments):
         where = _where(lines, ("experiments", i))
         try:
@@ -159,14 +160,13 @@ def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] |
         base = load_experiment(base_file)
         base_name, base_cfg = base.config.name, base.config.model_dump(mode="json")
         paths_of = {k: _concrete(k, base_cfg, lines) for k in [*sweep.set, *sweep.axes]}
-        names: dict[str, dict] = {}
         for combo in _combos(sweep):
             values = _with_weights(combo, fixed)
             name = point_name(base_name, combo)
             if name in names:
                 raise ConfigError(f"two points get the folder name {name!r} ({names[name]} and {combo})",
-                                  field="axes", expected="values that differ in letters or digits",
-                                  **_where(lines, ("axes",)))
+                                  field="axes", expected="values that differ in letters or digits, and "
+                                  "base experiments of different names", **_where(lines, ("axes",)))
             names[name] = combo
             ov = {**_spread(sweep.set, paths_of), **overrides, **_spread(values, paths_of),
                   "name": name, "output": str(out)}
