@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install test test-all lint table11 replay bench refresh-reference clean
+.PHONY: install test test-all lint table11 replay sweep bench refresh-reference clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,9 @@ table11: $(STAMP)  ## reproduce the study's Table 11 into runs/table11/
 
 replay: $(STAMP)  ## the paper's optima under every reading, ranked -> runs/replay/
 	$(VENV)/bin/seatopt replay
+
+sweep: $(STAMP)  ## the shipped w1/w2 sweep, both models -> runs/sweeps/w1w2/ (SWEEP_ARGS="--set ...")
+	$(VENV)/bin/seatopt sweep configs/sweeps/w1w2.yaml $(SWEEP_ARGS)
 
 bench: $(STAMP)  ## print evaluation-speed figures (see BENCHMARKS.md)
 	$(VENV)/bin/seatopt bench
