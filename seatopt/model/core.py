@@ -45,7 +45,7 @@ def _merge(base: dict, patch: dict, file: Path, lines: dict) -> dict:
         if "remove" in patch:
             raise ModelError("'remove' needs 'extends'", file=file, field="remove",
                              line=lines.get(("remove",)))
-        return patch
+        return copy.deepcopy(patch)  # never alias the file's own mapping
     out = copy.deepcopy(base)
     for key, value in patch.items():
         if key in ("extends", "remove"):
