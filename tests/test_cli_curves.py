@@ -11,7 +11,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 import scipy.linalg
-from helpers import seatopt_exe
+from helpers import seatopt_exe, shipped_model_changed
 
 from seatopt import load_model
 from seatopt.cli import main
@@ -45,7 +45,8 @@ def test_curves_in_process(tmp_path, capsys):
     df = check_curves_file(out, "headrest10")
     # The curves are physical: near 1 at the low end, a vertical peak near 8.4 Hz.
     assert df.sth.iloc[0] == pytest.approx(1.0, abs=0.05)
-    assert 8.0 < df.freq_hz[df.sth.idxmax()] < 8.8
+    peak = df.freq_hz[df.sth.idxmax()]
+    assert 8.0 < peak < 8.8, shipped_model_changed("headrest10", f"vertical peak at {peak:.2f} Hz")
     printed = capsys.readouterr().out
     assert str(out) in printed and "1951 frequencies" in printed
 
@@ -89,16 +90,17 @@ def test_describe(capsys):
     mats = model.assemble()
     lam = scipy.linalg.eigh(mats.K[0], mats.M[0], eigvals_only=True)
     fn = np.sqrt(lam) / (2 * np.pi)
-    assert fn[0] == pytest.approx(1.079, abs=1e-3)  # the horizontal fundamental
     assert ", ".join(f"{x:.3f}" for x in fn) in text
     assert "\nM:\n" in text and "\nK:\n" in text
-    # M[x4, x4] = m4 + m5 = 26.04 (the head rides on the torso); K[z1, z1] = k1v + k21 = 18300.
+    # M[x4, x4] = m4 + m5 (the head rides on the torso); K[z1, z1] = k1v + k21; values read
+    # from the model file, printed as the 6 significant digits describe uses.
+    p = {n: model.nominal[i] for n, i in model.param_index.items()}
     m_block = text.split("\nM:\n")[1].split("\nK:\n")[0]
     row_x4 = next(line for line in m_block.splitlines() if line.startswith("x4"))
-    assert "26.04" in row_x4.split()
+    assert f"{p['m4'] + p['m5']:.6g}" in row_x4.split()
     k_block = text.split("\nK:\n")[1]
     row_z1 = next(line for line in k_block.splitlines() if line.startswith("z1"))
-    assert row_z1.split()[1] == "18300"
+    assert row_z1.split()[1] == f"{p['k1v'] + p['k21']:.6g}"
 
 
 def one_line_error(stderr: str) -> None:

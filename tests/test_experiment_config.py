@@ -257,12 +257,17 @@ def test_the_hash_follows_the_model_file_content(tmp_path):
     model.write_text("# a comment does not change any number\n" + text)
     assert load_experiment(exp_file).hash == h0
 
-    assert "k21: {value: 2300," in text
-    model.write_text(text.replace("k21: {value: 2300,", "k21: {value: 2301,"))
+    def bumped(name: str) -> str:
+        """The file with parameter ``name``'s value (read from the file) changed a little."""
+        pattern = re.compile(rf"^(\s*{name}: {{value: )([^,}}]+)", re.M)
+        assert pattern.search(text), f"parameter {name} is no longer written as '{name}: {{value: ...'"
+        return pattern.sub(lambda m: m.group(1) + repr(float(m.group(2)) * 1.001), text, count=1)
+
+    model.write_text(bumped("k21"))
     h1 = load_experiment(exp_file).hash
     assert h1 != h0
 
-    model.write_text(text.replace("m5: {value: 6.04,", "m5: {value: 6.05,"))
+    model.write_text(bumped("m5"))
     h2 = load_experiment(exp_file).hash
     assert h2 not in (h0, h1)
 

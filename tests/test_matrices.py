@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import shipped_model_changed
 
 from seatopt import load_model
 
@@ -228,8 +229,12 @@ def test_nominal_parameters_are_the_papers(name, headrest):
     expected = 29 if not headrest else 38
     assert len(model.param_names) == expected
     assert set(used) == set(model.param_names)
-    for k, v in used.items():
-        assert model.nominal[model.param_index[k]] == v, k
+    changed = {k: (float(model.nominal[model.param_index[k]]), v) for k, v in used.items()
+               if model.nominal[model.param_index[k]] != v}
+    if changed:
+        pytest.fail(shipped_model_changed(name, ", ".join(
+            f"{k} = {a:g}, the paper (tests/data/paper_tables.yaml) says {b:g}"
+            for k, (a, b) in changed.items())), pytrace=False)
 
 
 @pytest.mark.parametrize("name,headrest", [("harsha9", False), ("headrest10", True)])

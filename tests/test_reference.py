@@ -1,8 +1,12 @@
 """Regression against the committed reference results of `make table11` (runs/reference/).
 
-What fits the test budget is recomputed and compared at stated tolerances; when values
-drift the failure prints a table of what moved and by how much. Regenerate the reference
-deliberately with `make refresh-reference` (README, "Regression on stored results").
+What fits the test budget is recomputed and compared at stated tolerances. A drift is
+reported for a person to read: the first test prints a short summary (which inputs
+changed, which Table 11 cells and stored optima moved, from what to what); each other
+test prints at most a few dozen rows of its table (no traceback) and names the CSV file
+holding the full diff (``runs/drift/`` or ``$SEATOPT_DRIFT_DIR``). Regenerate the
+reference deliberately with `make refresh-reference` (README, "Regression on stored
+results").
 """
 
 from __future__ import annotations
@@ -17,24 +21,69 @@ import pytest
 import seatopt
 from seatopt.run.runner import Job, run_seeds
 from seatopt.studies.regression import (
+    drift_dir,
     drift_table,
+    format_drift,
+    model_changes,
+    peak_moves,
     recompute_curves,
     recompute_metrics,
     resolve_run,
     run_folders,
+    write_drift,
 )
 
-REF = Path(__file__).resolve().parent.parent / "runs" / "reference"
+ROOT = Path(__file__).resolve().parent.parent
+REF = ROOT / "runs" / "reference"
+DRIFT = drift_dir(ROOT / "runs" / "drift")
 RUNS = run_folders(REF / "runs")
+BY_NAME = {p.parent.name: p for p in RUNS}
 # Same machine kind and pinned versions: recomputation is deterministic up to BLAS rounding.
 RTOL_VALUES = 1e-9
+METRICS = ["objective", "rms_sth", "max_sth", "rms_sth_x", "max_sth_x"]
+DELIBERATE = "If the change is deliberate, run `make refresh-reference` and commit it."
 
 
-def _fail_with(table: pd.DataFrame, what: str) -> None:
+def _fail(text: str) -> None:
+    pytest.fail(f"{text}\n{DELIBERATE}", pytrace=False)
+
+
+def _check(table: pd.DataFrame, what: str, file: str, **kw) -> None:
     if len(table):
-        with pd.option_context("display.width", 200, "display.max_rows", 60):
-            pytest.fail(f"{what}: {len(table)} value(s) moved\n{table.to_string()}\n"
-                        "If the change is deliberate, run `make refresh-reference` and commit it.")
+        _fail(format_drift(table, what, full=write_drift(table, DRIFT / file), **kw))
+
+
+@pytest.fixture(scope="module")
+def recomputed() -> dict[str, dict[str, pd.DataFrame]]:
+    """Per stored run: stored and recomputed metrics and curves (computed once)."""
+    out = {}
+    for name, d in BY_NAME.items():
+        out[name] = {"optima": pd.read_parquet(d / "optima.parquet"),
+                     "metrics": recompute_metrics(d),
+                     "curves": pd.read_parquet(d / "curves.parquet"),
+                     "fresh_curves": recompute_curves(d)}
+    return out
+
+
+def _stacked(recomputed, stored_key: str, fresh_key: str, keys, columns, **kw) -> pd.DataFrame:
+    parts = []
+    for name, r in recomputed.items():
+        t = drift_table(r[stored_key], r[fresh_key], keys, columns, rtol=RTOL_VALUES, **kw)
+        t.insert(0, "run", name)
+        parts.append(t)
+    return pd.concat(parts, ignore_index=True)
+
+
+def _table11_cells(recomputed) -> pd.DataFrame:
+    """Each stored Table 11 cell beside the best recomputed objective of its run."""
+    table = pd.read_parquet(REF / "table11.parquet")
+    rows = []
+    for _, row in table.iterrows():
+        for side in ("harsha", "headrest"):
+            name = row[f"{side}_run"].split("/")[0]
+            rows.append({"objective": row["objective"], "run": name, "stored": float(row[side]),
+                         "fresh": float(recomputed[name]["metrics"]["objective"].min())})
+    return pd.DataFrame(rows)
 
 
 def test_reference_exists():
@@ -42,29 +91,57 @@ def test_reference_exists():
     assert len(RUNS) >= 10, f"expected the 10 study cells under runs/reference/runs, found {len(RUNS)}"
 
 
-@pytest.mark.parametrize("run_dir", RUNS, ids=[p.parent.name for p in RUNS])
-def test_config_and_model_unchanged(run_dir):
+def test_summary(recomputed):
+    """The short version first: what changed in the inputs, and what moved in the results."""
+    lines = []
+    for name, d in BY_NAME.items():
+        if resolve_run(d).hash != d.name:
+            changes = model_changes(d)
+            lines.append(f"  {name}: inputs changed (config or model file); model: "
+                         + ("; ".join(changes[:5]) + (" ..." if len(changes) > 5 else "")
+                            if changes else "unchanged, so the experiment config changed"))
+    cells = _table11_cells(recomputed)
+    moved = cells[~np.isclose(cells.fresh, cells.stored, rtol=RTOL_VALUES, atol=0)]
+    for r in moved.itertuples():
+        lines.append(f"  Table 11 {r.objective!r} {r.run}: {r.stored:.6g} -> {r.fresh:.6g} "
+                     f"({100 * (r.fresh - r.stored) / r.stored:+.3g}%)")
+    for name, r in recomputed.items():
+        s, f = r["optima"].set_index("seed")["objective"], r["metrics"].set_index("seed")["objective"]
+        rel = ((f - s) / s).abs()
+        if (rel > RTOL_VALUES).any():
+            seed = rel.idxmax()
+            lines.append(f"  optima of {name}: objective at {int((rel > RTOL_VALUES).sum())} of "
+                         f"{len(rel)} stored designs moved, most seed {seed}: {s[seed]:.6g} -> "
+                         f"{f[seed]:.6g}")
+        for text in peak_moves(r["curves"], r["fresh_curves"], ["sth", "sth_x"], rtol=1e-6)[:2]:
+            lines.append(f"  curves of {name}: {text}")
+    if lines:
+        _fail("reference results drifted (details in the tests below):\n" + "\n".join(lines))
+
+
+def test_config_and_model_unchanged():
     """The run id is the hash of config + model: a drift here means the inputs changed."""
-    exp = resolve_run(run_dir)
-    assert exp.hash == run_dir.name, (
-        f"{run_dir.parent.name}: the config or model now hashes to {exp.hash}, the reference was "
-        f"made with {run_dir.name}; results are no longer comparable (make refresh-reference)")
+    lines = []
+    for name, d in BY_NAME.items():
+        h = resolve_run(d).hash
+        if h != d.name:
+            changes = model_changes(d)
+            lines.append(f"{name}: the config and model now hash to {h}, the reference was made "
+                         f"with {d.name}; results are no longer comparable")
+            lines += [f"    model {c}" for c in changes[:10]]
+    if lines:
+        _fail("\n".join(lines))
 
 
-@pytest.mark.parametrize("run_dir", RUNS, ids=[p.parent.name for p in RUNS])
-def test_stored_metrics_recompute(run_dir):
-    stored = pd.read_parquet(run_dir / "optima.parquet")
-    fresh = recompute_metrics(run_dir)
-    cols = ["objective", "rms_sth", "max_sth", "rms_sth_x", "max_sth_x"]
-    _fail_with(drift_table(stored, fresh, ["seed"], cols, rtol=RTOL_VALUES), run_dir.parent.name)
+def test_stored_metrics_recompute(recomputed):
+    t = _stacked(recomputed, "optima", "metrics", ["seed"], METRICS)
+    _check(t, "band metrics at the stored optima, recomputed", "metrics.csv")
 
 
-@pytest.mark.parametrize("run_dir", RUNS, ids=[p.parent.name for p in RUNS])
-def test_stored_curves_recompute(run_dir):
-    stored = pd.read_parquet(run_dir / "curves.parquet")
-    fresh = recompute_curves(run_dir)
-    _fail_with(drift_table(stored, fresh, ["design", "seed", "freq_hz"], ["sth", "sth_x"],
-                           rtol=RTOL_VALUES, atol=1e-12), run_dir.parent.name)
+def test_stored_curves_recompute(recomputed):
+    t = _stacked(recomputed, "curves", "fresh_curves", ["design", "seed", "freq_hz"],
+                 ["sth", "sth_x"], atol=1e-12)
+    _check(t, "stored curves (nominal and every seed's optimum), recomputed", "curves.csv")
 
 
 def test_table11_recomputed_from_stored_optima():
@@ -72,11 +149,11 @@ def test_table11_recomputed_from_stored_optima():
     transmissibility through the public API, and the band RMS/max of Eq. 6–8 written here."""
     table = pd.read_parquet(REF / "table11.parquet")
     assert len(table) == 4
-    by_name = {p.parent.name: p for p in RUNS}
+    rows = []
     for _, row in table.iterrows():
         for side in ("harsha", "headrest"):
             name = row[f"{side}_run"].split("/")[0]
-            run_dir = by_name[name]
+            run_dir = BY_NAME[name]
             cfg = json.loads((run_dir / "run.json").read_text())["config"]
             optima = pd.read_parquet(run_dir / "optima.parquet")
             best = optima.loc[optima["objective"].idxmin()]
@@ -93,14 +170,21 @@ def test_table11_recomputed_from_stored_optima():
                 mag = df.loc[sel, band["output"]].to_numpy()
                 agg = np.sqrt(np.mean(mag**2)) if cfg["objective"]["aggregate"] == "rms" else mag.max()
                 value += weight * agg
-            assert row[side] == pytest.approx(value, rel=1e-9), (row["objective"], side)
+            rows.append({"objective": row["objective"], "run": name, "column": side,
+                         "stored": row[side], "fresh": value})
         imp = 100 * (row["harsha"] - row["headrest"]) / row["harsha"]
         assert row["improvement_pct"] == pytest.approx(imp, rel=1e-12)
+    t = pd.DataFrame(rows)
+    t["abs_change"] = t.fresh - t.stored
+    t["rel_change"] = t.abs_change / t.stored.abs()
+    t = t[~np.isclose(t.fresh, t.stored, rtol=1e-9, atol=0)]
+    _check(t, "Table 11 cells recomputed independently at the best stored optimum", "table11.csv",
+           group=("objective", "column"))
 
 
 def test_one_cell_end_to_end(tmp_path):
     """Re-run the cheapest stored cell's first seed from scratch and compare its optimum."""
-    run_dir = next(p for p in RUNS if p.parent.name == "harsha9_rms_w1")
+    run_dir = BY_NAME["harsha9_rms_w1"]
     info = json.loads((run_dir / "run.json").read_text())
     cfg = dict(info["config"], output=str(tmp_path))
     seed = info["seeds"][0]
@@ -109,5 +193,7 @@ def test_one_cell_end_to_end(tmp_path):
     stored = pd.read_parquet(run_dir / "optima.parquet")
     stored = stored[stored.seed == seed]
     exp = resolve_run(run_dir)
-    cols = ["objective", "rms_sth", "max_sth", "rms_sth_x", "max_sth_x", "n_gen", "n_eval", *exp.names]
-    _fail_with(drift_table(stored, fresh, ["seed"], cols, rtol=1e-9), "harsha9_rms_w1 re-run")
+    cols = ["objective", *METRICS[1:], "n_gen", "n_eval", *exp.names]
+    t = drift_table(stored, fresh, ["seed"], cols, rtol=1e-9)
+    t.insert(0, "run", "harsha9_rms_w1")
+    _check(t, f"harsha9_rms_w1 seed {seed} re-run by the GA: its optimum", "rerun.csv")

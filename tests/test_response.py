@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 import yaml
+from helpers import shipped_model_changed
 from scipy.integrate import solve_ivp
 
 from seatopt import load_model
@@ -164,19 +165,23 @@ def simulate_steady_state(M, C, K, Kb, Cb, r, inp, f, periods=2):
     return fit(slice(half, None)), fit(slice(0, half + 1))
 
 
-# (model, output, frequencies [Hz]): resonances (harsha9 vertical peak 4.5 Hz, horizontal
-# 1.03 Hz; headrest10 vertical 8.36 Hz, horizontal 1.21 Hz) and points off resonance.
+# (model, output, frequencies [Hz]) off resonance; the resonance itself is added at the
+# curve's own peak, read from the model (harsha9 vertical about 4.5 Hz, horizontal 1.03 Hz;
+# headrest10 vertical 8.36 Hz, horizontal 1.21 Hz for the shipped files).
 TIME_DOMAIN_CASES = [
-    ("harsha9", "sth", [1.0, 4.5, 9.0, 15.0]),
-    ("harsha9", "sth_x", [0.4, 1.03, 2.3, 5.0]),
-    ("headrest10", "sth", [2.0, 5.5, 8.36, 15.0]),
-    ("headrest10", "sth_x", [0.5, 1.21, 2.5, 5.0]),
+    ("harsha9", "sth", [1.0, 9.0, 15.0]),
+    ("harsha9", "sth_x", [0.4, 2.3, 5.0]),
+    ("headrest10", "sth", [2.0, 5.5, 15.0]),
+    ("headrest10", "sth_x", [0.5, 2.5, 5.0]),
 ]
 
 
 @pytest.mark.parametrize("name,output,freqs", TIME_DOMAIN_CASES)
 def test_time_domain_simulation(name, output, freqs):
     model = load_model(name)
+    fine = np.arange(0.2, 20, 0.01)
+    peak = fine[np.argmax(model.transmissibility(fine)[output])]
+    freqs = sorted([*freqs, float(peak)])
     mats = model.assemble()
     M, C, K, Kb, Cb = (getattr(mats, key)[0] for key in ("M", "C", "K", "Kb", "Cb"))
     o = model.outputs.index(output)
@@ -190,10 +195,8 @@ def test_time_domain_simulation(name, output, freqs):
         assert abs(last) == pytest.approx(df[output][i], rel=5e-3), f"{name} {output} at {f} Hz"
         # The phase agrees too (|error| / |H| < 0.5% includes a phase error below 0.005 rad).
         assert abs(last - H[i]) < 5e-3 * abs(H[i]), f"{name} {output} at {f} Hz"
-    # The resonance frequencies chosen above are near the peaks of the curve.
-    fine = np.arange(0.2, 20, 0.01)
-    peak = fine[np.argmax(model.transmissibility(fine)[output])]
-    assert min(abs(np.array(freqs) - peak)) < 0.05
+    # At the peak the response is a resonance, above the static value 1.
+    assert df[output].max() > 1.2
 
 
 def test_time_domain_simulation_with_the_other_input_zero():
@@ -266,12 +269,14 @@ def test_outputs_subset_and_order():
 # --------------------------------------------------------------------------- the paper
 
 def test_harsha9_nominal_peaks():
+    """The nominal curves have the paper's shape (Fig. 3): vertical peak 2.2-2.4 near 4.5 Hz,
+    horizontal peak above 1.5 near 1 Hz."""
     model = load_model("harsha9")
     f = np.arange(0.1, 20.0, 0.005)
     df = model.transmissibility(f)
-    i = df.sth.idxmax()
-    assert 4.3 <= df.freq_hz[i] <= 4.7
-    assert 2.2 <= df.sth[i] <= 2.4
-    j = df.sth_x.idxmax()
-    assert 0.8 <= df.freq_hz[j] <= 1.3
-    assert df.sth_x[j] > 1.5
+    i, j = df.sth.idxmax(), df.sth_x.idxmax()
+    found = (f"vertical peak {df.sth[i]:.3f} at {df.freq_hz[i]:.3f} Hz, "
+             f"horizontal {df.sth_x[j]:.3f} at {df.freq_hz[j]:.3f} Hz")
+    ok = (4.3 <= df.freq_hz[i] <= 4.7 and 2.2 <= df.sth[i] <= 2.4 and 0.8 <= df.freq_hz[j] <= 1.3
+          and df.sth_x[j] > 1.5)
+    assert ok, shipped_model_changed("harsha9", found)

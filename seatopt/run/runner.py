@@ -33,7 +33,9 @@ from seatopt.optimize.ga import SeedResult, run_ga
 from seatopt.run import provenance
 from seatopt.run.store import read_metadata, write_json, write_parquet
 
-CURVE_GRID = Grid(fmin=0.5, fmax=20.0, df=0.01)  # the curves stored with every run (Figs. 3-8)
+# The curves stored with every run (Figs. 3-8): from 0.1 Hz, below the bands, so that a
+# resonance an optimum pushes under them is seen.
+CURVE_GRID = Grid(fmin=0.1, fmax=20.0, df=0.01)
 METRIC_UNITS = {"objective": "1", "rms_sth": "1", "max_sth": "1", "rms_sth_x": "1", "max_sth_x": "1",
                 "wall_s": "s", "grid_rel_change": "1"}
 
@@ -184,6 +186,7 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
         "config_hash": exp.hash,
         "config_file": str(exp.source) if exp.source else None,
         "model_file": str(exp.model.source),
+        "model_spec": exp.model.spec.model_dump(mode="json"),  # to say what changed, later
         "seeds": seeds,
         "summary": {"best": float(y.min()), "median": float(np.median(y)), "worst": float(y.max())},
         "started": started, "finished": provenance.now(),
@@ -193,7 +196,7 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
 
 
 def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
-    """STH and STH_x on 0.5–20 Hz for the nominal seat and every seed's optimum."""
+    """STH and STH_x on 0.1–20 Hz (:data:`CURVE_GRID`) for the nominal seat and every seed's optimum."""
     f = CURVE_GRID.points()
     obj = Problem(exp)
     X = np.vstack([obj.base[obj.var_index], optima[exp.names].to_numpy(float)])
