@@ -1,48 +1,143 @@
-"""Figures: transmissibility curves, nominal against optimal (paper Figures 3–8)."""
+"""Figures: transmissibility curves (paper Figures 3–8), overlays of designs and runs.
+
+Every figure shows the whole stored range (0.1–20 Hz) on a log-frequency axis, so that a
+resonance an optimum pushes below the objective's band is seen; shades the objective's
+bands; labels each panel with the output's own definition from the model file; puts the
+objective in the title and each curve's seed, objective value and peak in the legend.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")  # files only; no display needed
 import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.ticker import FixedLocator, NullFormatter  # noqa: E402
 
 from seatopt.run.store import atomic_open  # noqa: E402
 
-LABELS = {"sth_x": "horizontal STH$_x$ = |(X8 + l\u0398)/Xb|", "sth": "vertical STH = |X9/Z0|"}
+LOG_TICKS = [0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100]
 
 
-def curves_figure(path: Path, title: str, series: list[tuple[str, pd.DataFrame, str]],
-                  bands: dict[str, tuple[float, float]]) -> Path:
-    """Two panels (STH_x, STH) against frequency; one line per (label, curves, style).
+@dataclass
+class Curve:
+    """One line per output panel: a label, frequencies [Hz] and ``{output: |H|}``."""
+
+    label: str
+    freq_hz: np.ndarray
+    values: dict[str, np.ndarray]
+    style: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Band:
+    """An objective band shaded on an output's panel."""
+
+    output: str
+    fmin: float
+    fmax: float
+    text: str = "objective band"
+
+
+def _peak_text(f: np.ndarray, y: np.ndarray) -> str:
+    if not np.isfinite(y).any():
+        return "not finite"
+    i = int(np.nanargmax(y))
+    return f"peak {y[i]:.3g} at {f[i]:.2f} Hz"
+
+
+def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: Sequence[str],
+                  ylabels: dict[str, str], title: str, bands: Sequence[Band] = (),
+                  logx: bool = True, dpi: int = 110):
+    """One panel per output, one line per curve; written atomically as PNG if ``path``.
 
     Parameters
     ----------
-    path : Path
-        The PNG to write (atomically).
-    series : list of (label, DataFrame with freq_hz, sth, sth_x, matplotlib style)
-    bands : dict
-        Output name -> (fmin, fmax) [Hz], shaded.
+    path : path or None
+        The PNG to write; None only returns the figure.
+    curves : sequence of Curve
+    outputs : sequence of str
+        The panels, left to right.
+    ylabels : dict
+        Output -> axis label (the model's definition of the output).
+    title : str
+        Figure title (say what objective the curves optimise).
+    bands : sequence of Band
+        Shaded frequency ranges [Hz].
+    logx : bool
+        Log-frequency axis (default), with ticks at 0.1, 0.2, 0.5, 1, 2, 5, 10, 20 Hz.
+
+    Returns
+    -------
+    matplotlib.figure.Figure (closed if written to ``path``)
     """
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
-    for ax, out in zip(axes, ("sth_x", "sth"), strict=True):
-        for label, df, style in series:
-            ax.plot(df["freq_hz"], df[out], style, label=label, lw=1.6)
-        if out in bands:
-            ax.axvspan(*bands[out], color="0.9", zorder=0, label="objective band")
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel(LABELS[out])
-        ax.set_xlim(df["freq_hz"].min(), df["freq_hz"].max())
+    fig, axes = plt.subplots(1, len(outputs), figsize=(6.0 * len(outputs), 5.2),
+                             constrained_layout=True, squeeze=False)
+    fmin = min(float(np.min(c.freq_hz)) for c in curves)
+    fmax = max(float(np.max(c.freq_hz)) for c in curves)
+    for ax, out in zip(axes[0], outputs, strict=True):
+        for b in bands:
+            if b.output == out:
+                ax.axvspan(b.fmin, b.fmax, color="0.88", zorder=0, label=b.text)
+        for i, c in enumerate(curves):
+            y = np.asarray(c.values[out], float)
+            style = c.style or f"C{i}-"
+            ax.plot(c.freq_hz, y, style, lw=1.5, label=f"{c.label}; {_peak_text(c.freq_hz, y)}")
+        if logx and fmin > 0:
+            ax.set_xscale("log")
+            ax.xaxis.set_major_locator(FixedLocator([t for t in LOG_TICKS if fmin <= t <= fmax]))
+            ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlim(fmin, fmax)
         ax.set_ylim(bottom=0)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(title)
+        ax.set_xlabel("frequency [Hz]" + (" (log scale)" if logx and fmin > 0 else ""))
+        ax.set_ylabel(ylabels.get(out, out))
+        ax.grid(alpha=0.3, which="both")
+        # Below the panel: a legend inside could cover a peak.
+        ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
+    fig.suptitle(title, fontsize=11)
+    if path is None:
+        return fig
     try:
         with atomic_open(path, "wb") as fh:
-            fig.savefig(fh, dpi=110, format="png")
+            fig.savefig(fh, dpi=dpi, format="png")
     finally:
         plt.close(fig)
-    return path
+    return fig
+
+
+def ylabels_of(model) -> dict[str, str]:
+    """Axis labels from a model's own output definitions: description, then formula."""
+    return {o: f"{model.spec.outputs[o].description or o}\n{model.output_label(o)}"
+            for o in model.outputs}
+
+
+def response_figure(series, path: str | Path | None = None, *, title: str | None = None,
+                    bands: Sequence[Band] = (), logx: bool = True):
+    """Overlay :class:`~seatopt.model.frequency_response.FrequencyResponse` objects.
+
+    Parameters
+    ----------
+    series : list of (label, FrequencyResponse)
+        One line per design of each response.
+    """
+    curves, outputs, ylabels = [], [], {}
+    for label, fr in series:
+        for o in fr.outputs:
+            if o not in outputs:
+                outputs.append(o)
+                ylabels[o] = f"{fr.descriptions.get(o) or o}\n{fr.labels.get(o, o)}"
+        for b in range(fr.n_designs):
+            name = label if fr.n_designs == 1 else f"{label} {fr.designs[b]}"
+            curves.append(Curve(name, fr.frequency,
+                                {o: fr.magnitude[b, fr.outputs.index(o)] for o in fr.outputs}))
+    models = sorted({fr.model for _, fr in series})
+    return curves_figure(path, curves, outputs=outputs, ylabels=ylabels, bands=bands, logx=logx,
+                         title=title or f"transmissibility of {', '.join(models)}")

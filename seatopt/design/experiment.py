@@ -89,6 +89,33 @@ class Resolved:
     def run_dir(self) -> Path:
         return Path(self.config.output) / self.config.name / self.hash
 
+    def __repr__(self) -> str:
+        c, o = self.config, self.config.optimizer
+        src = f" from {self.source}" if self.source else ""
+        seeds = o.seeds if len(o.seeds) <= 6 else f"[{o.seeds[0]}, ..., {o.seeds[-1]}] ({len(o.seeds)})"
+        return (f"Resolved experiment {c.name!r}{src}\n"
+                f"  model      {self.model.name} ({len(self.model.dofs)} DOFs)\n"
+                f"  objective  {objective_text(c.objective)}\n"
+                f"  variables  {len(self.names)}: {' '.join(self.names)}\n"
+                f"  optimizer  GA population {o.population}, <= {o.max_generations} generations, "
+                f"seeds {seeds}\n"
+                f"  run folder {self.run_dir}")
+
+
+def objective_text(objective: Any) -> str:
+    """The objective as a formula, ``y = 0.5*RMS(sth_x, 1-2 Hz) + 0.5*RMS(sth, 4-8 Hz) (Eq. 7)``."""
+    agg = getattr(objective, "aggregate", "rms")
+    name = {"rms": "RMS", "max": "max"}.get(agg, agg)
+    terms = []
+    for d in ("horizontal", "vertical"):
+        w = objective.weight(d)
+        if w == 0:
+            continue
+        b = objective.bands[d]
+        terms.append(f"{'' if w == 1 else f'{w:g}*'}{name}({b.output}, {b.fmin:g}–{b.fmax:g} Hz)")
+    eq = {"rms": " (Eq. 7)", "max": " (Eq. 8)"}.get(agg, "")
+    return "y = " + " + ".join(terms) + eq
+
 
 def _origin(lines: dict, loc: tuple, file: Path | None) -> Path | None:
     """The file that wrote the field at ``loc`` (a base file, for an inherited field)."""
@@ -157,7 +184,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
             raise _err(file, lines, ("model", "name"), exc.message, expected=exc.expected) from None
         raise
     try:
-        base = model.params(cfg.model.parameters)[0]
+        base = np.asarray(model.params(cfg.model.parameters))[0]  # plain floats for numerics
     except SeatoptError as exc:
         raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
 

@@ -25,6 +25,7 @@ from seatopt.config.expr import Monomial, parse_coefficient
 from seatopt.config.schema import ModelSpec, ParameterKind, check_parameter_value, validate
 from seatopt.errors import ModelError, SeatoptError
 from seatopt.model import response
+from seatopt.model.frequency_response import FrequencyResponse
 
 _ITEM_SECTIONS = ("dofs", "inputs", "inertia", "elements", "stiffness", "outputs")
 
@@ -168,6 +169,65 @@ class Matrices:
     R: np.ndarray  # (B, o, n) output rows
 
 
+class ParameterRows(np.ndarray):
+    """Parameter rows, shape (B, P) [SI units], that keep the parameter names.
+
+    A plain float ``ndarray`` for all numerics (the names ride along as an attribute);
+    besides, ``P["k1v"]`` is that parameter's column (B,), ``P.names`` the names in column
+    order and :meth:`to_pandas` a DataFrame with one named column per parameter. A slice
+    that drops parameters is a plain ``ndarray``.
+    """
+
+    names: list[str]
+
+    def __new__(cls, values: np.ndarray, names: list[str]) -> ParameterRows:
+        obj = np.asarray(values, float).view(cls)
+        obj.names = list(names)
+        return obj
+
+    def __array_finalize__(self, obj: Any) -> None:
+        self.names = getattr(obj, "names", [])
+
+    def _column(self, name: str) -> int:
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise KeyError(f"no parameter {name!r}; parameters are {', '.join(self.names)}") from None
+
+    def __getitem__(self, key: Any) -> Any:
+        if isinstance(key, str):
+            return self.view(np.ndarray)[..., self._column(key)]
+        out = super().__getitem__(key)
+        if isinstance(out, ParameterRows) and (out.ndim == 0 or out.shape[-1] != len(self.names)):
+            return out.view(np.ndarray)
+        return out
+
+    def __setitem__(self, key: Any, value: Any) -> None:
+        if isinstance(key, str):
+            self.view(np.ndarray)[..., self._column(key)] = value
+        else:
+            super().__setitem__(key, value)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per design, one column per parameter."""
+        return pd.DataFrame(np.atleast_2d(self.view(np.ndarray)), columns=self.names)
+
+    def to_dict(self) -> dict[str, float]:
+        """``{name: value}`` of a single design."""
+        rows = np.atleast_2d(self.view(np.ndarray))
+        if rows.shape[0] != 1:
+            raise ValueError(f"to_dict needs one design, not {rows.shape[0]}")
+        return dict(zip(self.names, map(float, rows[0]), strict=True))
+
+    def __repr__(self) -> str:
+        rows = np.atleast_2d(self.view(np.ndarray))
+        if rows.shape[0] == 1 and len(self.names) == rows.shape[1]:
+            body = ", ".join(f"{n}={v:g}" for n, v in zip(self.names, rows[0], strict=True))
+            return f"ParameterRows(1 design: {body})"
+        return f"ParameterRows({rows.shape[0]} designs x {len(self.names)} parameters " \
+               f"[{', '.join(self.names[:6])}{', ...' if len(self.names) > 6 else ''}])"
+
+
 class Model:
     """A compiled seat–occupant model.
 
@@ -269,8 +329,11 @@ class Model:
 
     # ----------------------------------------------------------------- parameters
     def params(self, params: dict[str, Any] | pd.DataFrame | None = None, *,
-               check: bool = True) -> np.ndarray:
-        """A batch of full parameter rows, shape (B, P).
+               check: bool = True) -> ParameterRows:
+        """A batch of full parameter rows, shape (B, P), that keep the parameter names.
+
+        The result is a float ``ndarray`` (:class:`ParameterRows`): ``P["k1v"]`` is a
+        column, ``P.to_pandas()`` a named table.
 
         Parameters
         ----------
@@ -281,7 +344,7 @@ class Model:
             Validate names and values (kind-specific admissible ranges).
         """
         if params is None:
-            return self.nominal[None, :].copy()
+            return ParameterRows(self.nominal[None, :].copy(), self.param_names)
         items = dict(params.items()) if isinstance(params, dict) else {
             c: params[c].to_numpy() for c in params.columns}
         unknown = [k for k in items if k not in self.param_index]
@@ -303,11 +366,11 @@ class Model:
                     if problem:
                         raise ModelError(f"parameter {k} {problem}", field=k)
             P[:, i] = a
-        return P
+        return ParameterRows(P, self.param_names)
 
     def assemble(self, P: np.ndarray | None = None) -> Matrices:
         """M, C, K, Kb, Cb and R for a batch of parameter rows (see :meth:`params`)."""
-        P = self.params() if P is None else np.atleast_2d(P)
+        P = self.params() if P is None else np.atleast_2d(np.asarray(P, float))
         with np.errstate(divide="ignore"):
             pext = np.concatenate([P, 1.0 / P, np.ones((P.shape[0], 1))], axis=1)
         return Matrices(**{k: t.evaluate(pext) for k, t in self._terms.items()})
@@ -447,6 +510,50 @@ class Model:
             "freq_hz": np.tile(f, B),
             **{o: mag[:, i].ravel() for i, o in enumerate(self.outputs)},
         })
+
+    def output_label(self, name: str) -> str:
+        """An output's definition from the model file, ``"sth_x = |(x4 + l*theta) / xb|"``."""
+        out = self.spec.outputs[name]
+        combo = " ".join(_term(a, q) for q, a in out.response.items()).lstrip("+ ")
+        combo = f"({combo})" if len(out.response) > 1 else combo
+        return f"{name} = |{combo} / {out.input}|"
+
+    def frequency_response(self, freq_hz, params: dict[str, Any] | pd.DataFrame | None = None,
+                           *, designs: list[str] | None = None,
+                           method: str = "fast") -> FrequencyResponse:
+        """The frequency response of every output as an object (named outputs, units).
+
+        Parameters
+        ----------
+        freq_hz : array_like
+            Frequencies [Hz].
+        params : dict or DataFrame, optional
+            Parameter overrides by name, as in :meth:`params` (arrays give a batch).
+        designs : list of str, optional
+            A label per design (default ``"nominal"`` or ``"design <i>"``).
+
+        Returns
+        -------
+        FrequencyResponse
+        """
+        f = np.asarray(freq_hz, float).ravel()
+        P = self.params(params)
+        H = self.frf(f, P, method=method)
+        if designs is None:
+            designs = ["nominal"] if params is None else [f"design {i}" for i in range(len(P))]
+        changed = [n for n, i in self.param_index.items() if np.any(P[:, i] != self.nominal[i])]
+        return FrequencyResponse(
+            f, H, list(self.outputs), {o: self.output_label(o) for o in self.outputs},
+            {o: self.spec.outputs[o].description for o in self.outputs}, self.name, list(designs),
+            pd.DataFrame({n: P[n] for n in changed}) if changed else None)
+
+    def __repr__(self) -> str:
+        fn = self.natural_frequencies()
+        src = f", file={self.source.name!r}" if self.source else ""
+        return (f"Model({self.name!r}{src}: {len(self.dofs)} DOFs [{' '.join(self.dofs)}], "
+                f"inputs [{' '.join(self.inputs)}], outputs [{' '.join(self.outputs)}], "
+                f"{len(self.param_names)} parameters, {len(self.spec.elements)} elements, "
+                f"lowest natural frequency {fn[0]:.3g} Hz)")
 
     def natural_frequencies(self, P: np.ndarray | None = None) -> np.ndarray:
         """Undamped natural frequencies [Hz] of the first design, ascending.

@@ -23,10 +23,10 @@ import pandas as pd
 from seatopt.config import paths
 from seatopt.config.schema import Study, validate
 from seatopt.config.yamlio import load_yaml
-from seatopt.design.experiment import Resolved
+from seatopt.design.experiment import Resolved, objective_text
 from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
-from seatopt.plots import curves_figure
+from seatopt.plots import Band, Curve, curves_figure, ylabels_of
 from seatopt.run import provenance
 from seatopt.run.runner import Job, run_jobs
 from seatopt.run.store import write_json, write_parquet, write_text
@@ -184,25 +184,53 @@ def _replay(study: Study, s: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _labels(models) -> dict[str, str]:
+    """Axis labels from the models' own output definitions: description and formula, or,
+    where the models define an output differently, each model's formula."""
+    out = {}
+    for o in models[0].outputs:
+        have = [m for m in models if o in m.outputs]
+        texts = {m.name: ylabels_of(m)[o].split("\n") for m in have}
+        if len({tuple(t) for t in texts.values()}) == 1:
+            out[o] = "\n".join(next(iter(texts.values())))
+        else:
+            out[o] = f"{o} (per model):\n" + ", ".join(
+                f"{n} {t[1].split(' = ', 1)[1]}" for n, t in texts.items())
+    return out
+
+
 def _figures(study: Study, s: dict, out: Path) -> list[Path]:
     files = []
     for fig in study.figures:
-        series = []
         first = s[fig.experiments[0]]["exp"]
-        curves = {n: pd.read_parquet(s[n]["exp"].run_dir / "curves.parquet") for n in fig.experiments}
-        if len(fig.experiments) == 1:
-            c = curves[fig.experiments[0]]
-            series.append(("nominal", c[c.design == "nominal"], "k--"))
-            series.append(("optimal (best seed)", c[c.is_best & (c.design == "optimum")]
-                           .drop_duplicates("freq_hz"), "C3-"))
-        else:
-            for i, n in enumerate(fig.experiments):
-                c = curves[n]
-                series.append((f"{s[n]['exp'].model.name} optimal", c[c.is_best & (c.design == "optimum")]
-                               .drop_duplicates("freq_hz"), f"C{i}-"))
-        bands = {b.output: (b.fmin, b.fmax) for b in first.config.objective.bands.values()}
-        files.append(curves_figure(out / f"fig{fig.number}.png", f"Figure {fig.number}: {fig.title}",
-                                   series, bands))
+        curves = []
+        for i, n in enumerate(fig.experiments):
+            exp = s[n]["exp"]
+            c = pd.read_parquet(exp.run_dir / "curves.parquet")
+            optima = pd.read_parquet(exp.run_dir / "optima.parquet")
+            best = optima.loc[optima["objective"].idxmin()]
+            obj = Problem(exp)
+            best_c = c[c.is_best & (c.design == "optimum") & (c.seed == best.seed)]
+            tag = "" if len(fig.experiments) == 1 else f"{exp.model.name} "
+            if len(fig.experiments) == 1:
+                nom = c[c.design == "nominal"]
+                y0 = float(obj(obj.base[obj.var_index][None, :])[0])
+                curves.append(Curve(f"nominal seat, y = {y0:.4g}", nom.freq_hz.to_numpy(),
+                                    {o: nom[o].to_numpy() for o in exp.model.outputs}, "k--"))
+            curves.append(Curve(
+                f"{tag}optimum (seed {int(best.seed)}, best of {len(optima)}), y = {best.objective:.4g}",
+                best_c.freq_hz.to_numpy(), {o: best_c[o].to_numpy() for o in exp.model.outputs},
+                f"C{3 if len(fig.experiments) == 1 else i}-"))
+        objective = first.config.objective
+        bands = [Band(b.output, b.fmin, b.fmax,
+                      f"{d} band {b.fmin:g}–{b.fmax:g} Hz (weight {objective.weight(d):g})")
+                 for d, b in objective.bands.items()]
+        models = [s[n]["exp"].model for n in fig.experiments]
+        curves_figure(out / f"fig{fig.number}.png", curves,
+                      outputs=list(dict.fromkeys(b.output for b in objective.bands.values())),
+                      ylabels=_labels(models), bands=bands,
+                      title=f"Figure {fig.number}: {fig.title}\n{objective_text(objective)}")
+        files.append(out / f"fig{fig.number}.png")
     return files
 
 

@@ -1,0 +1,148 @@
+"""A frequency response as an object: named outputs, frequencies, units, designs.
+
+Modelled on python-control's ``FrequencyResponseData`` (``frequency``, ``response``,
+``magnitude``, ``phase``, output labels, ``to_pandas()``, ``plot()``), with what a seat
+study needs besides: a batch of designs, each output's definition and input, and the
+frequency in Hz (the unit of the paper and of ISO 2631-1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class FrequencyResponse:
+    """Complex response of named outputs over a frequency grid, for one or more designs.
+
+    Attributes
+    ----------
+    frequency : ndarray, shape (F,)
+        Frequencies [Hz].
+    response : ndarray, shape (B, O, F), complex
+        Output per unit input amplitude (dimensionless for the seat models: a
+        transmissibility is ``abs(response)``).
+    outputs : list of str
+        Output names, in the order of axis 1.
+    labels : dict
+        Output name -> its definition from the model file (``"sth_x = |x4 / xb|"``).
+    descriptions : dict
+        Output name -> the model file's description of it.
+    units : dict
+        Column name -> unit (``freq_hz``: Hz, each output: ``1``).
+    model : str
+        The model's name.
+    designs : list of str
+        A label per design (axis 0), e.g. ``"nominal"``, ``"seed 3"``.
+    params : DataFrame, optional
+        The parameters that differ between or from the nominal designs, one row per design.
+    """
+
+    frequency: np.ndarray
+    response: np.ndarray
+    outputs: list[str]
+    labels: dict[str, str]
+    descriptions: dict[str, str]
+    model: str
+    designs: list[str] = field(default_factory=list)
+    params: pd.DataFrame | None = None
+    units: dict[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        r = np.asarray(self.response)
+        if r.ndim != 3 or r.shape[1] != len(self.outputs) or r.shape[2] != len(self.frequency):
+            raise ValueError(f"response must have shape (designs, {len(self.outputs)}, "
+                             f"{len(self.frequency)}), not {r.shape}")
+        if not self.designs:
+            object.__setattr__(self, "designs", [f"design {i}" for i in range(r.shape[0])])
+        if not self.units:
+            object.__setattr__(self, "units", {"freq_hz": "Hz", **{o: "1" for o in self.outputs}})
+
+    # ------------------------------------------------------------------ views
+    @property
+    def magnitude(self) -> np.ndarray:
+        """``|response|``, shape (B, O, F): the transmissibility [1]."""
+        return np.abs(self.response)
+
+    @property
+    def phase(self) -> np.ndarray:
+        """Phase [rad], shape (B, O, F), in (-pi, pi]."""
+        return np.angle(self.response)
+
+    @property
+    def n_designs(self) -> int:
+        return self.response.shape[0]
+
+    def __getitem__(self, output: str) -> np.ndarray:
+        """Transmissibility of one output: shape (F,) for one design, else (B, F)."""
+        if output not in self.outputs:
+            raise KeyError(f"no output {output!r}; outputs are {', '.join(self.outputs)}")
+        m = self.magnitude[:, self.outputs.index(output)]
+        return m[0] if self.n_designs == 1 else m
+
+    def select(self, designs: Sequence[int]) -> FrequencyResponse:
+        """The same response for a subset of the designs (by position)."""
+        idx = list(designs)
+        return FrequencyResponse(
+            self.frequency, self.response[idx], self.outputs, self.labels, self.descriptions,
+            self.model, [self.designs[i] for i in idx],
+            None if self.params is None else self.params.iloc[idx].reset_index(drop=True),
+            self.units)
+
+    def peaks(self) -> pd.DataFrame:
+        """Largest transmissibility of every design and output, and where it is."""
+        m = self.magnitude
+        i = m.argmax(axis=2)
+        rows = []
+        for b, d in enumerate(self.designs):
+            for o, name in enumerate(self.outputs):
+                rows.append({"design": d, "output": name, "peak": float(m[b, o, i[b, o]]),
+                             "freq_hz": float(self.frequency[i[b, o]])})
+        return pd.DataFrame(rows)
+
+    def to_pandas(self, *, phase: bool = False) -> pd.DataFrame:
+        """One row per (design, frequency): ``design``, ``freq_hz``, one column per output
+        (the transmissibility), and with ``phase=True`` a ``<output>_phase`` column [rad].
+        The units are in ``DataFrame.attrs["units"]``."""
+        B, F = self.n_designs, self.frequency.size
+        cols: dict[str, Any] = {"design": np.repeat(self.designs, F),
+                                "freq_hz": np.tile(self.frequency, B)}
+        mag, ph = self.magnitude, self.phase
+        units = dict(self.units)
+        for o, name in enumerate(self.outputs):
+            cols[name] = mag[:, o].ravel()
+            if phase:
+                cols[f"{name}_phase"] = ph[:, o].ravel()
+                units[f"{name}_phase"] = "rad"
+        df = pd.DataFrame(cols)
+        df.attrs["units"] = units
+        df.attrs["model"] = self.model
+        return df
+
+    def plot(self, path: Any = None, **kwargs: Any):
+        """Plot every output (one panel each), see :func:`seatopt.plots.response_figure`.
+
+        Returns the matplotlib figure; with ``path`` it is also written as PNG.
+        """
+        from seatopt.plots import response_figure
+
+        return response_figure([(d, self.select([i])) for i, d in enumerate(self.designs)],
+                               path=path, **kwargs)
+
+    def __repr__(self) -> str:
+        f = self.frequency
+        grid = (f"{f.size} frequencies {f.min():g}–{f.max():g} Hz" if f.size else "no frequencies")
+        outs = ", ".join(self.outputs)
+        pk = self.peaks()
+        lines = [f"FrequencyResponse(model={self.model!r}, {self.n_designs} design(s), "
+                 f"outputs [{outs}], {grid})"]
+        for r in pk.head(8).itertuples():
+            lines.append(f"  {r.design}: {r.output} peak {r.peak:.4g} at {r.freq_hz:.3f} Hz")
+        if len(pk) > 8:
+            lines.append(f"  ... {len(pk) - 8} more")
+        return "\n".join(lines)
