@@ -48,51 +48,91 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
     return Grid(fmin=fmin, fmax=fmax, df=df).points()
 
 
-def cmd_curves(args: argparse.Namespace) -> int:
-    from seatopt import load_model
-    from seatopt.run import provenance
-    from seatopt.run.store import write_parquet
+def add_command(sub: argparse._SubParsersAction, name: str, *, help: str,
+                examples: Sequence[str], description: str | None = None,
+                **kwargs) -> argparse.ArgumentParser:
+    """A subcommand whose ``--help`` ends with worked examples.
 
-    model = load_model(args.model)
-    params = _parse_set(args.set)
+    Every subcommand is made with this helper, and every argument's help says what it is
+    and gives an example (``e.g. ...``); ``tests/test_cli_help.py`` checks both.
+    """
+    epilog = "examples:\n" + "\n".join(f"  {e}" for e in examples)
+    return sub.add_parser(name, help=help, description=description or help, epilog=epilog,
+                          formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
+
+
+def cmd_curves(args: argparse.Namespace) -> int:
+    from seatopt.design.export import resolve_design
+    from seatopt.run import provenance
+    from seatopt.run.store import write_table
+
+    model, params, label = resolve_design(args.model)
+    params = {**params, **_parse_set(args.set)}
     f = frequency_grid(args.fmin, args.fmax, args.df)
     df = model.transmissibility(f, params or None)
     units = {"freq_hz": "Hz", **{o: "1" for o in model.outputs}}
-    write_parquet(df, args.out, units=units, metadata={
+    write_table(df, args.out, units=units, metadata={
         "model": model.name, "model_file": str(model.source), "overrides": params,
-        **provenance.record()})
+        "design": label, **provenance.record()})
     peaks = ", ".join(f"{o} max {df[o].max():.4g} at {df.freq_hz[df[o].idxmax()]:.3f} Hz"
                       for o in model.outputs)
     print(f"wrote {args.out}: {len(df)} frequencies, {peaks}")
+    if args.plot:
+        from seatopt.plots import response_figure
+
+        response_figure([(label, model.frequency_response(f, params or None, designs=[label]))],
+                        args.plot, title=f"{label}: transmissibility")
+        print(f"wrote {args.plot}")
     return 0
 
 
 def cmd_describe(args: argparse.Namespace) -> int:
-    from seatopt import load_model
+    from seatopt.design.export import resolve_design
 
-    print(load_model(args.model).describe())
+    model, params, label = resolve_design(args.model)
+    if params:
+        print(f"design {label}: " + ", ".join(f"{k}={v:g}" for k, v in sorted(params.items())))
+    print(model.describe(params or None))
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     from seatopt import __version__
+    from seatopt.run.runner import CURVE_GRID
 
-    p = argparse.ArgumentParser(prog="seatopt", description=__doc__.splitlines()[0])
-    p.add_argument("--version", action="version", version=f"seatopt {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = argparse.ArgumentParser(prog="seatopt", description=__doc__.splitlines()[0],
+                                epilog="Run 'seatopt <command> --help' for a command's options "
+                                "and examples.")
+    p.add_argument("--version", action="version", version=f"seatopt {__version__}",
+                   help="print the version and exit, e.g. seatopt --version")
+    sub = p.add_subparsers(dest="command", required=True, metavar="command")
 
-    c = sub.add_parser("curves", help="write a model's transmissibility curves to Parquet")
-    c.add_argument("model", help="model name (harsha9, headrest10, ...) or path to a .yaml")
+    g = CURVE_GRID
+    c = add_command(sub, "curves", help="write a model's or design's transmissibility curves "
+                    "(CSV or Parquet, from the --out suffix)", examples=[
+                        "seatopt curves harsha9 --out c.csv",
+                        "seatopt curves headrest10 --set k5h=8000 --out c.parquet --plot c.png",
+                        "seatopt curves best.yaml --fmin 0.1 --fmax 20 --df 0.005 --out best.csv"])
+    c.add_argument("model", help="model name, model .yaml or design .yaml (seatopt export), "
+                   "e.g. harsha9 or best.yaml")
     c.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a parameter (SI units); repeatable")
-    c.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (0.5)")
-    c.add_argument("--fmax", type=float, default=20.0, help="highest frequency [Hz] (20)")
-    c.add_argument("--df", type=float, default=0.01, help="frequency step [Hz] (0.01)")
-    c.add_argument("--out", required=True, help="output .parquet file")
+                   help="override a parameter in SI units (repeatable), e.g. --set k5h=8000")
+    c.add_argument("--fmin", type=float, default=g.fmin,
+                   help=f"lowest frequency [Hz] (default {g.fmin:g}), e.g. --fmin 0.5")
+    c.add_argument("--fmax", type=float, default=g.fmax,
+                   help=f"highest frequency [Hz] (default {g.fmax:g}), e.g. --fmax 30")
+    c.add_argument("--df", type=float, default=g.df,
+                   help=f"frequency step [Hz] (default {g.df:g}), e.g. --df 0.005")
+    c.add_argument("--out", required=True, help="output file; .csv writes CSV, .parquet "
+                   "Parquet with units, e.g. --out curves.csv")
+    c.add_argument("--plot", default=None, help="also draw the curves to this PNG, "
+                   "e.g. --plot curves.png")
     c.set_defaults(func=cmd_curves)
 
-    d = sub.add_parser("describe", help="print a model's DOFs, elements, frequencies, M and K")
-    d.add_argument("model")
+    d = add_command(sub, "describe", help="print a model's DOFs, elements, natural "
+                    "frequencies, M and K (at a design's parameters for a design file)",
+                    examples=["seatopt describe harsha9", "seatopt describe best.yaml"])
+    d.add_argument("model", help="model name, model .yaml or design .yaml, e.g. headrest10")
     d.set_defaults(func=cmd_describe)
 
     def run_bench(args: argparse.Namespace) -> int:
@@ -101,9 +141,10 @@ def build_parser() -> argparse.ArgumentParser:
         return bench.main(args.args)
 
     # Its options belong to seatopt.bench's own parser: prefix_chars="\0" passes them on.
-    b = sub.add_parser("bench", add_help=False, prefix_chars="\0",
-                       help="print evaluation-speed figures (options: seatopt bench --help)")
-    b.add_argument("args", nargs="*")
+    b = add_command(sub, "bench", add_help=False, prefix_chars="\0",
+                    help="print evaluation-speed figures (options: seatopt bench --help)",
+                    examples=["seatopt bench", "seatopt bench --help"])
+    b.add_argument("args", nargs="*", help="options of seatopt bench, e.g. --help")
     b.set_defaults(func=run_bench)
 
     for register in EXTRA_COMMANDS:

@@ -83,18 +83,33 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    import pandas as pd
+    import shutil
 
-    from seatopt.run.runner import Job, run_jobs
+    from seatopt.run.result import RunResult
+    from seatopt.run.runner import Job, finished_seeds, run_jobs
 
     seeds = _seeds(args.seeds)
-    jobs = [Job(c, overrides=_overrides(args.set), seeds=tuple(seeds) if seeds else None)
+    overrides = _overrides(args.set)
+    if args.out is not None:
+        overrides["output"] = args.out
+    jobs = [Job(c, overrides=overrides or None, seeds=tuple(seeds) if seeds else None)
             for c in args.config]
+    reused = {}
+    for j in jobs:
+        exp = j.resolve()
+        if args.fresh:
+            shutil.rmtree(exp.run_dir, ignore_errors=True)
+        n = len(finished_seeds(exp))
+        reused[exp.run_dir] = n
+        if n:
+            print(f"{exp.config.name}: reused {n} finished seed(s) in {exp.run_dir}; "
+                  "--fresh to recompute")
     for exp in run_jobs(jobs, workers=args.workers):
-        optima = pd.read_parquet(exp.run_dir / "optima.parquet")
-        y = optima["objective"]
-        print(f"{exp.config.name}: best {y.min():.5g}, median {y.median():.5g}, worst {y.max():.5g} "
-              f"over {len(y)} seeds -> {exp.run_dir}")
+        r = RunResult.load(exp.run_dir, reused=reused.get(exp.run_dir, 0))
+        y = r.optima["objective"]
+        print(f"{r.name}: best {y.min():.5g} (seed {int(r.best['seed'])}), median {y.median():.5g}, "
+              f"worst {y.max():.5g} over {len(y)} seeds -> {r.folder}")
+        print(f"  export the best design: seatopt export {r.folder} --out best.yaml")
     return 0
 
 
@@ -107,26 +122,113 @@ def cmd_table11(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from seatopt.run.result import RunResult
+
+    folder = Path(args.run)
+    if not folder.is_dir():
+        from seatopt.design.experiment import load_experiment
+
+        folder = load_experiment(args.run).run_dir  # an experiment name: its run folder
+    r = RunResult.load(folder)
+    d = r.design(args.seed)
+    d.write(args.out)
+    print(f"wrote {args.out}: {d.description} ({len(d.parameters)} parameters, SI units)")
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    import pandas as pd
+
+    from seatopt.run.store import write_table
+    from seatopt.studies.compare import compare
+
+    table, _ = compare(args.items, experiment=args.experiment, figure=args.out)
+    with pd.option_context("display.width", 200, "display.max_columns", 30):
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if args.out:
+        print(f"wrote {args.out}")
+    if args.table:
+        write_table(table, args.table)
+        print(f"wrote {args.table}")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the experiment commands to the ``seatopt`` parser."""
-    r = sub.add_parser("run", help="run experiment file(s): GA over seeds, results to runs/")
-    r.add_argument("config", nargs="+", help="experiment name or .yaml path")
-    r.add_argument("--seeds", help="N (0..N-1), A:B or a comma list; default: the file's")
-    r.add_argument("--workers", type=int, default=default_workers(), help="processes (all cores)")
+    from seatopt.cli import add_command
+
+    workers = default_workers()
+    r = add_command(sub, "run", help="run experiment file(s): GA over seeds, results to "
+                    "runs/<experiment>/<run-id>/ (finished seeds are reused)", examples=[
+                        "seatopt run harsha9_rms_w0.5 --seeds 10",
+                        "seatopt run my_experiment.yaml --set objective.w1=0.3 --set objective.w2=0.7",
+                        "seatopt run harsha9_rms_w0.5 --out /tmp/runs --fresh"])
+    r.add_argument("config", nargs="+", help="experiment name(s) in configs/experiments or "
+                   ".yaml path(s), e.g. harsha9_rms_w0.5")
+    r.add_argument("--seeds", help="N (seeds 0..N-1), A:B or a comma list; default: the "
+                   "file's, e.g. --seeds 10 or --seeds 3,7")
+    r.add_argument("--workers", type=int, default=workers,
+                   help=f"processes (default: all cores, {workers}), e.g. --workers 2")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a config field, e.g. objective.w1=0.3 (repeatable)")
+                   help="override a config field (repeatable), e.g. --set objective.w1=0.3")
+    r.add_argument("--out", default=None, help="root folder of the run folders (default: "
+                   "the file's output, runs), e.g. --out /tmp/runs")
+    r.add_argument("--fresh", action="store_true", help="delete the run folder first and "
+                   "recompute every seed (default: reuse finished seeds), e.g. --fresh")
     r.set_defaults(func=cmd_run)
 
-    v = sub.add_parser("validate", help="check an experiment file and show what it resolves to")
-    v.add_argument("config")
-    v.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
+    v = add_command(sub, "validate", help="check an experiment file and show what it "
+                    "resolves to (creates nothing)", examples=[
+                        "seatopt validate harsha9_rms_w0.5",
+                        "seatopt validate my_experiment.yaml --set optimizer.population=20"])
+    v.add_argument("config", help="experiment name or .yaml path, e.g. harsha9_rms_w0.5")
+    v.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a config field (repeatable), e.g. --set objective.w1=0.3")
     v.set_defaults(func=cmd_validate)
 
-    t = sub.add_parser("table11", help="reproduce the study's Table 11 (all cells, both models)")
-    t.add_argument("--study", default="table11", help="study name or file (table11)")
-    t.add_argument("--out", default="runs/table11", help="study output folder")
-    t.add_argument("--runs-root", default=None, help="where run folders go (default: runs)")
-    t.add_argument("--seeds", help="override every cell's seeds (N, A:B or list)")
-    t.add_argument("--workers", type=int, default=default_workers(), help="processes (all cores)")
-    t.add_argument("--fresh", action="store_true", help="discard finished runs; do not resume")
+    t = add_command(sub, "table11", help="reproduce the study's Table 11 (all cells, both "
+                    "models), its tables, report and figures", examples=[
+                        "seatopt table11",
+                        "seatopt table11 --seeds 100:120 --out /tmp/rel20 --runs-root /tmp/rel20/runs"])
+    t.add_argument("--study", default="table11", help="study name in configs/studies or "
+                   "file (default table11), e.g. --study table11")
+    t.add_argument("--out", default="runs/table11", help="study output folder (default "
+                   "runs/table11), e.g. --out /tmp/study")
+    t.add_argument("--runs-root", default=None, help="where run folders go (default: each "
+                   "experiment's output, runs), e.g. --runs-root /tmp/study/runs")
+    t.add_argument("--seeds", help="override every cell's seeds (N, A:B or list), e.g. --seeds 20")
+    t.add_argument("--workers", type=int, default=workers,
+                   help=f"processes (default: all cores, {workers}), e.g. --workers 2")
+    t.add_argument("--fresh", action="store_true", help="discard finished runs; do not "
+                   "resume, e.g. --fresh")
     t.set_defaults(func=cmd_table11)
+
+    e = add_command(sub, "export", help="write a run's optimum as a YAML design (variables "
+                    "with units), for curves, describe, compare and experiment files", examples=[
+                        "seatopt export runs/harsha9_rms_w0.5/f92e4af9003bf3a4 --out best.yaml",
+                        "seatopt export harsha9_rms_w0.5 --seed 3 --out seed3.yaml"])
+    e.add_argument("run", help="run folder, or experiment name (its run folder), "
+                   "e.g. runs/harsha9_rms_w0.5/f92e4af9003bf3a4")
+    e.add_argument("--seed", type=int, default=None, help="which seed's optimum (default: "
+                   "the best), e.g. --seed 3")
+    e.add_argument("--out", required=True, help="the design .yaml to write, e.g. --out best.yaml")
+    e.set_defaults(func=cmd_export)
+
+    k = add_command(sub, "compare", help="overlay designs or runs: curves figure (0.1-20 Hz) "
+                    "and a metrics table", examples=[
+                        "seatopt compare harsha9 best.yaml --out compare.png",
+                        "seatopt compare runs/harsha9_rms_w0.5/<id> runs/headrest10_rms_w0.5/<id> "
+                        "--out compare.png --table compare.csv",
+                        "seatopt compare harsha9 best.yaml --experiment harsha9_rms_w0.5"])
+    k.add_argument("items", nargs="+", help="run folders (best seed), design .yaml files or "
+                   "model names (nominal), e.g. harsha9 best.yaml")
+    k.add_argument("--experiment", default=None, help="evaluate every item's objective and "
+                   "band metrics under this experiment (default: each item's own), "
+                   "e.g. --experiment harsha9_rms_w0.5")
+    k.add_argument("--out", default=None, help="the overlaid curves as PNG, e.g. --out compare.png")
+    k.add_argument("--table", default=None, help="the metrics table as .csv or .parquet, "
+                   "e.g. --table compare.csv")
+    k.set_defaults(func=cmd_compare)

@@ -87,6 +87,8 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
             if b.output == out:
                 ax.axvspan(b.fmin, b.fmax, color="0.88", zorder=0, label=b.text)
         for i, c in enumerate(curves):
+            if out not in c.values:  # a model without this output
+                continue
             y = np.asarray(c.values[out], float)
             style = c.style or f"C{i}-"
             ax.plot(c.freq_hz, y, style, lw=1.5, label=f"{c.label}; {_peak_text(c.freq_hz, y)}")
@@ -113,10 +115,19 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
     return fig
 
 
-def ylabels_of(model) -> dict[str, str]:
-    """Axis labels from a model's own output definitions: description, then formula."""
-    return {o: f"{model.spec.outputs[o].description or o}\n{model.output_label(o)}"
-            for o in model.outputs}
+def ylabels_of(*models) -> dict[str, str]:
+    """Axis labels from the models' own output definitions: the output's description,
+    then its formula; where models define an output differently, each model's formula."""
+    out = {}
+    for o in dict.fromkeys(o for m in models for o in m.outputs):
+        texts = {m.name: (m.spec.outputs[o].description or o, m.output_label(o))
+                 for m in models if o in m.outputs}
+        if len(set(texts.values())) == 1:
+            out[o] = "\n".join(next(iter(texts.values())))
+        else:
+            out[o] = f"{o} (per model):\n" + ", ".join(
+                f"{n} {t[1].split(' = ', 1)[1]}" for n, t in texts.items())
+    return out
 
 
 def response_figure(series, path: str | Path | None = None, *, title: str | None = None,

@@ -166,6 +166,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
             if not isinstance(node, dict):
                 raise ConfigError("cannot set a field inside a non-mapping", field=dotted)
         node[path[-1]] = value
+    _apply_design(data, lines, file)
     cfg: Experiment = validate(Experiment, data, file=file, lines=lines)
     model_name = cfg.model.name
     if paths.looks_like_path(model_name):
@@ -232,6 +233,36 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         band_index[direction] = idx
     return Resolved(cfg, file, model, names, np.array(lower), np.array(upper), np.array(integer),
                     freq, band_index, lines, base)
+
+
+def _apply_design(data: dict, lines: Lines, file: Path | None) -> None:
+    """``model: {design: best.yaml}``: the design file's model and parameters, in place.
+
+    The path is relative to the file that wrote it; parameters written beside ``design``
+    win over the design's. The design's values (not its path) then enter the config, so
+    the run id follows the numbers.
+    """
+    model = data.get("model")
+    if not isinstance(model, dict) or "design" not in model:
+        return
+    from seatopt.design.export import load_design
+
+    ref = model.pop("design")
+    if not isinstance(ref, str):
+        raise _err(file, lines, ("model", "design"), "model.design is a path to a design file",
+                   found=repr(ref))
+    origin = _origin(lines, ("model", "design"), file)
+    p = Path(ref)
+    p = p if p.is_absolute() or origin is None else origin.parent / p
+    if not p.is_file():
+        raise _err(file, lines, ("model", "design"), f"the design file does not exist: {p}",
+                   expected="a path relative to this file")
+    design = load_design(p)
+    if "name" in model and Path(str(model["name"])).stem != Path(design.model).stem:
+        raise _err(file, lines, ("model", "name"), f"the design {p.name} is for model "
+                   f"{design.model!r}, not {model['name']!r}")
+    model.setdefault("name", design.model)
+    model["parameters"] = {**design.parameters, **(model.get("parameters") or {})}
 
 
 def parse_experiment_text(text: str, file: str = "<string>") -> Resolved:

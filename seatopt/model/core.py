@@ -565,8 +565,13 @@ class Model:
         lam = scipy.linalg.eigh(mats.K[0], mats.M[0], eigvals_only=True)
         return np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * np.pi)
 
-    def describe(self) -> str:
-        """A plain-text summary: DOFs, inputs, elements, natural frequencies, M and K."""
+    def describe(self, params: dict[str, Any] | None = None) -> str:
+        """A plain-text summary: DOFs, inputs, elements, natural frequencies, M and K.
+
+        With ``params`` (overrides by name, e.g. a design's), the natural frequencies and
+        the matrices are those of that design.
+        """
+        P = self.params(params)
         s, lines = self.spec, []
         lines.append(f"model {s.name}: {s.description}".rstrip(": "))
         if self.source:
@@ -590,9 +595,9 @@ class Model:
             lines.append(f"  {name}: {o.response} over {o.input}  {o.description}")
         blocks = [[self.dofs[i] for i in b] for b in self.blocks]
         lines.append(f"\nuncoupled blocks: {blocks}")
-        fn = self.natural_frequencies()
+        fn = self.natural_frequencies(P)
         lines.append("\nundamped natural frequencies [Hz]: " + ", ".join(f"{x:.3f}" for x in fn))
-        mats = self.assemble()
+        mats = self.assemble(P)
         with pd.option_context("display.width", 200, "display.max_columns", 20):
             for key in ("M", "K"):
                 df = pd.DataFrame(getattr(mats, key)[0], index=self.dofs, columns=self.dofs)

@@ -86,3 +86,27 @@ def write_text(path: str | Path, text: str) -> Path:
 def write_json(path: str | Path, obj: Any) -> Path:
     """Write JSON atomically (indented, keys sorted)."""
     return write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=str) + "\n")
+
+
+TABLE_FORMATS = {".parquet": "Parquet", ".csv": "CSV"}
+
+
+def write_table(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | None = None,
+                metadata: dict[str, Any] | None = None) -> Path:
+    """Write ``df`` in the format its suffix names: ``.parquet`` (units and metadata in
+    the schema, :func:`write_parquet`) or ``.csv`` (plain comma-separated values, a header
+    row of column names, full float precision); atomically.
+
+    Raises
+    ------
+    ConfigError
+        Any other suffix.
+    """
+    path = Path(path)
+    fmt = TABLE_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise ConfigError(f"cannot tell the output format from the suffix {path.suffix!r}",
+                          file=path, field="--out", expected=" or ".join(TABLE_FORMATS))
+    if fmt == "Parquet":
+        return write_parquet(df, path, units=units, metadata=metadata)
+    return write_text(path, df.to_csv(index=False))  # floats as shortest round-trip text

@@ -184,21 +184,6 @@ def _replay(study: Study, s: dict) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _labels(models) -> dict[str, str]:
-    """Axis labels from the models' own output definitions: description and formula, or,
-    where the models define an output differently, each model's formula."""
-    out = {}
-    for o in models[0].outputs:
-        have = [m for m in models if o in m.outputs]
-        texts = {m.name: ylabels_of(m)[o].split("\n") for m in have}
-        if len({tuple(t) for t in texts.values()}) == 1:
-            out[o] = "\n".join(next(iter(texts.values())))
-        else:
-            out[o] = f"{o} (per model):\n" + ", ".join(
-                f"{n} {t[1].split(' = ', 1)[1]}" for n, t in texts.items())
-    return out
-
-
 def _figures(study: Study, s: dict, out: Path) -> list[Path]:
     files = []
     for fig in study.figures:
@@ -228,7 +213,7 @@ def _figures(study: Study, s: dict, out: Path) -> list[Path]:
         models = [s[n]["exp"].model for n in fig.experiments]
         curves_figure(out / f"fig{fig.number}.png", curves,
                       outputs=list(dict.fromkeys(b.output for b in objective.bands.values())),
-                      ylabels=_labels(models), bands=bands,
+                      ylabels=ylabels_of(*models), bands=bands,
                       title=f"Figure {fig.number}: {fig.title}\n{objective_text(objective)}")
         files.append(out / f"fig{fig.number}.png")
     return files

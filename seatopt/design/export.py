@@ -1,0 +1,212 @@
+"""Seat designs as YAML files: an optimum exported with its variables' units, read back by
+``seatopt curves``/``describe``/``compare`` and by experiment files (``model: {design: ...}``).
+
+A design file::
+
+    seatopt_design: 1
+    model: harsha9                      # a model name or a model file path
+    parameters:                         # SI units; the unit is checked against the model
+      k1v: {value: 1600, unit: N/m}
+      c1v: {value: 10, unit: N*s/m}
+    source: {experiment: harsha9_rms_w0.5, run: runs/..., seed: 0, objective: 0.3335}
+
+``source`` is informative (where the design came from) and never changes a number.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from seatopt.config import paths
+from seatopt.config.schema import UNITS
+from seatopt.config.yamlio import line_of, load_yaml
+from seatopt.errors import ConfigError
+from seatopt.model.core import Model, load_model
+from seatopt.run.store import write_text
+
+FORMAT = 1
+KEYS = {"seatopt_design", "model", "parameters", "source", "description"}
+
+
+@dataclass
+class Design:
+    """A seat design: a model and parameter values that differ from its nominal ones.
+
+    Attributes
+    ----------
+    model : str
+        Model name (or model file path).
+    parameters : dict
+        Parameter name -> value [SI units].
+    units : dict
+        Parameter name -> SI unit.
+    source : dict
+        Where the design came from (experiment, run folder, seed, objective, metrics).
+    file : Path, optional
+        The file it was read from.
+    """
+
+    model: str
+    parameters: dict[str, float]
+    units: dict[str, str] = field(default_factory=dict)
+    source: dict[str, Any] = field(default_factory=dict)
+    file: Path | None = None
+    description: str = ""
+
+    def load_model(self) -> Model:
+        return load_model(self.model)
+
+    def frequency_response(self, freq_hz, *, label: str | None = None):
+        """The design's :class:`~seatopt.model.frequency_response.FrequencyResponse`."""
+        return self.load_model().frequency_response(freq_hz, self.parameters,
+                                                    designs=[label or self.label])
+
+    @property
+    def label(self) -> str:
+        s = self.source
+        if "experiment" in s and "seed" in s:
+            return f"{s['experiment']} seed {s['seed']}"
+        return self.file.stem if self.file else self.model
+
+    def to_yaml(self) -> str:
+        head = [f"# seatopt design: {self.description or self.label}",
+                "# Parameters in SI units; read back by `seatopt curves`, `seatopt describe`,",
+                "# `seatopt compare` and by experiment files (model: {design: <this file>})."]
+        body = {"seatopt_design": FORMAT, "model": self.model,
+                "parameters": {n: {"value": _plain(v), "unit": self.units.get(n, "")}
+                               for n, v in sorted(self.parameters.items())}}
+        if self.description:
+            body["description"] = self.description
+        if self.source:
+            body["source"] = {k: _plain(v) for k, v in self.source.items()}
+        text = yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=100)
+        return "\n".join(head) + "\n" + text
+
+    def write(self, path: str | Path) -> Path:
+        """Write the design as YAML (atomically)."""
+        return write_text(path, self.to_yaml())
+
+    def __repr__(self) -> str:
+        vals = ", ".join(f"{n}={v:g} {self.units.get(n, '')}".rstrip()
+                         for n, v in sorted(self.parameters.items()))
+        src = f" from {self.label}" if self.source else ""
+        return f"Design(model={self.model!r}{src}: {vals})"
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.floating, float)):
+        f = float(v)
+        return int(f) if f.is_integer() and abs(f) < 2**53 else f
+    if isinstance(v, Path):
+        return str(v)
+    return v
+
+
+def is_design_file(name: str | Path) -> bool:
+    """True when ``name`` is a YAML file whose top level has ``seatopt_design``."""
+    p = Path(str(name))
+    if not (paths.looks_like_path(str(name)) and p.is_file()):
+        return False
+    try:
+        data, _ = load_yaml(p)
+    except Exception:  # not YAML: not a design (the caller's own reader reports it)
+        return False
+    return isinstance(data, dict) and "seatopt_design" in data
+
+
+def load_design(path: str | Path) -> Design:
+    """Read and check a design file (units against the model's parameter kinds).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, field, line and what was expected.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError("the design file does not exist", file=path)
+    data, lines = load_yaml(path)
+
+    def err(msg: str, loc: tuple, **kw) -> ConfigError:
+        return ConfigError(msg, file=path, field=".".join(map(str, loc)) or None,
+                           line=line_of(lines, loc), **kw)
+
+    if not isinstance(data, dict) or data.get("seatopt_design") != FORMAT:
+        raise err("not a seatopt design file", ("seatopt_design",),
+                  expected=f"a mapping with seatopt_design: {FORMAT}")
+    unknown = sorted(set(data) - KEYS)
+    if unknown:
+        raise err(f"unknown key {unknown[0]!r}", (unknown[0],), expected=f"one of {', '.join(sorted(KEYS))}")
+    model_name = data.get("model")
+    if not isinstance(model_name, str) or not model_name:
+        raise err("a design names its model", ("model",), expected="a model name or path")
+    if paths.looks_like_path(model_name) and not Path(model_name).is_absolute():
+        model_name = str((path.parent / model_name).resolve())  # relative to the design file
+    model = load_model(model_name)
+    params = data.get("parameters")
+    if not isinstance(params, dict) or not params:
+        raise err("a design lists its parameters", ("parameters",),
+                  expected="{name: {value: number, unit: SI unit}}")
+    values, units = {}, {}
+    for name, item in params.items():
+        loc = ("parameters", name)
+        if name not in model.param_index:
+            raise err(f"{name!r} is not a parameter of model {model.name!r}", loc,
+                      expected=f"one of {', '.join(model.param_names)}")
+        si = UNITS[model.kinds[model.param_index[name]]]
+        if isinstance(item, dict):
+            extra = sorted(set(item) - {"value", "unit"})
+            if extra or "value" not in item:
+                raise err("a parameter is {value: number, unit: SI unit}", loc,
+                          found=repr(item))
+            value, unit = item["value"], item.get("unit", si)
+        else:
+            value, unit = item, si
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+            raise err("the value is not a finite number", (*loc, "value"), found=repr(value))
+        if unit != si:
+            raise err(f"unit {unit!r} for {name}: designs are in SI units", (*loc, "unit"),
+                      expected=si, found=str(unit))
+        values[name], units[name] = float(value), si
+    model.params(values)  # admissible values (kind-specific), or a located ModelError
+    source = data.get("source") or {}
+    if not isinstance(source, dict):
+        raise err("source is a mapping", ("source",))
+    return Design(model_name, values, units, source, path, str(data.get("description", "")))
+
+
+def design_from_row(exp, row: pd.Series, *, run_dir: Path | None = None) -> Design:
+    """The design of one optimum (a row of ``optima.parquet``) of experiment ``exp``."""
+    m = exp.model
+    name = exp.config.model.name
+    if paths.looks_like_path(name):
+        name = str(m.source)
+    params = {**exp.config.model.parameters, **{n: float(row[n]) for n in exp.names}}
+    units = {n: UNITS[m.kinds[m.param_index[n]]] for n in params}
+    metric_cols = [c for c in ("objective", "rms_sth", "max_sth", "rms_sth_x", "max_sth_x")
+                   if c in row.index]
+    source = {"experiment": exp.config.name, "run": str(run_dir or exp.run_dir),
+              "config_hash": exp.hash, "seed": int(row["seed"]),
+              "metrics": {c: float(row[c]) for c in metric_cols}}
+    return Design(name, params, units, source,
+                  description=f"optimum of {exp.config.name}, seed {int(row['seed'])}, "
+                              f"objective {float(row['objective']):.6g}")
+
+
+def resolve_design(arg: str | Path) -> tuple[Model, dict[str, float], str]:
+    """``(model, parameter overrides, label)`` for a model name/file or a design file."""
+    if is_design_file(arg):
+        d = load_design(arg)
+        return d.load_model(), d.parameters, d.label
+    model = load_model(arg)
+    return model, {}, f"{model.name} nominal"

@@ -1,0 +1,118 @@
+"""Compare seat designs and runs: overlaid curves and a metrics table (``seatopt compare``).
+
+Each item is a run folder (its best seed), a design file (``seatopt export``), or a model
+name or file (its nominal seat). The objective and band metrics of an item are evaluated
+under an experiment: the one given, else the item's own (a run folder's, or the run a
+design came from when that folder exists), else that of another item on the same model;
+peaks are over the whole 0.1–20 Hz curve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from seatopt.design.experiment import Resolved, load_experiment, objective_text
+from seatopt.design.export import is_design_file, load_design
+from seatopt.design.problem import Problem
+from seatopt.errors import ConfigError
+from seatopt.model.core import Model, load_model
+from seatopt.run.runner import CURVE_GRID
+
+
+@dataclass
+class Item:
+    """One thing compared: a model, full parameter overrides, a label, its experiment."""
+
+    label: str
+    model: Model
+    params: dict[str, float]
+    experiment: Resolved | None
+
+
+def resolve_item(arg: str) -> Item:
+    """An item from a run folder, a design file or a model name/file."""
+    from seatopt.studies.regression import resolve_run
+
+    p = Path(arg)
+    if p.is_dir():
+        if not (p / "run.json").is_file():
+            raise ConfigError("not a finished run folder (no run.json)", file=p,
+                              expected="runs/<experiment>/<run-id>/, a design .yaml or a model")
+        from seatopt.run.result import RunResult
+
+        r = RunResult.load(p)
+        d = r.design()
+        return Item(f"{r.name} seed {d.source['seed']}", r.experiment.model, d.parameters,
+                    r.experiment)
+    if is_design_file(arg):
+        d = load_design(arg)
+        run = Path(str(d.source.get("run", "")))
+        exp = resolve_run(run) if run.name and (run / "run.json").is_file() else None
+        return Item(d.label, d.load_model(), d.parameters, exp)
+    model = load_model(arg)
+    return Item(f"{model.name} nominal", model, {}, None)
+
+
+def metrics_table(items: list[Item], experiment: Resolved | None = None) -> pd.DataFrame:
+    """One row per item: objective and band metrics (under its experiment) and peaks."""
+    f = CURVE_GRID.points()
+    rows = []
+    for it in items:
+        row: dict[str, Any] = {"item": it.label, "model": it.model.name}
+        # The given experiment, else the item's own, else another item's on the same model.
+        exp = experiment or it.experiment or next(
+            (o.experiment for o in items if o.experiment is not None
+             and o.experiment.model.name == it.model.name), None)
+        if exp is not None and exp.model.name == it.model.name:
+            P = it.model.params({**exp.config.model.parameters, **it.params})
+            obj = Problem(exp)
+            X = np.asarray(P)[:, obj.var_index]
+            m = obj.metrics(X)
+            row["experiment"] = exp.config.name
+            row["objective"] = float(obj.combine(m)[0])
+            row.update({k: float(v[0]) for k, v in m.items()})
+        fr = it.model.frequency_response(f, it.params or None)
+        for r in fr.peaks().itertuples():
+            row[f"peak_{r.output}"] = r.peak
+            row[f"peak_{r.output}_hz"] = r.freq_hz
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    first = ["item", "model", "experiment", "objective"]
+    return table[[c for c in first if c in table] + [c for c in table if c not in first]]
+
+
+def compare(args: list[str], *, experiment: str | None = None, figure: str | Path | None = None
+            ) -> tuple[pd.DataFrame, list[Item]]:
+    """Metrics table and (with ``figure``) the overlaid curves of the items ``args``."""
+    from seatopt.plots import Band, Curve, curves_figure, ylabels_of
+
+    if not args:
+        raise ConfigError("compare needs at least one run folder, design file or model")
+    items = [resolve_item(a) for a in args]
+    exp = load_experiment(experiment) if experiment else None
+    table = metrics_table(items, exp)
+    if figure is not None:
+        f = CURVE_GRID.points()
+        curves = []
+        for it in items:
+            fr = it.model.frequency_response(f, it.params or None)
+            y = table.loc[table["item"] == it.label, "objective"] if "objective" in table else []
+            tag = f", y = {float(y.iloc[0]):.4g}" if len(y) and np.isfinite(y.iloc[0]) else ""
+            curves.append(Curve(it.label + tag, f, {o: fr[o] for o in fr.outputs}))
+        models = list({it.model.name: it.model for it in items}.values())
+        ylabels = ylabels_of(*models)
+        ref = exp or next((it.experiment for it in items if it.experiment is not None), None)
+        bands = [] if ref is None else [
+            Band(b.output, b.fmin, b.fmax, f"{d} band {b.fmin:g}–{b.fmax:g} Hz ({ref.config.name})")
+            for d, b in ref.config.objective.bands.items()]
+        title = "compare: " + ", ".join(it.label for it in items)
+        if ref is not None:
+            title += f"\n{ref.config.name}: {objective_text(ref.config.objective)}"
+        curves_figure(figure, curves, outputs=list(ylabels), bands=bands, title=title,
+                      ylabels=ylabels)
+    return table, items
