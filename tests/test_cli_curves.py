@@ -18,8 +18,8 @@ from seatopt.cli import main
 
 
 def default_grid() -> np.ndarray:
-    """The CLI's documented default grid: 0.5 to 20 Hz in 0.01 Hz steps."""
-    return np.round(np.arange(50, 2001) * 0.01, 10)
+    """The CLI's documented default grid: 0.1 to 20 Hz in 0.01 Hz steps."""
+    return np.round(np.arange(10, 2001) * 0.01, 10)
 
 
 def check_curves_file(path: Path, model_name: str, params: dict | None = None) -> pd.DataFrame:
@@ -48,7 +48,7 @@ def test_curves_in_process(tmp_path, capsys):
     peak = df.freq_hz[df.sth.idxmax()]
     assert 8.0 < peak < 8.8, shipped_model_changed("headrest10", f"vertical peak at {peak:.2f} Hz")
     printed = capsys.readouterr().out
-    assert str(out) in printed and "1951 frequencies" in printed
+    assert str(out) in printed and "1991 frequencies" in printed
 
 
 def test_curves_set_changes_sth_x(tmp_path):

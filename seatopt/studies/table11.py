@@ -251,12 +251,23 @@ def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: d
     for _, r in replay.iterrows():
         L.append(f"| {r.experiment} | {r.table} | {r.metric} | {_fmt(r.ours_at_paper_optimum)} | "
                  f"{_fmt(r.paper_reported, 2)} | {_fmt(100 * r.rel_diff, 1)}% |")
-    L += ["", "## Our optima beside the paper's (Tables 7–10)", ""]
+    L += ["", "## Our optima beside the paper's (Tables 7–10)", "",
+          "Best seed's optimal variables against the paper's, in SI units; bounds are the "
+          "experiment's (Table 5).", ""]
     for name, g in optima.groupby("experiment", sort=False):
-        if g["paper"].notna().any():
-            L.append(f"**{name}** (paper Table {g.paper_table.iloc[0]}): " + ", ".join(
-                f"{r.variable} {r.ours:g} vs {r.paper:g}" for r in g.itertuples()))
-            L.append("")
+        if not g["paper"].notna().any():
+            continue
+        seed = int(g.seed.iloc[0])
+        L += [f"### Table {g.paper_table.iloc[0]}: {name} (model {g.model.iloc[0]})", "",
+              f"| variable | unit | nominal | lower | upper | ours (seed {seed}) | paper | "
+              "ours / paper |", "|---|---|--:|--:|--:|--:|--:|--:|"]
+        for r in g.itertuples():
+            ratio = r.ours / r.paper if np.isfinite(r.paper) and r.paper != 0 else np.nan
+            L.append(f"| {r.variable} | {r.unit} | {r.nominal:.10g} | {r.lower:.10g} | "
+                     f"{r.upper:.10g} | {r.ours:.10g} | "
+                     f"{f'{r.paper:.10g}' if np.isfinite(r.paper) else '—'} | "
+                     f"{_fmt(ratio, 3)} |")
+        L.append("")
     L += ["## Grid check", "",
           "Largest relative change of the band RMS and max at the best optima when the grid "
           "step is divided by ten: " + ", ".join(

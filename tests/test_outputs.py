@@ -1,0 +1,292 @@
+"""What a seat engineer reads and touches: result objects, design files, CSV, compare,
+figures, help text, readable regression drift."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from helpers import seatopt_exe
+
+import seatopt
+from seatopt.cli import build_parser, main
+from seatopt.design.experiment import load_experiment
+from seatopt.design.export import load_design
+from seatopt.design.problem import Problem
+from seatopt.model.core import ParameterRows
+from seatopt.run.result import RunResult, run_experiment
+from seatopt.studies.regression import drift_table, format_drift, model_changes, write_drift
+
+ROOT = Path(__file__).resolve().parents[1]
+REF_RUN = next((ROOT / "runs" / "reference" / "runs" / "harsha9_rms_w0.5").iterdir())
+
+
+def one_line_error(rc: int, err: str) -> str:
+    assert rc == 2 and "Traceback" not in err, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("seatopt: error:"), err
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- objects
+
+def test_frequency_response_object():
+    model = seatopt.load_model("headrest10")
+    f = np.linspace(0.1, 20, 300)
+    fr = model.frequency_response(f, {"k5h": [4000.0, 8000.0]}, designs=["soft", "stiff"])
+    H = model.frf(f, model.params({"k5h": [4000.0, 8000.0]}), method="direct")
+    np.testing.assert_allclose(fr.response, H, rtol=1e-9)
+    assert fr.outputs == ["sth", "sth_x"] and fr.designs == ["soft", "stiff"]
+    assert fr.units == {"freq_hz": "Hz", "sth": "1", "sth_x": "1"}
+    assert fr.labels["sth_x"] == "sth_x = |(x4 + l*theta) / xb|"
+    np.testing.assert_array_equal(fr["sth_x"], np.abs(fr.response[:, 1]))
+    df = fr.to_pandas(phase=True)
+    assert list(df.columns) == ["design", "freq_hz", "sth", "sth_phase", "sth_x", "sth_x_phase"]
+    assert len(df) == 600 and df.attrs["units"]["sth_x_phase"] == "rad"
+    np.testing.assert_array_equal(df[df.design == "stiff"].sth_x, np.abs(fr.response[1, 1]))
+    pk = fr.peaks()
+    i = np.argmax(np.abs(H[0, 0]))
+    row = pk[(pk.design == "soft") & (pk.output == "sth")].iloc[0]
+    assert row.peak == pytest.approx(abs(H[0, 0, i]), rel=1e-9) and row.freq_hz == f[i]
+    assert list(fr.params.columns) == ["k5h"]
+    text = repr(fr)
+    assert "headrest10" in text and "2 design(s)" in text and "sth_x peak" in text
+    with pytest.raises(KeyError, match="outputs are sth, sth_x"):
+        fr["sth_y"]
+
+
+def test_params_keep_names_and_stay_plain_numbers():
+    model = seatopt.load_model("harsha9")
+    P = model.params({"k1v": np.array([2000.0, 3000.0])})
+    assert isinstance(P, np.ndarray) and isinstance(P, ParameterRows) and P.shape == (2, 29)
+    np.testing.assert_array_equal(P["k1v"], [2000.0, 3000.0])
+    np.testing.assert_array_equal(P["m5"], model.nominal[model.param_index["m5"]])
+    assert list(P.to_pandas().columns) == model.param_names
+    assert model.params().to_dict()["m4"] == model.nominal[model.param_index["m4"]]
+    assert type(P[:, :3]) is np.ndarray  # a slice without all parameters loses the names
+    # The numbers are the plain array's: same response with or without names.
+    f = np.array([1.0, 4.5, 8.0])
+    np.testing.assert_array_equal(model.frf(f, P), model.frf(f, np.asarray(P).copy()))
+    P["k1v"] = 5000.0
+    assert np.all(P[:, model.param_index["k1v"]] == 5000.0)
+
+
+def test_reprs_say_what_things_are():
+    m = seatopt.load_model("harsha9")
+    assert repr(m).startswith("Model('harsha9'") and "9 DOFs" in repr(m) and "outputs [sth sth_x]" in repr(m)
+    exp = load_experiment("harsha9_max_w0.5")
+    text = repr(exp)
+    assert "y = 0.5*max(sth_x, 1–2 Hz) + 0.5*max(sth, 4–8 Hz) (Eq. 8)" in text
+    assert "12: c1h c1v" in text and str(exp.run_dir) in text
+    r = RunResult.load(REF_RUN)
+    assert f"best       {r.F:.6g} (seed {int(r.best['seed'])})" in repr(r)
+
+
+def test_run_result_from_the_reference_folder():
+    r = RunResult.load(REF_RUN)
+    optima = pd.read_parquet(REF_RUN / "optima.parquet")
+    assert r.F == optima.objective.min()
+    best = optima.loc[optima.objective.idxmin()]
+    assert r.X == {n: best[n] for n in r.experiment.names}
+    assert r.seeds == optima.seed.tolist() and r.folder == REF_RUN
+    assert len(r.history) and set(r.curves.design) == {"nominal", "optimum"}
+    # Its frequency response at the best optimum is the stored curve.
+    fr = r.frequency_response()
+    stored = r.curves[(r.curves.design == "optimum") & (r.curves.seed == best.seed)]
+    np.testing.assert_allclose(fr.magnitude[1, 1], stored.sth_x, rtol=1e-9)
+    np.testing.assert_allclose(fr.magnitude[0, 0], r.curves[r.curves.design == "nominal"].sth,
+                               rtol=1e-9)
+
+
+def test_run_experiment_reuses_announces_and_fresh(tmp_path, capsys):
+    cfg = ["harsha9_rms_w1", "--seeds", "1", "--out", str(tmp_path),
+           "--set", "optimizer.population=6", "--set", "optimizer.max_generations=3"]
+    assert main(["run", *cfg, "--workers", "1"]) == 0
+    first = capsys.readouterr().out
+    assert "reused" not in first and "seatopt export" in first
+    assert main(["run", *cfg, "--workers", "1"]) == 0
+    assert "harsha9_rms_w1: reused 1 finished seed(s)" in capsys.readouterr().out
+    assert main(["run", *cfg, "--workers", "1", "--fresh"]) == 0
+    assert "reused" not in capsys.readouterr().out
+    r = run_experiment("harsha9_rms_w1", seeds=[0], out=tmp_path, progress=None,
+                       overrides={"optimizer.population": 6, "optimizer.max_generations": 3})
+    assert r.reused == 1 and r.folder.parent.parent == tmp_path
+    assert r.F == pd.read_parquet(r.folder / "optima.parquet").objective.min()
+
+
+# --------------------------------------------------------------------------- files
+
+def test_design_export_round_trip(tmp_path, capsys):
+    out = tmp_path / "best.yaml"
+    assert main(["export", str(REF_RUN), "--out", str(out)]) == 0
+    d = load_design(out)
+    r = RunResult.load(REF_RUN)
+    assert d.parameters == r.X  # bit for bit through YAML
+    assert d.units["k1v"] == "N/m" and d.units["c1v"] == "N*s/m"
+    raw = yaml.safe_load(out.read_text())
+    assert raw["parameters"]["k1v"]["unit"] == "N/m" and raw["source"]["seed"] == int(r.best["seed"])
+    # The design's curves: the model at the design's parameters, computed directly.
+    csv_out = tmp_path / "c.csv"
+    assert main(["curves", str(out), "--out", str(csv_out)]) == 0
+    df = pd.read_csv(csv_out)
+    ref = seatopt.load_model("harsha9").transmissibility(df.freq_hz.to_numpy(), r.X, method="direct")
+    np.testing.assert_allclose(df.sth_x, ref.sth_x, rtol=1e-9)
+    capsys.readouterr()
+    assert main(["describe", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("design harsha9_rms_w0.5 seed") and f"k1v={r.X['k1v']:g}" in text
+
+
+def test_experiment_file_takes_a_design(tmp_path):
+    d = RunResult.load(REF_RUN).design()
+    d.write(tmp_path / "seat.yaml")
+    (tmp_path / "exp.yaml").write_text(
+        "extends: harsha9_rms_w0.5\nname: from_design\nmodel: {design: seat.yaml}\n")
+    exp = load_experiment(tmp_path / "exp.yaml")
+    for n, v in d.parameters.items():
+        assert exp.base[exp.model.param_index[n]] == v
+    # The design's values are the experiment's nominal: its objective at the base point is
+    # the optimum's.
+    obj = Problem(exp)
+    y = obj(exp.base[obj.var_index][None, :])[0]
+    assert y == pytest.approx(d.source["metrics"]["objective"], rel=1e-12)
+
+
+def test_bad_design_file_is_one_located_line(tmp_path):
+    d = RunResult.load(REF_RUN).design()
+    p = d.write(tmp_path / "bad.yaml")
+    lines = [ln.replace("unit: N/m}", "unit: kN/m}") if ln.strip().startswith("k1v:") else ln
+             for ln in p.read_text().splitlines()]
+    p.write_text("\n".join(lines) + "\n")
+    proc = subprocess.run([seatopt_exe(), "curves", str(p), "--out", str(tmp_path / "c.csv")],
+                          capture_output=True, text=True, timeout=120)
+    line = one_line_error(proc.returncode, proc.stderr)
+    k1v_line = next(i for i, ln in enumerate(lines, 1) if ln.strip().startswith("k1v:"))
+    assert f"bad.yaml:{k1v_line}: parameters.k1v.unit:" in line
+    assert "expected N/m, found kN/m" in line
+
+
+def test_curves_csv_is_csv_and_suffix_decides(tmp_path, capsys):
+    out = tmp_path / "c.csv"
+    assert main(["curves", "harsha9", "--fmin", "0.1", "--fmax", "1", "--df", "0.1", "--out", str(out)]) == 0
+    with out.open(newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["freq_hz", "sth", "sth_x"] and len(rows) == 11
+    ref = seatopt.load_model("harsha9").transmissibility([float(r[0]) for r in rows[1:]])
+    assert [float(r[2]) for r in rows[1:]] == ref.sth_x.tolist()  # full precision in the text
+    assert not out.read_bytes().startswith(b"PAR1")
+    pq_out = tmp_path / "c.parquet"
+    assert main(["curves", "harsha9", "--out", str(pq_out)]) == 0
+    assert pq_out.read_bytes().startswith(b"PAR1")
+    capsys.readouterr()
+    assert main(["curves", "harsha9", "--out", str(tmp_path / "c.txt")]) == 2
+    err = capsys.readouterr().err
+    assert "c.txt" in err and ".parquet or .csv" in err
+
+
+def test_compare_runs_and_designs(tmp_path, capsys):
+    design = RunResult.load(REF_RUN).design().write(tmp_path / "best.yaml")
+    other = next((ROOT / "runs" / "reference" / "runs" / "headrest10_rms_w0.5").iterdir())
+    fig, table = tmp_path / "cmp.png", tmp_path / "cmp.csv"
+    assert main(["compare", "harsha9", str(design), str(other), "--out", str(fig),
+                 "--table", str(table)]) == 0
+    assert fig.read_bytes().startswith(b"\x89PNG")
+    t = pd.read_csv(table)
+    assert t["item"].tolist()[0] == "harsha9 nominal"
+    best_h10 = pd.read_parquet(other / "optima.parquet").objective.min()
+    assert t.objective.iloc[2] == pytest.approx(best_h10, rel=1e-12)
+    assert t.objective.iloc[1] == pytest.approx(RunResult.load(REF_RUN).F, rel=1e-12)
+    exp = load_experiment("harsha9_rms_w0.5")
+    obj = Problem(exp)
+    assert t.objective.iloc[0] == pytest.approx(obj(exp.base[obj.var_index][None])[0], rel=1e-12)
+    assert "harsha9 nominal" in capsys.readouterr().out
+
+
+# --------------------------------------------------------------------------- figures
+
+def test_run_figure_shows_the_whole_range_with_the_models_labels():
+    r = RunResult.load(REF_RUN)
+    fig = r.plot()
+    try:
+        axes = fig.axes
+        labels = {ax.get_ylabel() for ax in axes}
+        assert any("sth_x = |x4 / xb|" in t for t in labels)  # harsha9 has no head twist
+        assert not any("theta" in t or "\u0398" in t for t in labels)
+        for ax in axes:
+            assert ax.get_xscale() == "log" and ax.get_xlim() == pytest.approx((0.1, 20))
+            texts = [t.get_text() for t in ax.get_legend().get_texts()]
+            assert any(f"seed {int(r.best['seed'])}, y = {r.F:.4g}" in t for t in texts)
+            assert any("band" in t for t in texts)
+        assert "0.5*RMS(sth_x, 1–2 Hz)" in fig._suptitle.get_text()
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+
+
+def test_reference_curves_start_at_0_1_hz():
+    c = pd.read_parquet(REF_RUN / "curves.parquet")
+    assert c.freq_hz.min() == pytest.approx(0.1) and c.freq_hz.max() == pytest.approx(20.0)
+
+
+# --------------------------------------------------------------------------- help
+
+def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+def test_every_subcommand_and_argument_has_help_with_an_example():
+    parser = build_parser()
+    missing = []
+    for name, sub in _subparsers(parser).items():
+        if f"seatopt {name}" not in (sub.epilog or "") or "examples:" not in sub.epilog:
+            missing.append(f"{name}: no 'examples:' epilog with 'seatopt {name} ...'")
+        for a in sub._actions:
+            if isinstance(a, argparse._HelpAction):
+                continue
+            if not a.help or "e.g." not in a.help:
+                missing.append(f"{name} {'/'.join(a.option_strings) or a.dest}: help without 'e.g.'")
+    assert not missing, "\n".join(missing)
+
+
+def test_help_prints_examples(capsys):
+    with pytest.raises(SystemExit):
+        main(["compare", "--help"])
+    assert "examples:\n  seatopt compare harsha9 best.yaml" in capsys.readouterr().out
+
+
+# --------------------------------------------------------------------------- drift
+
+def test_drift_text_is_short_and_names_the_full_table(tmp_path):
+    f = np.arange(0.1, 20, 0.01)
+    stored = pd.DataFrame({"seed": 0, "freq_hz": f, "sth": np.ones_like(f)})
+    fresh = stored.assign(sth=stored.sth * (1 + 1e-3 * np.sin(f)))
+    t = drift_table(stored, fresh, ["seed", "freq_hz"], ["sth"], rtol=1e-9)
+    t.insert(0, "run", "cell")
+    full = write_drift(t, tmp_path / "d.csv")
+    text = format_drift(t, "curves", full=full, max_rows=20)
+    assert len(text.splitlines()) < 30 and str(full) in text
+    assert text.splitlines()[0] == f"curves: {len(t)} value(s) moved"
+    assert len(pd.read_csv(full)) == len(t) > 1000
+    top = t.iloc[t.rel_change.abs().argmax()]
+    assert f"{top.freq_hz:.6g}" in text.splitlines()[1]  # where it moved most
+
+
+def test_model_changes_say_which_field_moved(tmp_path):
+    run = tmp_path / "runs" / REF_RUN.parent.name / REF_RUN.name
+    run.mkdir(parents=True)
+    info = json.loads((REF_RUN / "run.json").read_text())
+    assert model_changes(REF_RUN) == []
+    info["model_spec"]["parameters"]["m4"]["value"] = 19.0
+    (run / "run.json").write_text(json.dumps(info))
+    shutil.copy(REF_RUN / "optima.parquet", run)
+    assert model_changes(run) == ["parameters.m4.value: 19.0 -> 20.0"]
