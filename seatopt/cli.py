@@ -100,9 +100,15 @@ def build_parser() -> argparse.ArgumentParser:
     from seatopt import __version__
     from seatopt.run.runner import CURVE_GRID
 
-    p = argparse.ArgumentParser(prog="seatopt", description=__doc__.splitlines()[0],
-                                epilog="Run 'seatopt <command> --help' for a command's options "
-                                "and examples.")
+    import seatopt
+
+    p = argparse.ArgumentParser(
+        prog="seatopt", description=seatopt.__doc__.strip(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n  seatopt describe harsha9\n  seatopt run harsha9_rms_w0.5 --seeds 5\n"
+        "  seatopt export runs/harsha9_rms_w0.5/<run-id> --out best.yaml\n"
+        "  seatopt compare harsha9 best.yaml --out compare.png\n\n"
+        "Run 'seatopt <command> --help' for a command's options and examples.")
     p.add_argument("--version", action="version", version=f"seatopt {__version__}",
                    help="print the version and exit, e.g. seatopt --version")
     sub = p.add_subparsers(dest="command", required=True, metavar="command")

@@ -107,9 +107,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     for exp in run_jobs(jobs, workers=args.workers):
         r = RunResult.load(exp.run_dir, reused=reused.get(exp.run_dir, 0))
         y = r.optima["objective"]
-        print(f"{r.name}: best {y.min():.5g} (seed {int(r.best['seed'])}), median {y.median():.5g}, "
-              f"worst {y.max():.5g} over {len(y)} seeds -> {r.folder}")
-        print(f"  export the best design: seatopt export {r.folder} --out best.yaml")
+        print(f"{r.name}: best {y.min():.5g}, median {y.median():.5g}, worst {y.max():.5g} "
+              f"over {len(y)} seeds -> {r.folder}")
+        print(f"  best seed {int(r.best['seed'])}; its design: seatopt export {r.folder} --out best.yaml")
     return 0
 
 

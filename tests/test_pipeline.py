@@ -139,7 +139,7 @@ def test_curves(run, optima):
     exp, d, _ = run
     c = pd.read_parquet(d / "curves.parquet")
     assert {"design", "seed", "is_best", "freq_hz", "sth", "sth_x"} <= set(c.columns)
-    f = np.round(np.arange(0.5, 20.0 + 1e-9, 0.01), 10)
+    f = np.round(np.arange(0.1, 20.0 + 1e-9, 0.01), 10)  # from 0.1 Hz, below the bands
     nominal = c[c["design"] == "nominal"]
     assert len(nominal) == f.size and set(nominal["seed"]) == {-1} and not nominal["is_best"].any()
     np.testing.assert_allclose(nominal["freq_hz"], f, atol=1e-9)
@@ -150,7 +150,7 @@ def test_curves(run, optima):
     for _, row in optima.iterrows():
         cur = c[(c["design"] == "optimum") & (c["seed"] == row["seed"])]
         assert len(cur) == f.size
-        assert cur["freq_hz"].min() == pytest.approx(0.5) and cur["freq_hz"].max() == pytest.approx(20.0)
+        assert cur["freq_hz"].min() == pytest.approx(0.1) and cur["freq_hz"].max() == pytest.approx(20.0)
         assert cur["is_best"].all() == (row["seed"] == best_seed)
         ref = exp.model.transmissibility(f, params={n: float(row[n]) for n in exp.names})
         np.testing.assert_allclose(cur["sth"], ref["sth"], rtol=1e-9)

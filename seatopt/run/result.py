@@ -125,7 +125,13 @@ class RunResult:
         rows = [self.optima[self.optima["seed"] == s].iloc[0] for s in chosen]
         X = [exp.base[[exp.model.param_index[n] for n in exp.names]]] if nominal else []
         X += [r[exp.names].to_numpy(float) for r in rows]
-        labels = (["nominal"] if nominal else []) + [
+        y0 = ""
+        if nominal:
+            from seatopt.design.problem import Problem
+
+            obj = Problem(exp)
+            y0 = f", y = {float(obj(np.asarray(X[0], float)[None, :])[0]):.4g}"
+        labels = ([f"nominal{y0}"] if nominal else []) + [
             f"seed {s}, y = {float(r['objective']):.4g}" for s, r in zip(chosen, rows, strict=True)]
         params = pd.DataFrame(np.vstack(X), columns=exp.names)
         overrides = {**{k: float(v) for k, v in exp.config.model.parameters.items()},
