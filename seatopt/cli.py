@@ -97,10 +97,9 @@ def cmd_describe(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import seatopt
     from seatopt import __version__
     from seatopt.run.runner import CURVE_GRID
-
-    import seatopt
 
     p = argparse.ArgumentParser(
         prog="seatopt", description=seatopt.__doc__.strip(),
