@@ -27,6 +27,21 @@ from seatopt.studies.regression import drift_table, format_drift, model_changes,
 
 ROOT = Path(__file__).resolve().parents[1]
 REF_RUN = next((ROOT / "runs" / "reference" / "runs" / "harsha9_rms_w0.5").iterdir())
+TINY = {"optimizer.population": 6, "optimizer.max_generations": 3}
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory) -> dict[str, Path]:
+    """Small runs of their own (2 seeds, a tiny budget): these tests do not depend on the
+    committed reference, whose drift test_reference.py reports."""
+    out = tmp_path_factory.mktemp("runs")
+    return {n: run_experiment(n, seeds=[0, 1], out=out, overrides=TINY, progress=None).folder
+            for n in ("harsha9_rms_w0.5", "headrest10_rms_w0.5")}
+
+
+@pytest.fixture(scope="module")
+def run9(runs) -> Path:
+    return runs["harsha9_rms_w0.5"]
 
 
 def one_line_error(rc: int, err: str) -> str:
@@ -79,24 +94,24 @@ def test_params_keep_names_and_stay_plain_numbers():
     assert np.all(P[:, model.param_index["k1v"]] == 5000.0)
 
 
-def test_reprs_say_what_things_are():
+def test_reprs_say_what_things_are(run9):
     m = seatopt.load_model("harsha9")
     assert repr(m).startswith("Model('harsha9'") and "9 DOFs" in repr(m) and "outputs [sth sth_x]" in repr(m)
     exp = load_experiment("harsha9_max_w0.5")
     text = repr(exp)
     assert "y = 0.5*max(sth_x, 1–2 Hz) + 0.5*max(sth, 4–8 Hz) (Eq. 8)" in text
     assert "12: c1h c1v" in text and str(exp.run_dir) in text
-    r = RunResult.load(REF_RUN)
+    r = RunResult.load(run9)
     assert f"best       {r.F:.6g} (seed {int(r.best['seed'])})" in repr(r)
 
 
-def test_run_result_from_the_reference_folder():
-    r = RunResult.load(REF_RUN)
-    optima = pd.read_parquet(REF_RUN / "optima.parquet")
+def test_run_result_from_its_folder(run9):
+    r = RunResult.load(run9)
+    optima = pd.read_parquet(run9 / "optima.parquet")
     assert r.F == optima.objective.min()
     best = optima.loc[optima.objective.idxmin()]
     assert r.X == {n: best[n] for n in r.experiment.names}
-    assert r.seeds == optima.seed.tolist() and r.folder == REF_RUN
+    assert r.seeds == optima.seed.tolist() and r.folder == run9
     assert len(r.history) and set(r.curves.design) == {"nominal", "optimum"}
     # Its frequency response at the best optimum is the stored curve.
     fr = r.frequency_response()
@@ -124,11 +139,11 @@ def test_run_experiment_reuses_announces_and_fresh(tmp_path, capsys):
 
 # --------------------------------------------------------------------------- files
 
-def test_design_export_round_trip(tmp_path, capsys):
+def test_design_export_round_trip(run9, tmp_path, capsys):
     out = tmp_path / "best.yaml"
-    assert main(["export", str(REF_RUN), "--out", str(out)]) == 0
+    assert main(["export", str(run9), "--out", str(out)]) == 0
     d = load_design(out)
-    r = RunResult.load(REF_RUN)
+    r = RunResult.load(run9)
     assert d.parameters == r.X  # bit for bit through YAML
     assert d.units["k1v"] == "N/m" and d.units["c1v"] == "N*s/m"
     raw = yaml.safe_load(out.read_text())
@@ -145,8 +160,8 @@ def test_design_export_round_trip(tmp_path, capsys):
     assert text.startswith("design harsha9_rms_w0.5 seed") and f"k1v={r.X['k1v']:g}" in text
 
 
-def test_experiment_file_takes_a_design(tmp_path):
-    d = RunResult.load(REF_RUN).design()
+def test_experiment_file_takes_a_design(run9, tmp_path):
+    d = RunResult.load(run9).design()
     d.write(tmp_path / "seat.yaml")
     (tmp_path / "exp.yaml").write_text(
         "extends: harsha9_rms_w0.5\nname: from_design\nmodel: {design: seat.yaml}\n")
@@ -160,8 +175,8 @@ def test_experiment_file_takes_a_design(tmp_path):
     assert y == pytest.approx(d.source["metrics"]["objective"], rel=1e-12)
 
 
-def test_bad_design_file_is_one_located_line(tmp_path):
-    d = RunResult.load(REF_RUN).design()
+def test_bad_design_file_is_one_located_line(run9, tmp_path):
+    d = RunResult.load(run9).design()
     p = d.write(tmp_path / "bad.yaml")
     lines = [ln.replace("unit: N/m}", "unit: kN/m}") if ln.strip().startswith("k1v:") else ln
              for ln in p.read_text().splitlines()]
@@ -192,9 +207,9 @@ def test_curves_csv_is_csv_and_suffix_decides(tmp_path, capsys):
     assert "c.txt" in err and ".parquet or .csv" in err
 
 
-def test_compare_runs_and_designs(tmp_path, capsys):
-    design = RunResult.load(REF_RUN).design().write(tmp_path / "best.yaml")
-    other = next((ROOT / "runs" / "reference" / "runs" / "headrest10_rms_w0.5").iterdir())
+def test_compare_runs_and_designs(run9, runs, tmp_path, capsys):
+    design = RunResult.load(run9).design().write(tmp_path / "best.yaml")
+    other = runs["headrest10_rms_w0.5"]
     fig, table = tmp_path / "cmp.png", tmp_path / "cmp.csv"
     assert main(["compare", "harsha9", str(design), str(other), "--out", str(fig),
                  "--table", str(table)]) == 0
@@ -203,7 +218,7 @@ def test_compare_runs_and_designs(tmp_path, capsys):
     assert t["item"].tolist()[0] == "harsha9 nominal"
     best_h10 = pd.read_parquet(other / "optima.parquet").objective.min()
     assert t.objective.iloc[2] == pytest.approx(best_h10, rel=1e-12)
-    assert t.objective.iloc[1] == pytest.approx(RunResult.load(REF_RUN).F, rel=1e-12)
+    assert t.objective.iloc[1] == pytest.approx(RunResult.load(run9).F, rel=1e-12)
     exp = load_experiment("harsha9_rms_w0.5")
     obj = Problem(exp)
     assert t.objective.iloc[0] == pytest.approx(obj(exp.base[obj.var_index][None])[0], rel=1e-12)
@@ -212,8 +227,8 @@ def test_compare_runs_and_designs(tmp_path, capsys):
 
 # --------------------------------------------------------------------------- figures
 
-def test_run_figure_shows_the_whole_range_with_the_models_labels():
-    r = RunResult.load(REF_RUN)
+def test_run_figure_shows_the_whole_range_with_the_models_labels(run9):
+    r = RunResult.load(run9)
     fig = r.plot()
     try:
         axes = fig.axes
@@ -281,12 +296,14 @@ def test_drift_text_is_short_and_names_the_full_table(tmp_path):
     assert f"{top.freq_hz:.6g}" in text.splitlines()[1]  # where it moved most
 
 
-def test_model_changes_say_which_field_moved(tmp_path):
-    run = tmp_path / "runs" / REF_RUN.parent.name / REF_RUN.name
+def test_model_changes_say_which_field_moved(run9, tmp_path):
+    run = tmp_path / "runs" / run9.parent.name / run9.name
     run.mkdir(parents=True)
-    info = json.loads((REF_RUN / "run.json").read_text())
-    assert model_changes(REF_RUN) == []
+    info = json.loads((run9 / "run.json").read_text())
+    assert model_changes(run9) == []
     info["model_spec"]["parameters"]["m4"]["value"] = 19.0
     (run / "run.json").write_text(json.dumps(info))
-    shutil.copy(REF_RUN / "optima.parquet", run)
-    assert model_changes(run) == ["parameters.m4.value: 19.0 -> 20.0"]
+    shutil.copy(run9 / "optima.parquet", run)
+    model = seatopt.load_model("harsha9")
+    m4 = float(model.nominal[model.param_index["m4"]])
+    assert model_changes(run) == [f"parameters.m4.value: 19.0 -> {m4!r}"]

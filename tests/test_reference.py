@@ -91,20 +91,39 @@ def test_reference_exists():
     assert len(RUNS) >= 10, f"expected the 10 study cells under runs/reference/runs, found {len(RUNS)}"
 
 
+def _grouped(pairs: list[tuple[str, str]]) -> list[str]:
+    """``[(run, text)]`` -> one line per distinct text, naming its runs."""
+    by_text: dict[str, list[str]] = {}
+    for run, text in pairs:
+        by_text.setdefault(text, []).append(run)
+    return [f"{text} [{len(r)} run(s): {', '.join(r) if len(r) <= 3 else ', '.join(r[:3]) + ', ...'}]"
+            for text, r in by_text.items()]
+
+
+def _input_changes() -> tuple[list[str], list[str]]:
+    """Runs whose config/model hash changed, and what changed (one line per distinct change)."""
+    runs, pairs = [], []
+    for name, d in BY_NAME.items():
+        h = resolve_run(d).hash
+        if h != d.name:
+            runs.append(f"{name} ({d.name} -> {h})")
+            changes = model_changes(d)
+            text = ("model " + "; ".join(changes[:5]) + (" ..." if len(changes) > 5 else "")
+                    if changes else "the experiment config (the model is unchanged)")
+            pairs.append((name, text))
+    return runs, _grouped(pairs)
+
+
 def test_summary(recomputed):
     """The short version first: what changed in the inputs, and what moved in the results."""
-    lines = []
-    for name, d in BY_NAME.items():
-        if resolve_run(d).hash != d.name:
-            changes = model_changes(d)
-            lines.append(f"  {name}: inputs changed (config or model file); model: "
-                         + ("; ".join(changes[:5]) + (" ..." if len(changes) > 5 else "")
-                            if changes else "unchanged, so the experiment config changed"))
+    _, changes = _input_changes()
+    lines = [f"  inputs changed: {c}" for c in changes]
     cells = _table11_cells(recomputed)
     moved = cells[~np.isclose(cells.fresh, cells.stored, rtol=RTOL_VALUES, atol=0)]
     for r in moved.itertuples():
         lines.append(f"  Table 11 {r.objective!r} {r.run}: {r.stored:.6g} -> {r.fresh:.6g} "
                      f"({100 * (r.fresh - r.stored) / r.stored:+.3g}%)")
+    peaks = []
     for name, r in recomputed.items():
         s, f = r["optima"].set_index("seed")["objective"], r["metrics"].set_index("seed")["objective"]
         rel = ((f - s) / s).abs()
@@ -113,35 +132,35 @@ def test_summary(recomputed):
             lines.append(f"  optima of {name}: objective at {int((rel > RTOL_VALUES).sum())} of "
                          f"{len(rel)} stored designs moved, most seed {seed}: {s[seed]:.6g} -> "
                          f"{f[seed]:.6g}")
-        for text in peak_moves(r["curves"], r["fresh_curves"], ["sth", "sth_x"], rtol=1e-6)[:2]:
-            lines.append(f"  curves of {name}: {text}")
+        peaks += [(name, t) for t in peak_moves(r["curves"], r["fresh_curves"], ["sth", "sth_x"],
+                                                rtol=1e-6)]
+    grouped = _grouped(peaks)
+    lines += [f"  curve {t}" for t in grouped[:8]]
+    if len(grouped) > 8:
+        lines.append(f"  ... {len(grouped) - 8} more curve peaks moved")
     if lines:
         _fail("reference results drifted (details in the tests below):\n" + "\n".join(lines))
 
 
 def test_config_and_model_unchanged():
     """The run id is the hash of config + model: a drift here means the inputs changed."""
-    lines = []
-    for name, d in BY_NAME.items():
-        h = resolve_run(d).hash
-        if h != d.name:
-            changes = model_changes(d)
-            lines.append(f"{name}: the config and model now hash to {h}, the reference was made "
-                         f"with {d.name}; results are no longer comparable")
-            lines += [f"    model {c}" for c in changes[:10]]
-    if lines:
-        _fail("\n".join(lines))
+    runs, changes = _input_changes()
+    if runs:
+        _fail(f"{len(runs)} run(s) now hash differently, so their results are no longer "
+              "comparable:\n" + "\n".join(f"  {r}" for r in runs)
+              + "\nwhat changed:\n" + "\n".join(f"  {c}" for c in changes))
 
 
 def test_stored_metrics_recompute(recomputed):
     t = _stacked(recomputed, "optima", "metrics", ["seed"], METRICS)
-    _check(t, "band metrics at the stored optima, recomputed", "metrics.csv")
+    _check(t, "band metrics at the stored optima, recomputed", "metrics.csv", group=("run",))
 
 
 def test_stored_curves_recompute(recomputed):
     t = _stacked(recomputed, "curves", "fresh_curves", ["design", "seed", "freq_hz"],
                  ["sth", "sth_x"], atol=1e-12)
-    _check(t, "stored curves (nominal and every seed's optimum), recomputed", "curves.csv")
+    _check(t, "stored curves (nominal and every seed's optimum), recomputed", "curves.csv",
+           group=("run",))
 
 
 def test_table11_recomputed_from_stored_optima():
@@ -179,7 +198,7 @@ def test_table11_recomputed_from_stored_optima():
     t["rel_change"] = t.abs_change / t.stored.abs()
     t = t[~np.isclose(t.fresh, t.stored, rtol=1e-9, atol=0)]
     _check(t, "Table 11 cells recomputed independently at the best stored optimum", "table11.csv",
-           group=("objective", "column"))
+           group=())
 
 
 def test_one_cell_end_to_end(tmp_path):
@@ -196,4 +215,4 @@ def test_one_cell_end_to_end(tmp_path):
     cols = ["objective", *METRICS[1:], "n_gen", "n_eval", *exp.names]
     t = drift_table(stored, fresh, ["seed"], cols, rtol=1e-9)
     t.insert(0, "run", "harsha9_rms_w1")
-    _check(t, f"harsha9_rms_w1 seed {seed} re-run by the GA: its optimum", "rerun.csv")
+    _check(t, f"harsha9_rms_w1 seed {seed} re-run by the GA: its optimum", "rerun.csv", group=())

@@ -92,7 +92,7 @@ def run_folders(root: str | Path) -> list[Path]:
 
 # --------------------------------------------------------------------------- readable drift
 
-MAX_ROWS = 25  # rows of a drift table printed; the full table goes to a file
+MAX_ROWS = 15  # rows of a drift table printed; the full table goes to a file
 
 
 def _flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
@@ -170,11 +170,11 @@ def format_drift(table: pd.DataFrame, what: str, *, group: Sequence[str] = ("run
     t["_size"] = t["rel_change"].abs().astype(float).fillna(np.inf)
     group = [g for g in group if g in t.columns]
     lines = [f"{what}: {len(t)} value(s) moved"]
-    for key, g in t.groupby(group, sort=True) if group else [((), t)]:
+    for key, g in (t.groupby(group, sort=True) if group else [(("all",), t)]):
         top = g.loc[g["_size"].idxmax()]
         where = ", ".join(f"{k}={_num(top[k])}" for k in t.columns
-                          if k not in (*group, "column", "stored", "fresh", "abs_change",
-                                       "rel_change", "_size"))
+                          if k not in (*group, "stored", "fresh", "abs_change", "rel_change",
+                                       "_size"))
         label = " ".join(map(str, key if isinstance(key, tuple) else (key,)))
         lines.append(f"  {label}: {len(g)} moved, most {_num(top['stored'])} -> {_num(top['fresh'])} "
                      f"({_pct(top['rel_change'])}) at {where}")

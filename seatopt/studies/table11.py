@@ -28,7 +28,7 @@ from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
 from seatopt.plots import Band, Curve, curves_figure, ylabels_of
 from seatopt.run import provenance
-from seatopt.run.runner import Job, run_jobs
+from seatopt.run.runner import Job, finished_seeds, run_jobs
 from seatopt.run.store import write_json, write_parquet, write_text
 
 SUCCESS_RTOL = 0.01  # a seed "finds the optimum" when within 1% of the best known value
@@ -93,6 +93,9 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
     if fresh:
         for j in jobs:
             shutil.rmtree(j.resolve().run_dir, ignore_errors=True)
+    reused = sum(len(finished_seeds(j.resolve())) for j in jobs)
+    if reused and progress:
+        progress(f"reused {reused} finished seeds; --fresh to recompute")
     exps = run_jobs(jobs, workers=workers, progress=progress)
     known = load_best_known(study_file)
     s = {e.config.name: _summary(e, known) for e in exps}
