@@ -66,8 +66,10 @@ def cmd_validate(args: argparse.Namespace) -> int:
     c = exp.config
     print(f"{exp.source or 'config'}: valid experiment {c.name!r}")
     print(f"  model      {exp.model.name} ({exp.model.source})")
-    print(f"  objective  {c.objective.aggregate}, w1 (horizontal) = {c.objective.w1}, "
-          f"w2 (vertical) = {c.objective.w2}")
+    from seatopt.design.experiment import objective_text
+
+    print(f"  objective  {objective_text(c.objective)}; {c.objective.aggregate}, "
+          f"w1 (horizontal) = {c.objective.w1}, w2 (vertical) = {c.objective.w2}")
     for d, b in c.objective.bands.items():
         print(f"  band       {d}: {b.output} on [{b.fmin}, {b.fmax}] Hz, "
               f"{exp.band_index[d].size} grid points (df = {c.objective.grid.df} Hz)")

@@ -93,7 +93,7 @@ class Design:
         return write_text(path, self.to_yaml())
 
     def __repr__(self) -> str:
-        vals = ", ".join(f"{n}={v:g} {self.units.get(n, '')}".rstrip()
+        vals = ", ".join(f"{n}={v:.10g} {self.units.get(n, '')}".rstrip()
                          for n, v in sorted(self.parameters.items()))
         src = f" from {self.label}" if self.source else ""
         return f"Design(model={self.model!r}{src}: {vals})"

@@ -152,7 +152,7 @@ class RunResult:
     def __repr__(self) -> str:
         y = self.optima["objective"]
         b = self.best
-        xs = ", ".join(f"{n}={b[n]:g}" for n in self.experiment.names)
+        xs = ", ".join(f"{n}={b[n]:.10g}" for n in self.experiment.names)
         reused = f", {self.reused} reused" if self.reused else ""
         return (f"RunResult({self.name!r}, {len(y)} seeds{reused}, folder={str(self.folder)!r})\n"
                 f"  objective  {objective_text(self.config.objective)}\n"
