@@ -113,6 +113,33 @@ class Resolved:
     def run_dir(self) -> Path:
         return Path(self.config.output) / self.config.name / self.hash
 
+    def __repr__(self) -> str:
+        c, o = self.config, self.config.optimizer
+        src = f" from {self.source}" if self.source else ""
+        seeds = o.seeds if len(o.seeds) <= 6 else f"[{o.seeds[0]}, ..., {o.seeds[-1]}] ({len(o.seeds)})"
+        return (f"Resolved experiment {c.name!r}{src}\n"
+                f"  model      {self.model.name} ({len(self.model.dofs)} DOFs)\n"
+                f"  objective  {objective_text(c.objective)}\n"
+                f"  variables  {len(self.names)}: {' '.join(self.names)}\n"
+                f"  optimizer  GA population {o.population}, <= {o.max_generations} generations, "
+                f"seeds {seeds}\n"
+                f"  run folder {self.run_dir}")
+
+
+def objective_text(objective: Any) -> str:
+    """The objective as a formula, ``y = 0.5*RMS(sth_x, 1-2 Hz) + 0.5*RMS(sth, 4-8 Hz) (Eq. 7)``."""
+    agg = getattr(objective, "aggregate", "rms")
+    name = {"rms": "RMS", "max": "max"}.get(agg, agg)
+    terms = []
+    for d in ("horizontal", "vertical"):
+        w = objective.weight(d)
+        if w == 0:
+            continue
+        b = objective.bands[d]
+        terms.append(f"{'' if w == 1 else f'{w:g}*'}{name}({b.output}, {b.fmin:g}–{b.fmax:g} Hz)")
+    eq = {"rms": " (Eq. 7)", "max": " (Eq. 8)"}.get(agg, "")
+    return "y = " + " + ".join(terms) + eq
+
 
 def _origin(lines: dict, loc: tuple, file: Path | None) -> Path | None:
     """The file that wrote the field at ``loc`` (a base file, for an inherited field)."""
@@ -163,6 +190,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
             if not isinstance(node, dict):
                 raise ConfigError("cannot set a field inside a non-mapping", field=dotted)
         node[path[-1]] = value
+    _apply_design(data, lines, file)
     cfg: Experiment = validate(Experiment, data, file=file, lines=lines)
     model_name = cfg.model.name
     if paths.looks_like_path(model_name):
@@ -183,7 +211,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
     if cfg.outputs:
         model = _with_outputs(model, cfg, file, lines)
     try:
-        base = model.params(cfg.model.parameters)[0]
+        base = np.asarray(model.params(cfg.model.parameters))[0]  # plain floats for numerics
     except SeatoptError as exc:
         raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
 
@@ -302,6 +330,36 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
             row[model.param_index[p]] = v
         out[name] = row
     return out
+
+
+def _apply_design(data: dict, lines: Lines, file: Path | None) -> None:
+    """``model: {design: best.yaml}``: the design file's model and parameters, in place.
+
+    The path is relative to the file that wrote it; parameters written beside ``design``
+    win over the design's. The design's values (not its path) then enter the config, so
+    the run id follows the numbers.
+    """
+    model = data.get("model")
+    if not isinstance(model, dict) or "design" not in model:
+        return
+    from seatopt.design.export import load_design
+
+    ref = model.pop("design")
+    if not isinstance(ref, str):
+        raise _err(file, lines, ("model", "design"), "model.design is a path to a design file",
+                   found=repr(ref))
+    origin = _origin(lines, ("model", "design"), file)
+    p = Path(ref)
+    p = p if p.is_absolute() or origin is None else origin.parent / p
+    if not p.is_file():
+        raise _err(file, lines, ("model", "design"), f"the design file does not exist: {p}",
+                   expected="a path relative to this file")
+    design = load_design(p)
+    if "name" in model and Path(str(model["name"])).stem != Path(design.model).stem:
+        raise _err(file, lines, ("model", "name"), f"the design {p.name} is for model "
+                   f"{design.model!r}, not {model['name']!r}")
+    model.setdefault("name", design.model)
+    model["parameters"] = {**design.parameters, **(model.get("parameters") or {})}
 
 
 def parse_experiment_text(text: str, file: str = "<string>") -> Resolved:

@@ -23,11 +23,12 @@ import pandas as pd
 from seatopt.config import paths
 from seatopt.config.schema import Study, validate
 from seatopt.config.yamlio import load_yaml
-from seatopt.design.experiment import Resolved
+from seatopt.design.experiment import Resolved, objective_text
+from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
-from seatopt.plots import curves_figure
+from seatopt.plots import Band, Curve, curves_figure, ylabels_of
 from seatopt.run import provenance
-from seatopt.run.runner import Job, run_jobs
+from seatopt.run.runner import Job, finished_seeds, run_jobs
 from seatopt.run.store import write_json, write_parquet, write_text
 
 SUCCESS_RTOL = 0.01  # a seed "finds the optimum" when within 1% of the best known value
@@ -92,6 +93,9 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
     if fresh:
         for j in jobs:
             shutil.rmtree(j.resolve().run_dir, ignore_errors=True)
+    reused = sum(len(finished_seeds(j.resolve())) for j in jobs)
+    if reused and progress:
+        progress(f"reused {reused} finished seeds; --fresh to recompute")
     exps = run_jobs(jobs, workers=workers, progress=progress)
     known = load_best_known(study_file)
     s = {e.config.name: _summary(e, known) for e in exps}
@@ -173,22 +177,35 @@ def _replay(study: Study, s: dict) -> pd.DataFrame:
 def _figures(study: Study, s: dict, out: Path) -> list[Path]:
     files = []
     for fig in study.figures:
-        series = []
         first = s[fig.experiments[0]]["exp"]
-        curves = {n: pd.read_parquet(s[n]["exp"].run_dir / "curves.parquet") for n in fig.experiments}
-        if len(fig.experiments) == 1:
-            c = curves[fig.experiments[0]]
-            series.append(("nominal", c[c.design == "nominal"], "k--"))
-            series.append(("optimal (best seed)", c[c.is_best & (c.design == "optimum")]
-                           .drop_duplicates("freq_hz"), "C3-"))
-        else:
-            for i, n in enumerate(fig.experiments):
-                c = curves[n]
-                series.append((f"{s[n]['exp'].model.name} optimal", c[c.is_best & (c.design == "optimum")]
-                               .drop_duplicates("freq_hz"), f"C{i}-"))
-        bands = {b.output: (b.fmin, b.fmax) for b in first.config.objective.bands.values()}
-        files.append(curves_figure(out / f"fig{fig.number}.png", f"Figure {fig.number}: {fig.title}",
-                                   series, bands))
+        curves = []
+        for i, n in enumerate(fig.experiments):
+            exp = s[n]["exp"]
+            c = pd.read_parquet(exp.run_dir / "curves.parquet")
+            optima = pd.read_parquet(exp.run_dir / "optima.parquet")
+            best = optima.loc[optima["objective"].idxmin()]
+            obj = Problem(exp)
+            best_c = c[c.is_best & (c.design == "optimum") & (c.seed == best.seed)]
+            tag = "" if len(fig.experiments) == 1 else f"{exp.model.name} "
+            if len(fig.experiments) == 1:
+                nom = c[c.design == "nominal"]
+                y0 = float(obj(obj.base[obj.var_index][None, :])[0])
+                curves.append(Curve(f"nominal seat, y = {y0:.4g}", nom.freq_hz.to_numpy(),
+                                    {o: nom[o].to_numpy() for o in exp.model.outputs}, "k--"))
+            curves.append(Curve(
+                f"{tag}optimum (seed {int(best.seed)}, best of {len(optima)}), y = {best.objective:.4g}",
+                best_c.freq_hz.to_numpy(), {o: best_c[o].to_numpy() for o in exp.model.outputs},
+                f"C{3 if len(fig.experiments) == 1 else i}-"))
+        objective = first.config.objective
+        bands = [Band(b.output, b.fmin, b.fmax,
+                      f"{d} band {b.fmin:g}–{b.fmax:g} Hz (weight {objective.weight(d):g})")
+                 for d, b in objective.bands.items()]
+        models = [s[n]["exp"].model for n in fig.experiments]
+        curves_figure(out / f"fig{fig.number}.png", curves,
+                      outputs=list(dict.fromkeys(b.output for b in objective.bands.values())),
+                      ylabels=ylabels_of(*models), bands=bands,
+                      title=f"Figure {fig.number}: {fig.title}\n{objective_text(objective)}")
+        files.append(out / f"fig{fig.number}.png")
     return files
 
 
@@ -224,12 +241,23 @@ def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: d
     for _, r in replay.iterrows():
         L.append(f"| {r.experiment} | {r.table} | {r.metric} | {_fmt(r.ours_at_paper_optimum)} | "
                  f"{_fmt(r.paper_reported, 2)} | {_fmt(100 * r.rel_diff, 1)}% |")
-    L += ["", "## Our optima beside the paper's (Tables 7–10)", ""]
+    L += ["", "## Our optima beside the paper's (Tables 7–10)", "",
+          "Best seed's optimal variables against the paper's, in SI units; bounds are the "
+          "experiment's (Table 5).", ""]
     for name, g in optima.groupby("experiment", sort=False):
-        if g["paper"].notna().any():
-            L.append(f"**{name}** (paper Table {g.paper_table.iloc[0]}): " + ", ".join(
-                f"{r.variable} {r.ours:g} vs {r.paper:g}" for r in g.itertuples()))
-            L.append("")
+        if not g["paper"].notna().any():
+            continue
+        seed = int(g.seed.iloc[0])
+        L += [f"### Table {g.paper_table.iloc[0]}: {name} (model {g.model.iloc[0]})", "",
+              f"| variable | unit | nominal | lower | upper | ours (seed {seed}) | paper | "
+              "ours / paper |", "|---|---|--:|--:|--:|--:|--:|--:|"]
+        for r in g.itertuples():
+            ratio = r.ours / r.paper if np.isfinite(r.paper) and r.paper != 0 else np.nan
+            L.append(f"| {r.variable} | {r.unit} | {r.nominal:.10g} | {r.lower:.10g} | "
+                     f"{r.upper:.10g} | {r.ours:.10g} | "
+                     f"{f'{r.paper:.10g}' if np.isfinite(r.paper) else '—'} | "
+                     f"{_fmt(ratio, 3)} |")
+        L.append("")
     L += ["## Grid check", "",
           "Largest relative change of the band RMS and max at the best optima when the grid "
           "step is divided by ten: " + ", ".join(
