@@ -1,4 +1,4 @@
-"""CLI commands for experiments and studies: ``run``, ``validate``, ``table11``."""
+"""CLI commands for experiments and studies: ``run``, ``validate``, ``pareto``, ``table11``."""
 
 from __future__ import annotations
 
@@ -119,6 +119,26 @@ def cmd_table11(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_pareto(args: argparse.Namespace) -> int:
+    from seatopt.design.experiment import load_experiment
+    from seatopt.run.runner import check_writable
+    from seatopt.studies.pareto import pareto
+
+    seeds = _seeds(args.seeds)
+    overrides = _overrides(args.set)
+    if seeds:
+        overrides["optimizer.seeds"] = seeds
+    if args.out:
+        overrides["output"] = args.out
+    exps = [load_experiment(c, overrides=overrides) for c in args.config]
+    for e in exps:  # everything checked before anything runs
+        check_writable(e)
+    for d in pareto(exps, progress=print):
+        front = __import__("pandas").read_parquet(d / "pareto.parquet")
+        print(f"{d}: {len(front)} non-dominated design(s) -> pareto.parquet, pareto.png")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the experiment commands to the ``seatopt`` parser."""
     r = sub.add_parser("run", help="run experiment file(s): GA over seeds, results to runs/")
@@ -133,6 +153,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("config")
     v.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE")
     v.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("pareto", help="Pareto front(s) of multi-objective experiment(s) by NSGA-II")
+    p.add_argument("config", nargs="+", help="experiment name(s) or .yaml path(s) (combine: vector)")
+    p.add_argument("--seeds", help="N (0..N-1), A:B or a comma list; default: the file's")
+    p.add_argument("--out", default=None, help="folder for the run folders (default: the file's output)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a config field, e.g. optimizer.max_generations=50 (repeatable)")
+    p.set_defaults(func=cmd_pareto)
 
     t = sub.add_parser("table11", help="reproduce the study's Table 11 (all cells, both models)")
     t.add_argument("--study", default="table11", help="study name or file (table11)")

@@ -667,7 +667,9 @@ class Occupants(Strict):
 class Optimizer(Strict):
     """GA settings; defaults are the paper's Table 6 (see the README for the pymoo mapping)."""
 
-    algorithm: Literal["ga"] = "ga"
+    algorithm: Literal["ga", "nsga2"] = Field(
+        default="ga", description="'ga' for `seatopt run`; 'nsga2' for `seatopt pareto` (a vector "
+        "objective): pymoo's NSGA-II with the same encoding, repair and operators")
     engine: Literal["vectorized", "pymoo"] = Field(
         default="vectorized", description="'pymoo': pymoo's GA object; 'vectorized': the same "
         "algorithm on arrays with pymoo's SBX and PM kernels, ~10x less overhead")

@@ -1,0 +1,16 @@
+# The trade-off behind Table 11's RMS rows on harsha9: RMS(STH_x) on 1-2 Hz against RMS(STH)
+# on 4-8 Hz (paper Eq. 6), the paper's bounds, as two objectives for NSGA-II
+# (`seatopt pareto harsha9_pareto_rms`). Each weighted-sum optimum (Eq. 7) lies on this front.
+extends: base/harsha9.yaml
+name: harsha9_pareto_rms
+description: "RMS STH_x (1-2 Hz) against RMS STH (4-8 Hz), NSGA-II"
+objective:
+  combine: vector
+  terms:
+    rms_sth_x: {output: sth_x, band: [1.0, 2.0], aggregate: rms}
+    rms_sth: {output: sth, band: [4.0, 8.0], aggregate: rms}
+optimizer:
+  algorithm: nsga2
+  population: 200
+  max_generations: 300
+  seeds: [0, 1]

@@ -1,0 +1,141 @@
+"""NSGA-II (pymoo's ``NSGA2``) on a design problem's objective vector, integer designs.
+
+The same genome as the GA (:class:`seatopt.optimize.ga.Encoding`: log or linear) and the
+same rounding repair (every genome is snapped to the integer design it stands for), SBX
+crossover and polynomial mutation with the experiment's settings, duplicates eliminated.
+Constraints go to pymoo as inequality columns ``G <= 0``; pymoo's NSGA-II ranks by
+constraint domination (feasible first, then least total violation, then Pareto rank and
+crowding).
+
+Every design NSGA-II evaluates is kept; the returned front is the non-dominated set of
+the feasible ones (a design that leaves the population may still be on the front).
+Nothing seeds the search with known optima: its agreement with the weighted-sum GA
+(tests/test_pareto.py) is a comparison of two independent methods.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.problem import Problem as PymooProblem
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.optimize import minimize
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+from seatopt.config.schema import Optimizer
+from seatopt.design.problem import Problem
+from seatopt.optimize.ga import Encoding, _Snap
+
+# A design whose objectives or constraints are not finite: worst in every objective and
+# infeasible (finite, so that pymoo's crowding distances stay defined); counted.
+BAD = 1e30
+
+
+@dataclass
+class ParetoResult:
+    """One NSGA-II seed: every design evaluated and the feasible non-dominated front."""
+
+    seed: int
+    X: np.ndarray  # (N, n_var) the front's designs
+    F: np.ndarray  # (N, n_obj)
+    G: np.ndarray  # (N, n_constr)
+    n_gen: int
+    n_eval: int
+    n_penalised: int
+    n_feasible: int  # feasible designs among all evaluated
+    seconds: float
+
+
+class _Wrapped(PymooProblem):
+    """The design problem as pymoo sees it: genomes in, F and G out, every call archived."""
+
+    def __init__(self, problem: Problem, enc: Encoding) -> None:
+        super().__init__(n_var=problem.n_var, n_obj=problem.n_obj, n_ieq_constr=problem.n_constr,
+                         xl=enc.xl, xu=enc.xu)
+        self.problem, self.enc = problem, enc
+        self.archive: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.n_penalised = 0
+
+    def _evaluate(self, U, out, *args, **kwargs):
+        X = self.enc.decode(U)
+        F, G = self.problem.evaluate(X)
+        F, G = np.array(F, float), np.array(G, float)
+        bad = ~np.isfinite(F).all(axis=1) | ~np.isfinite(G).all(axis=1)
+        F[bad] = BAD
+        G[bad] = BAD
+        self.n_penalised += int(bad.sum())
+        self.archive.append((X, F, G))
+        out["F"] = F
+        if self.n_ieq_constr:
+            out["G"] = G
+
+
+def non_dominated(F: np.ndarray) -> np.ndarray:
+    """Indices of the rows of ``F`` (minimised) that no other row dominates; of equal
+    rows, the first. Two objectives by one sort, more by pymoo's sorting."""
+    if len(F) == 0:
+        return np.zeros(0, int)
+    _, first = np.unique(F, axis=0, return_index=True)
+    first = np.sort(first)
+    Fu = F[first]
+    if F.shape[1] == 2:
+        order = np.lexsort((Fu[:, 1], Fu[:, 0]))
+        keep, best = [], np.inf
+        for i in order:
+            if Fu[i, 1] < best:
+                keep.append(i)
+                best = Fu[i, 1]
+        return first[np.sort(np.array(keep, int))]
+    front = NonDominatedSorting().do(Fu, only_non_dominated_front=True)
+    return first[np.sort(front)]
+
+
+def run_nsga2(problem: Problem, opt: Optimizer, seed: int) -> ParetoResult:
+    """Run NSGA-II on ``problem`` for one seed.
+
+    Parameters
+    ----------
+    problem : Problem
+        A vector objective (``combine: vector``), optionally with constraints.
+    opt : Optimizer
+        ``population``, ``max_generations`` (the budget: NSGA-II runs them all),
+        ``crossover_fraction``, ``eta_crossover``, ``eta_mutation``, ``encoding``.
+    seed : int
+
+    Returns
+    -------
+    ParetoResult
+    """
+    exp = problem.exp
+    enc = Encoding(np.asarray(exp.lower, float), np.asarray(exp.upper, float),
+                   np.asarray(exp.integer, bool), opt.encoding == "log")
+    wrapped = _Wrapped(problem, enc)
+    algo = NSGA2(pop_size=opt.population, sampling=FloatRandomSampling(),
+                 crossover=SBX(prob=opt.crossover_fraction, eta=opt.eta_crossover),
+                 mutation=PM(eta=opt.eta_mutation), repair=_Snap(enc), eliminate_duplicates=True)
+    t0 = time.perf_counter()
+    res = minimize(wrapped, algo, ("n_gen", opt.max_generations), seed=seed, verbose=False)
+    X = np.concatenate([a[0] for a in wrapped.archive])
+    F = np.concatenate([a[1] for a in wrapped.archive])
+    G = np.concatenate([a[2] for a in wrapped.archive])
+    feasible = np.all(G <= 0, axis=1) & np.all(F < BAD, axis=1)
+    idx = np.flatnonzero(feasible)[non_dominated(F[feasible])]
+    return ParetoResult(seed, X[idx], F[idx], G[idx], int(res.algorithm.n_gen), len(X),
+                        wrapped.n_penalised, int(feasible.sum()), time.perf_counter() - t0)
+
+
+def merge_fronts(results: list[ParetoResult]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The non-dominated set over several seeds' fronts: X, F, G and the seed of each."""
+    if not results:
+        raise ValueError("no results to merge")
+    X = np.concatenate([r.X for r in results])
+    F = np.concatenate([r.F for r in results])
+    G = np.concatenate([r.G for r in results])
+    seeds = np.concatenate([np.full(len(r.X), r.seed) for r in results])
+    idx = non_dominated(F)
+    return X[idx], F[idx], G[idx], seeds[idx]

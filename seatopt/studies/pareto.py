@@ -1,0 +1,203 @@
+"""Pareto fronts of multi-objective experiments (``seatopt pareto``).
+
+For each experiment (``objective.combine: vector``) NSGA-II runs every seed
+(:func:`seatopt.optimize.nsga2.run_nsga2`); the seeds' fronts are merged into one
+non-dominated set and written to the run folder ``<output>/<name>/<run-id>/``:
+
+* ``pareto.parquet``: one row per non-dominated feasible design: ``seed`` (the seed that
+  found it), every variable, every objective term by name, every constraint's value,
+  ``<constraint>_ok`` and ``feasible``;
+* ``pareto.json``: the config, per-seed statistics and provenance;
+* ``pareto.png``: the fronts of every experiment of the call (e.g. both models) on the
+  first two terms, with the weighted-sum optima drawn on them: the best seed of each
+  stored Table 11 cell whose two terms are these (``runs/reference``), and the points of
+  any w1/w2 sweep table (``sweep.parquet``) found under the runs folder.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from seatopt.config.paths import PACKAGE
+from seatopt.design.experiment import Resolved
+from seatopt.design.problem import Problem
+from seatopt.optimize.nsga2 import merge_fronts, run_nsga2
+from seatopt.run import provenance
+from seatopt.run.store import atomic_open, write_json, write_parquet
+
+REFERENCE = PACKAGE.parent / "runs" / "reference" / "runs"
+
+
+def _term_key(t) -> tuple:
+    return (t.output, t.aggregate, tuple(float(b) for b in t.band) if t.band else None, t.load)
+
+
+def run_pareto(exp: Resolved, seeds: list[int] | None = None,
+               progress=print) -> tuple[Path, pd.DataFrame]:
+    """Run NSGA-II for every seed of ``exp`` and write ``pareto.parquet`` and
+    ``pareto.json`` into its run folder. Returns the folder and the front."""
+    from threadpoolctl import threadpool_limits
+
+    problem = Problem(exp)
+    opt = exp.config.optimizer
+    seeds = list(opt.seeds if seeds is None else seeds)
+    started = provenance.now()
+    results = []
+    with threadpool_limits(limits=1):  # one BLAS thread: numbers independent of the machine load
+        for s in seeds:
+            r = run_nsga2(problem, opt, s)
+            results.append(r)
+            if progress:
+                progress(f"  {exp.config.name} seed {s}: {len(r.X)} non-dominated designs of "
+                         f"{r.n_eval} evaluated ({r.n_feasible} feasible), {r.seconds:.1f} s")
+    X, F, G, found_by = merge_fronts(results)
+    front = pd.DataFrame({"seed": found_by})
+    for j, n in enumerate(exp.names):
+        front[n] = X[:, j]
+    for j, n in enumerate(problem.objective_names):
+        front[n] = F[:, j]
+    if problem.n_constr:
+        values = problem.values(X, problem.constraint_names)
+        for n in problem.constraint_names:
+            front[n] = values[n]
+        for k, v in problem.feasibility(values).items():
+            front[k] = v
+    else:
+        front["feasible"] = True
+    front = front.sort_values(problem.objective_names, kind="stable").reset_index(drop=True)
+    from seatopt.run.runner import _term_unit, _units
+
+    units = {**_units(exp), **{n: _term_unit(exp, n) for n in problem.objective_names}}
+    meta = {"config_hash": exp.hash, "experiment": exp.config.name, **provenance.record()}
+    d = exp.run_dir
+    write_parquet(front, d / "pareto.parquet", metadata=meta, units=units)
+    write_json(d / "pareto.json", {
+        "experiment": exp.config.name, "config": exp.config.model_dump(mode="json"),
+        "config_hash": exp.hash, "config_file": str(exp.source) if exp.source else None,
+        "model_file": str(exp.model.source), "seeds": seeds, "algorithm": "pymoo NSGA2",
+        "per_seed": [{"seed": r.seed, "front": len(r.X), "n_gen": r.n_gen, "n_eval": r.n_eval,
+                      "n_feasible": r.n_feasible, "n_penalised": r.n_penalised,
+                      "seconds": r.seconds} for r in results],
+        "front": len(front), "started": started, "finished": provenance.now(), **provenance.record(),
+    })
+    return d, front
+
+
+def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
+                        runs_root: Path | None = None) -> pd.DataFrame:
+    """The weighted-sum optima of the same model and the same two terms: the best seed of
+    every stored paper-form cell under ``reference`` whose two bands are the experiment's
+    terms, and the rows of any ``sweep.parquet`` under ``runs_root`` with those metrics.
+
+    Returns columns ``source``, ``experiment``, ``w1``, ``w2``, ``objective`` and the
+    experiment's first two term names.
+    """
+    from seatopt.design.experiment import load_experiment
+
+    names = list(exp.terms)[:2]
+    want = {_term_key(exp.terms[n]): n for n in names}
+    rows = []
+    for run_json in sorted(Path(reference).glob("*/*/run.json")) if Path(reference).is_dir() else []:
+        cfg = json.loads(run_json.read_text())["config"]
+        if cfg["model"]["name"] != exp.config.model.name or "w1" not in cfg.get("objective", {}):
+            continue
+        cell = load_experiment({**cfg, "output": str(run_json.parent.parent.parent)})
+        if cell.config.model.parameters != exp.config.model.parameters:
+            continue
+        keys = {_term_key(t): n for n, t in cell.terms.items()}
+        if set(keys) != set(want):
+            continue
+        optima = pd.read_parquet(run_json.parent / "optima.parquet")
+        best = optima.loc[optima["objective"].idxmin()]
+        o = cell.config.objective
+        rows.append({"source": "Table 11 (GA)", "experiment": cell.config.name, "w1": o.w1, "w2": o.w2,
+                     "objective": float(best["objective"]),
+                     **{want[k]: float(best[keys[k]]) for k in want}})
+    sweeps = sorted(Path(runs_root).rglob("sweep.parquet")) if runs_root and Path(runs_root).is_dir() else []
+    for sweep in sweeps:
+        try:
+            df = pd.read_parquet(sweep)
+        except Exception:  # not ours to judge: skip what cannot be read
+            continue
+        if not {"model", "objective.w1", *names} <= set(df.columns):
+            continue
+        for _, r in df[df["model"] == exp.model.name].iterrows():
+            w1 = float(r["objective.w1"])
+            rows.append({"source": "w1/w2 sweep (GA)", "experiment": str(r.get("experiment", "")),
+                         "w1": w1, "w2": float(r.get("objective.w2", 1 - w1)),
+                         "objective": float(r.get("best", np.nan)), **{n: float(r[n]) for n in names}})
+    return pd.DataFrame(rows, columns=["source", "experiment", "w1", "w2", "objective", *names])
+
+
+def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
+                  optima: list[tuple[str, pd.DataFrame]]) -> Path:
+    """The fronts on their first two terms, and the weighted-sum optima on them.
+
+    Parameters
+    ----------
+    fronts : list of (label, front DataFrame, term names)
+    optima : list of (label, DataFrame from :func:`weighted_sum_optima`)
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+    names = fronts[0][2][:2]
+    for i, (label, df, terms) in enumerate(fronts):
+        a, b = terms[:2]
+        d = df.sort_values(a)
+        ax.plot(d[a], d[b], "o-", color=f"C{i}", ms=4, lw=1.2, label=f"{label}: NSGA-II front ({len(d)})")
+    markers = {"Table 11 (GA)": "s", "w1/w2 sweep (GA)": "^"}
+    for i, (label, df) in enumerate(optima):
+        for src, part in df.groupby("source"):
+            ax.scatter(part[names[0]], part[names[1]], s=90, facecolors="none", linewidths=1.5,
+                       edgecolors=f"C{i}", marker=markers.get(src, "D"), zorder=5,
+                       label=f"{label}: weighted-sum optima, {src}")
+            # One label per point; optima of several weightings at one design share it.
+            at = part.groupby([part[names[0]].round(4), part[names[1]].round(4)], sort=False)
+            for (x, y), grp in at:
+                text = "w1=" + ", ".join(f"{w:g}" for w in sorted(grp["w1"].unique()))
+                ax.annotate(text, (x, y), fontsize=7, xytext=(6, 4 + 8 * (i % 2)),
+                            textcoords="offset points", color=f"C{i}")
+    ax.set_xlabel(f"{names[0]} (objective 1)")
+    ax.set_ylabel(f"{names[1]} (objective 2)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title("Pareto fronts (NSGA-II) and weighted-sum optima (GA)")
+    try:
+        with atomic_open(path, "wb") as fh:
+            fig.savefig(fh, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+    return path
+
+
+def pareto(exps: list[Resolved], seeds: list[int] | None = None, progress=print) -> list[Path]:
+    """Run every experiment's front, then draw all fronts into each run folder's
+    ``pareto.png``. Returns the run folders."""
+    for e in exps:
+        if not (e.config.objective.combine == "vector" and e.terms and len(e.terms) >= 2):
+            from seatopt.design.experiment import _err
+
+            raise _err(e.source, e.lines, ("objective", "combine"), "a Pareto front needs a vector "
+                       "objective of two or more terms", expected="combine: vector and terms")
+    done = []
+    for e in exps:
+        d, front = run_pareto(e, seeds, progress)
+        done.append((e, d, front))
+    fronts = [(f"{e.model.name} ({e.config.name})", front, list(e.terms)) for e, _, front in done]
+    optima, seen = [], set()
+    for e, _, _ in done:  # the weighted-sum optima once per model
+        df = weighted_sum_optima(e, runs_root=Path(e.config.output))
+        optima.append((e.model.name, df if e.model.name not in seen else df.iloc[:0]))
+        seen.add(e.model.name)
+    for e, d, _ in done:
+        sel = [i for i, (f, _, _) in enumerate(done) if list(f.terms)[:2] == list(e.terms)[:2]]
+        pareto_figure(d / "pareto.png", [fronts[i] for i in sel], [optima[i] for i in sel])
+    return [d for _, d, _ in done]
