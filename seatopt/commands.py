@@ -87,7 +87,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     for n, lo, hi, integer in zip(exp.names, exp.lower, exp.upper, exp.integer, strict=True):
         print(f"    {n:6s} [{lo:.15g}, {hi:.15g}]{' integer' if integer else ''}")
     o = c.optimizer
-    print(f"  optimizer  GA ({o.engine}), population {o.population}, <= {o.max_generations} "
+    algo = f"GA ({o.engine})" if o.algorithm == "ga" else "NSGA-II (pymoo), all generations run"
+    print(f"  optimizer  {algo}, population {o.population}, <= {o.max_generations} "
           f"generations, stall {o.stall_generations}, tol {o.function_tolerance:g}, "
           f"{o.encoding} encoding, islands {o.islands}, seeds {o.seeds}")
     print(f"  run folder {exp.run_dir}  (config hash {exp.hash})")

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -75,7 +74,7 @@ def test_pareto_writes_the_front_with_every_variable_term_and_constraint(tmp_pat
         P = Problem(exp).params(X)
         np.testing.assert_allclose(front["rms_sth_x"], _band_rms(exp, P, "sth_x", (1, 2)), rtol=1e-8)
         np.testing.assert_allclose(front["rms_sth"], _band_rms(exp, P, "sth", (4, 8)), rtol=1e-8)
-        for i, x in enumerate(X):  # the limits, by the hand-written static solve
+        for i in range(len(X)):  # the limits, by the hand-written static solve
             p = dict(zip(exp.model.param_names, P[i], strict=True))
             if cons:
                 assert abs(sag_by_hand(p, True)) <= 0.030 and abs(torso_by_hand(p, True)) <= 0.050

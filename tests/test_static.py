@@ -163,3 +163,17 @@ def test_constraint_values_use_the_worst_occupant(tmp_path):
         assert per["sag"][0, j] == pytest.approx(abs(sag_by_hand(p, True)), rel=1e-9), name
     # A heavier occupant sinks further.
     assert np.all(np.diff(per["sag"][0]) > 0)
+
+
+def test_the_occupant_example_runs_and_stores_its_constraints(tmp_path):
+    exp = load_experiment("harsha9_rms_w0.5_seat_occupants")
+    cfg = exp.config.model_dump(mode="json")
+    cfg.update(output=str(tmp_path))
+    cfg["optimizer"].update(population=20, max_generations=6, stall_generations=6)
+    (row,) = run_seeds(Job(cfg, seeds=(1,)))
+    x = np.array([[row[n] for n in exp.names]])
+    v = Problem(exp).values(x)
+    assert row["objective"] == pytest.approx(0.5 * v["rms_sth_x"][0] + 0.5 * v["rms_sth"][0], rel=1e-12)
+    for n, limit in (("sag", 0.030), ("torso_braking", 0.050)):
+        assert row[n] == pytest.approx(v[n][0], rel=1e-12)
+        assert row[f"{n}_ok"] == (v[n][0] <= limit)

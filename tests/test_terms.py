@@ -259,3 +259,52 @@ def test_polish_respects_the_constraints():
     _, G = constrained(X)
     assert np.all(G <= 0) and f[0] < f0[0] and used <= 2000
     np.testing.assert_array_equal(X[0, :2], [20.0, 12.0])
+
+
+# --------------------------------------------------------------------------- occupants
+
+def test_occupants_are_evaluated_in_one_batched_call_and_match_one_experiment_each(monkeypatch):
+    exp = load_experiment("headrest10_rms_w0.5_seat_occupants")
+    obj = Problem(exp)
+    X = designs(exp, 10, seed=7)
+    calls = []
+    real = exp.model.band_magnitude_list
+
+    def counting(pairs, P, **kw):
+        calls.append(P.shape)
+        return real(pairs, P, **kw)
+
+    monkeypatch.setattr(exp.model, "band_magnitude_list", counting)
+    per = obj.per_occupant(X)
+    assert calls == [(10 * 3, len(exp.model.param_names))]  # designs x occupants, one call
+    monkeypatch.undo()
+    occ = exp.config.occupants
+    for j, (name, o) in enumerate(occ.members.items()):
+        scale = o.body_mass / occ.reference_body_mass
+        masses = {m: exp.model.nominal[exp.model.param_index[m]] * scale
+                  for m in ("m1", "m2", "m3", "m4", "m5")}
+        single = load_experiment("headrest10_rms_w0.5_seat", overrides={"model.parameters": masses})
+        alone = Problem(single).values(X)
+        for n in alone:
+            np.testing.assert_allclose(per[n][:, j], alone[n], rtol=1e-12, err_msg=f"{name} {n}")
+    v = obj.values(X)
+    np.testing.assert_array_equal(v["rms_sth"], per["rms_sth"].mean(axis=1))  # objective: mean
+    np.testing.assert_array_equal(v["sag"], per["sag"].max(axis=1))  # a limit: the worst occupant
+    y, G = obj(X)
+    np.testing.assert_allclose(y, 0.5 * v["rms_sth_x"] + 0.5 * v["rms_sth"], rtol=1e-15)
+    np.testing.assert_allclose(G[:, 0], v["sag"] - 0.030, rtol=1e-15)
+
+
+def test_bad_occupants_are_located(tmp_path):
+    base = "objective: {w1: 0.5, w2: 0.5}\noccupants:\n  members:\n"
+    cases = [("    a: {body_mass: 60}\n", "occupants.members.a.body_mass", "reference_body_mass"),
+             ("    a: {parameters: {k1v: 100}}\n", "occupants.members.a.parameters.k1v", "design variable"),
+             ("    a: {parameters: {m9: 1}}\n", "occupants.members.a.parameters.m9", "not a parameter"),
+             ("    a: {parameters: {m1: -1}}\n", "occupants.members.a.parameters.m1", "> 0"),
+             ("    a: {}\n", "occupants.members.a", "needs body_mass")]
+    for line, field, words in cases:
+        p = _write(tmp_path, base + line)
+        with pytest.raises(ConfigError) as info:
+            load_experiment(p)
+        err = info.value
+        assert err.field == field and words in str(err) and err.line == 6, str(err)

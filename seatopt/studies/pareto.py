@@ -90,8 +90,9 @@ def run_pareto(exp: Resolved, seeds: list[int] | None = None,
 def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
                         runs_root: Path | None = None) -> pd.DataFrame:
     """The weighted-sum optima of the same model and the same two terms: the best seed of
-    every stored paper-form cell under ``reference`` whose two bands are the experiment's
-    terms, and the rows of any ``sweep.parquet`` under ``runs_root`` with those metrics.
+    every stored paper-form run under ``reference`` (and under ``runs_root``) whose two
+    bands are the experiment's terms, with the same outputs, load cases, constraints and
+    occupants; and the rows of any ``sweep.parquet`` under ``runs_root`` with those metrics.
 
     Returns columns ``source``, ``experiment``, ``w1``, ``w2``, ``objective`` and the
     experiment's first two term names.
@@ -101,22 +102,28 @@ def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
     names = list(exp.terms)[:2]
     want = {_term_key(exp.terms[n]): n for n in names}
     rows = []
-    for run_json in sorted(Path(reference).glob("*/*/run.json")) if Path(reference).is_dir() else []:
-        cfg = json.loads(run_json.read_text())["config"]
-        if cfg["model"]["name"] != exp.config.model.name or "w1" not in cfg.get("objective", {}):
-            continue
-        cell = load_experiment({**cfg, "output": str(run_json.parent.parent.parent)})
-        if cell.config.model.parameters != exp.config.model.parameters:
-            continue
-        keys = {_term_key(t): n for n, t in cell.terms.items()}
-        if set(keys) != set(want):
-            continue
-        optima = pd.read_parquet(run_json.parent / "optima.parquet")
-        best = optima.loc[optima["objective"].idxmin()]
-        o = cell.config.objective
-        rows.append({"source": "Table 11 (GA)", "experiment": cell.config.name, "w1": o.w1, "w2": o.w2,
-                     "objective": float(best["objective"]),
-                     **{want[k]: float(best[keys[k]]) for k in want}})
+    same = ("outputs", "load_cases", "constraints", "occupants")
+    mine = exp.config.model_dump(mode="json")
+    folders = [(Path(reference), "Table 11 (GA)")]
+    if runs_root is not None and Path(runs_root).resolve() != Path(reference).resolve():
+        folders.append((Path(runs_root), "GA run"))
+    for root, source in folders:
+        for run_json in sorted(root.glob("*/*/run.json")) if root.is_dir() else []:
+            cfg = json.loads(run_json.read_text())["config"]
+            if cfg["model"] != mine["model"] or "w1" not in cfg.get("objective", {}):
+                continue
+            if any(cfg.get(k) != mine.get(k) for k in same):  # the same limits, occupants
+                continue
+            cell = load_experiment({**cfg, "output": str(run_json.parent.parent.parent)})
+            keys = {_term_key(t): n for n, t in cell.terms.items()}
+            if set(keys) != set(want) or not (run_json.parent / "optima.parquet").is_file():
+                continue
+            optima = pd.read_parquet(run_json.parent / "optima.parquet")
+            best = optima.loc[optima["objective"].idxmin()]
+            o = cell.config.objective
+            rows.append({"source": source, "experiment": cell.config.name, "w1": o.w1, "w2": o.w2,
+                         "objective": float(best["objective"]),
+                         **{want[k]: float(best[keys[k]]) for k in want}})
     sweeps = sorted(Path(runs_root).rglob("sweep.parquet")) if runs_root and Path(runs_root).is_dir() else []
     for sweep in sweeps:
         try:
@@ -153,14 +160,14 @@ def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
         a, b = terms[:2]
         d = df.sort_values(a)
         ax.plot(d[a], d[b], "o-", color=f"C{i}", ms=4, lw=1.2, label=f"{label}: NSGA-II front ({len(d)})")
-    markers = {"Table 11 (GA)": "s", "w1/w2 sweep (GA)": "^"}
+    markers = {"Table 11 (GA)": "s", "w1/w2 sweep (GA)": "^", "GA run": "D"}
     for i, (label, df) in enumerate(optima):
         for src, part in df.groupby("source"):
             ax.scatter(part[names[0]], part[names[1]], s=90, facecolors="none", linewidths=1.5,
                        edgecolors=f"C{i}", marker=markers.get(src, "D"), zorder=5,
                        label=f"{label}: weighted-sum optima, {src}")
             # One label per point; optima of several weightings at one design share it.
-            at = part.groupby([part[names[0]].round(4), part[names[1]].round(4)], sort=False)
+            at = part.groupby([part[names[0]].round(3), part[names[1]].round(3)], sort=False)
             for (x, y), grp in at:
                 text = "w1=" + ", ".join(f"{w:g}" for w in sorted(grp["w1"].unique()))
                 ax.annotate(text, (x, y), fontsize=7, xytext=(6, 4 + 8 * (i % 2)),
@@ -189,14 +196,22 @@ def pareto(exps: list[Resolved], seeds: list[int] | None = None, progress=print)
                        "objective of two or more terms", expected="combine: vector and terms")
     done = []
     for e in exps:
+        d = e.run_dir
+        want = list(e.config.optimizer.seeds if seeds is None else seeds)
+        try:  # a finished front of the same config and seeds is reused (the folder is its hash)
+            info = json.loads((d / "pareto.json").read_text())
+            reuse = info["config_hash"] == e.hash and info["seeds"] == want
+        except (OSError, ValueError, KeyError):
+            reuse = False
+        if reuse and (d / "pareto.parquet").is_file():
+            if progress:
+                progress(f"  {e.config.name}: reusing the finished front in {d}")
+            done.append((e, d, pd.read_parquet(d / "pareto.parquet")))
+            continue
         d, front = run_pareto(e, seeds, progress)
         done.append((e, d, front))
     fronts = [(f"{e.model.name} ({e.config.name})", front, list(e.terms)) for e, _, front in done]
-    optima, seen = [], set()
-    for e, _, _ in done:  # the weighted-sum optima once per model
-        df = weighted_sum_optima(e, runs_root=Path(e.config.output))
-        optima.append((e.model.name, df if e.model.name not in seen else df.iloc[:0]))
-        seen.add(e.model.name)
+    optima = [(e.config.name, weighted_sum_optima(e, runs_root=Path(e.config.output))) for e, _, _ in done]
     for e, d, _ in done:
         sel = [i for i, (f, _, _) in enumerate(done) if list(f.terms)[:2] == list(e.terms)[:2]]
         pareto_figure(d / "pareto.png", [fronts[i] for i in sel], [optima[i] for i in sel])
