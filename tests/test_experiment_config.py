@@ -82,7 +82,8 @@ def test_load_experiment_does_not_modify_the_mapping_it_is_given():
 # --------------------------------------------------------------------------- shipped experiments
 
 def test_the_ten_cells_are_shipped():
-    assert sorted(p.stem for p in EXPERIMENTS.glob("*.yaml")) == sorted(CELLS)
+    # Other shipped experiments (seat limits, occupants, Pareto) extend or sit beside them.
+    assert set(CELLS) <= {p.stem for p in EXPERIMENTS.glob("*.yaml")}
 
 
 @pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.yaml")) + sorted(EXPERIMENTS.glob("base/*.yaml")),
