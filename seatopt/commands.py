@@ -106,8 +106,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     for exp in run_jobs(jobs, workers=args.workers):
         optima = pd.read_parquet(exp.run_dir / "optima.parquet")
         y = optima["objective"]
+        feas = (f", {int(optima['feasible'].sum())}/{len(y)} seeds feasible"
+                if "feasible" in optima else "")
         print(f"{exp.config.name}: best {y.min():.5g}, median {y.median():.5g}, worst {y.max():.5g} "
-              f"over {len(y)} seeds -> {exp.run_dir}")
+              f"over {len(y)} seeds{feas} -> {exp.run_dir}")
     return 0
 
 

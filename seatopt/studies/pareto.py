@@ -141,7 +141,7 @@ def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
 
 
 def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
-                  optima: list[tuple[str, pd.DataFrame]]) -> Path:
+                  optima: list[tuple[str, pd.DataFrame]], units: dict[str, str] | None = None) -> Path:
     """The fronts on their first two terms, and the weighted-sum optima on them.
 
     Parameters
@@ -172,8 +172,9 @@ def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
                 text = "w1=" + ", ".join(f"{w:g}" for w in sorted(grp["w1"].unique()))
                 ax.annotate(text, (x, y), fontsize=7, xytext=(6, 4 + 8 * (i % 2)),
                             textcoords="offset points", color=f"C{i}")
-    ax.set_xlabel(f"{names[0]} (objective 1)")
-    ax.set_ylabel(f"{names[1]} (objective 2)")
+    units = units or {}
+    ax.set_xlabel(f"{names[0]} [{units.get(names[0], '1')}] (objective 1)")
+    ax.set_ylabel(f"{names[1]} [{units.get(names[1], '1')}] (objective 2)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="best")
     ax.set_title("Pareto fronts (NSGA-II) and weighted-sum optima (GA)")
@@ -214,5 +215,8 @@ def pareto(exps: list[Resolved], seeds: list[int] | None = None, progress=print)
     optima = [(e.config.name, weighted_sum_optima(e, runs_root=Path(e.config.output))) for e, _, _ in done]
     for e, d, _ in done:
         sel = [i for i, (f, _, _) in enumerate(done) if list(f.terms)[:2] == list(e.terms)[:2]]
-        pareto_figure(d / "pareto.png", [fronts[i] for i in sel], [optima[i] for i in sel])
+        from seatopt.run.runner import _term_unit
+
+        units = {n: _term_unit(e, n) for n in e.terms}
+        pareto_figure(d / "pareto.png", [fronts[i] for i in sel], [optima[i] for i in sel], units)
     return [d for _, d, _ in done]
