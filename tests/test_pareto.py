@@ -126,3 +126,32 @@ def test_front_agrees_with_the_weighted_sum_optima_within_1_percent(tmp_path, mo
         gaps[r["w1"]] = (best - r["objective"]) / r["objective"]
     print(model, gaps)
     assert all(abs(g) <= 0.01 for g in gaps.values()), gaps
+
+
+def test_a_sweep_table_under_the_runs_folder_is_drawn_as_weighted_sum_optima(tmp_path):
+    """The w1/w2 sweep's sweep.parquet (one row per point: model, objective.w1, the band
+    metrics) is picked up for the same model only."""
+    rows = pd.DataFrame({"model": ["harsha9", "headrest10", "headrest10"], "experiment": ["a", "b", "b"],
+                         "objective.w1": [0.2, 0.2, 0.6], "best": [0.5, 0.3, 0.2],
+                         "rms_sth_x": [0.1, 0.2, 0.18], "rms_sth": [0.6, 0.26, 0.27]})
+    (tmp_path / "sweeps" / "w1w2").mkdir(parents=True)
+    rows.to_parquet(tmp_path / "sweeps" / "w1w2" / "sweep.parquet")
+    df = weighted_sum_optima(load_experiment("headrest10_pareto_rms"), runs_root=tmp_path)
+    sweep = df[df.source == "w1/w2 sweep (GA)"]
+    assert sweep["w1"].tolist() == [0.2, 0.6] and sweep["w2"].tolist() == pytest.approx([0.8, 0.4])
+    assert sweep["rms_sth_x"].tolist() == [0.2, 0.18]
+    assert (df.source == "Table 11 (GA)").sum() == 3
+
+
+def test_comfort_against_support_is_a_real_trade_off(tmp_path):
+    small = ["--set", "optimizer.population=24", "--set", "optimizer.max_generations=10", "--seeds", "1"]
+    _run(["headrest10_pareto_comfort_support", *small], tmp_path)
+    (d,) = (tmp_path / "headrest10_pareto_comfort_support").iterdir()
+    front = pd.read_parquet(d / "pareto.parquet").sort_values("rms_sth_x")
+    assert len(front) >= 5
+    assert np.all(np.diff(front["torso_braking"].to_numpy()) < 0)  # better comfort, less support
+    exp = load_experiment("headrest10_pareto_comfort_support")
+    P = Problem(exp).params(front[exp.names].to_numpy(float))
+    for i in range(len(front)):
+        p = dict(zip(exp.model.param_names, P[i], strict=True))
+        assert front["torso_braking"].iloc[i] == pytest.approx(abs(torso_by_hand(p, True)), rel=1e-9)
