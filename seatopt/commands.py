@@ -1,5 +1,5 @@
-"""CLI commands for experiments and studies: ``run``, ``validate``, ``table11``, ``replay``,
-``sweep``, ``collect``."""
+"""CLI commands for experiments and studies: ``run``, ``validate``, ``pareto``, ``table11``,
+``replay``, ``sweep``, ``collect``, ``export``, ``compare``."""
 
 from __future__ import annotations
 
@@ -93,7 +93,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     for n, lo, hi, integer in zip(exp.names, exp.lower, exp.upper, exp.integer, strict=True):
         print(f"    {n:6s} [{lo:.15g}, {hi:.15g}]{' integer' if integer else ''}")
     o = c.optimizer
-    print(f"  optimizer  GA ({o.engine}), population {o.population}, <= {o.max_generations} "
+    algo = f"GA ({o.engine})" if o.algorithm == "ga" else "NSGA-II (pymoo), all generations run"
+    print(f"  optimizer  {algo}, population {o.population}, <= {o.max_generations} "
           f"generations, stall {o.stall_generations}, tol {o.function_tolerance:g}, "
           f"{o.encoding} encoding, islands {o.islands}, seeds {o.seeds}")
     print(f"  run folder {exp.run_dir}  (config hash {exp.hash})")
@@ -131,8 +132,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     for exp in exps:
         r = RunResult.load(exp.run_dir, reused=reused.get(exp.run_dir, 0))
         y = r.optima["objective"]
+        feas = (f", {int(r.optima['feasible'].sum())}/{len(y)} seeds feasible"
+                if "feasible" in r.optima else "")
         print(f"{r.name}: best {y.min():.5g}, median {y.median():.5g}, worst {y.max():.5g} "
-              f"over {len(y)} seeds -> {r.folder}")
+              f"over {len(y)} seeds{feas} -> {r.folder}")
         print(f"  best seed {int(r.best['seed'])}; its design: seatopt export {r.folder} --out best.yaml")
     return 0
 
@@ -189,6 +192,7 @@ def cmd_collect(args: argparse.Namespace) -> int:
                           + ", ".join(args.dirs), field="DIR")
     write_parquet(table, args.out, metadata={"collected_from": args.dirs, **provenance.record()})
     print(f"wrote {args.out}: {len(table)} run(s)")
+    return 0
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -222,6 +226,26 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if args.table:
         write_table(table, args.table)
         print(f"wrote {args.table}")
+    return 0
+
+
+def cmd_pareto(args: argparse.Namespace) -> int:
+    from seatopt.design.experiment import load_experiment
+    from seatopt.run.runner import check_writable
+    from seatopt.studies.pareto import pareto
+
+    seeds = _seeds(args.seeds)
+    overrides = _overrides(args.set)
+    if seeds:
+        overrides["optimizer.seeds"] = seeds
+    if args.out:
+        overrides["output"] = args.out
+    exps = [load_experiment(c, overrides=overrides) for c in args.config]
+    for e in exps:  # everything checked before anything runs
+        check_writable(e)
+    for d in pareto(exps, progress=print):
+        front = __import__("pandas").read_parquet(d / "pareto.parquet")
+        print(f"{d}: {len(front)} non-dominated design(s) -> pareto.parquet, pareto.png")
     return 0
 
 
@@ -294,6 +318,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a config field (repeatable), e.g. --set objective.w1=0.3")
     v.set_defaults(func=cmd_validate)
+
+    p = add_command(sub, "pareto", help="Pareto front(s) of multi-objective experiment(s) by "
+                    "NSGA-II -> pareto.parquet, pareto.png in the run folder", examples=[
+                        "seatopt pareto harsha9_pareto_rms headrest10_pareto_rms",
+                        "seatopt pareto headrest10_pareto_rms_seat --seeds 2 "
+                        "--set optimizer.max_generations=50"])
+    p.add_argument("config", nargs="+", help="experiment name(s) or .yaml path(s) with "
+                   "combine: vector, e.g. harsha9_pareto_rms")
+    p.add_argument("--seeds", help="N (0..N-1), A:B or a comma list; default: the file's, "
+                   "e.g. --seeds 2")
+    p.add_argument("--out", default=None, help="folder for the run folders (default: the "
+                   "file's output, runs), e.g. --out /tmp/pareto")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a config field (repeatable), "
+                   "e.g. --set optimizer.max_generations=50")
+    p.set_defaults(func=cmd_pareto)
 
     t = add_command(sub, "table11", help="reproduce the study's Table 11 (all cells, both "
                     "models), its tables, report and figures", examples=[

@@ -82,6 +82,7 @@ def test_load_experiment_does_not_modify_the_mapping_it_is_given():
 # --------------------------------------------------------------------------- shipped experiments
 
 def test_the_ten_cells_are_shipped():
+    # Other shipped experiments (seat limits, occupants, Pareto) extend or sit beside them.
     assert set(CELLS) <= {p.stem for p in EXPERIMENTS.glob("*.yaml")}
 
 
