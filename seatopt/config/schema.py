@@ -79,6 +79,11 @@ NON_NEGATIVE = {
 }
 
 
+# Magnitudes of a non-zero parameter value [SI]: beyond them M, C, K overflow or lose all
+# precision (a spring of 1e13 N/m beside one of 1e2 N/m leaves the latter below rounding).
+MAGNITUDE = (1e-12, 1e12)
+
+
 def check_parameter_value(kind: ParameterKind, value: float) -> str | None:
     """Why ``value`` is not admissible for a parameter of ``kind``, or None."""
     if not math.isfinite(value):
@@ -87,7 +92,20 @@ def check_parameter_value(kind: ParameterKind, value: float) -> str | None:
         return f"a {kind.value} must be > 0, found {value!r}"
     if kind in NON_NEGATIVE and value < 0:
         return f"a {kind.value} must be >= 0, found {value!r}"
+    if value != 0 and not MAGNITUDE[0] <= abs(value) <= MAGNITUDE[1]:
+        return (f"must be 0 or of magnitude {MAGNITUDE[0]:g} to {MAGNITUDE[1]:g} in SI units "
+                f"(beyond, the matrices overflow or lose all precision), found {value!r}")
     return None
+
+
+def admissible_mask(kinds: list[ParameterKind], P: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`check_parameter_value`: True where ``P[:, j]`` is *not* admissible
+    for ``kinds[j]`` (``P`` of shape (B, len(kinds)))."""
+    positive = np.array([k in POSITIVE for k in kinds])
+    non_negative = np.array([k in NON_NEGATIVE for k in kinds])
+    a = np.abs(P)
+    return (~np.isfinite(P) | (positive & ~(P > 0)) | (non_negative & (P < 0))
+            | ((P != 0) & ((a < MAGNITUDE[0]) | (a > MAGNITUDE[1]))))
 
 
 Coefficient = float | str

@@ -22,7 +22,13 @@ from scipy.sparse.csgraph import connected_components
 
 from seatopt.config import extends, paths
 from seatopt.config.expr import Monomial, parse_coefficient
-from seatopt.config.schema import ModelSpec, ParameterKind, check_parameter_value, validate
+from seatopt.config.schema import (
+    ModelSpec,
+    ParameterKind,
+    admissible_mask,
+    check_parameter_value,
+    validate,
+)
 from seatopt.errors import ModelError, SeatoptError
 from seatopt.model import response
 
@@ -109,6 +115,34 @@ def load_model(name_or_path: str | Path) -> Model:
     return Model(spec, source=path.resolve())
 
 
+def checked_frequencies(freq_hz: Any, what: str = "freq_hz") -> np.ndarray:
+    """Frequencies [Hz] as a 1-D float array, validated.
+
+    Raises
+    ------
+    ModelError
+        Not real numbers, not of shape (F,) (a scalar is taken as one frequency), empty,
+        non-finite or negative.
+    """
+    if np.iscomplexobj(freq_hz):
+        raise ModelError(f"{what}: frequencies must be real", expected="shape (F,) of Hz")
+    try:
+        f = np.array(freq_hz, dtype=float, ndmin=1)
+    except (TypeError, ValueError):
+        raise ModelError(f"{what}: frequencies must be real numbers", expected="shape (F,) of Hz",
+                         found=type(freq_hz).__name__) from None
+    if f.ndim != 1:
+        raise ModelError(f"{what}: frequencies have the wrong shape", expected="shape (F,)",
+                         found=f"shape {f.shape}")
+    if f.size == 0:
+        raise ModelError(f"{what}: no frequencies", expected="at least one frequency")
+    if not np.isfinite(f).all():
+        raise ModelError(f"{what}: frequencies must be finite", found=str(f[~np.isfinite(f)][0]))
+    if (f < 0).any():
+        raise ModelError(f"{what}: frequencies must be >= 0 Hz", found=str(f[f < 0][0]))
+    return f
+
+
 def _term(coef: Any, name: str) -> str:
     """``+ name``, ``- name``, ``+ l*name`` for printing a linear combination."""
     if isinstance(coef, (int, float)):
@@ -134,8 +168,10 @@ class _Terms:
         """Matrices for a batch, shape (B, rows, cols)."""
         if not len(self.const):
             return np.zeros((pext.shape[0], *self.shape))
-        vals = self.const * pext[:, self.factors].prod(axis=-1)
-        # rows_matmul: a design's matrices must not depend on the size of its batch.
+        # Fancy indexing hands back a Fortran-ordered product for B > 1; BLAS would then
+        # take a transposed kernel whose rounding depends on the batch. C order, always,
+        # and rows_matmul: a design's matrices must not depend on the size of its batch.
+        vals = np.ascontiguousarray(self.const * pext[:, self.factors].prod(axis=-1))
         return response.rows_matmul(vals, self.scatter).reshape(pext.shape[0], *self.shape)
 
 
@@ -230,7 +266,7 @@ class Model:
         self.output_input = np.array([inp[out.input] for out in spec.outputs.values()])
 
     def _check_mass_matrix(self) -> None:
-        M = self.assemble().M[0]
+        M = self._assemble(self.nominal[None, :]).M[0]
         missing = [d for i, d in enumerate(self.dofs) if M[i, i] <= 0]
         if missing:
             raise ModelError(f"singular mass matrix: DOF(s) {missing} carry no inertia",
@@ -306,11 +342,89 @@ class Model:
         return P
 
     def assemble(self, P: np.ndarray | None = None) -> Matrices:
-        """M, C, K, Kb, Cb and R for a batch of parameter rows (see :meth:`params`)."""
-        P = self.params() if P is None else np.atleast_2d(P)
+        """M, C, K, Kb, Cb and R for a batch of parameter rows (see :meth:`params`).
+
+        Raises
+        ------
+        ModelError
+            ``P`` is not of shape (B, P) (or (P,) for one design), holds a non-finite or
+            inadmissible value (a mass <= 0, a stiffness < 0, a magnitude beyond the
+            limit of :func:`~seatopt.config.schema.check_parameter_value`), or gives
+            non-finite matrices or a mass matrix that is not positive definite.
+        """
+        mats = self._assemble(self.checked_rows(P, physical=True))
+        self.check_matrices(mats)
+        return mats
+
+    def _assemble(self, P: np.ndarray) -> Matrices:
+        """:meth:`assemble` without the checks (the optimiser's path: a non-physical
+        design there gives a non-finite objective, penalised and counted)."""
         with np.errstate(divide="ignore"):
             pext = np.concatenate([P, 1.0 / P, np.ones((P.shape[0], 1))], axis=1)
         return Matrices(**{k: t.evaluate(pext) for k, t in self._terms.items()})
+
+    # ----------------------------------------------------------------- API validation
+    def checked_rows(self, P: Any = None, *, physical: bool = True) -> np.ndarray:
+        """``P`` as a C-ordered float array of shape (B, P), validated.
+
+        Parameters
+        ----------
+        P : array_like, shape (B, P) or (P,), optional
+            Parameter rows in model order, SI units; None gives the nominal row.
+        physical : bool
+            Also refuse values a parameter's kind does not admit (a mass <= 0, a
+            negative stiffness, a magnitude beyond the limit).
+
+        Raises
+        ------
+        ModelError
+            The shape, a non-finite value or (with ``physical``) an inadmissible value.
+        """
+        n = len(self.param_names)
+        if P is None:
+            return self.nominal[None, :].copy()
+        expected = f"shape (B, {n}) (or ({n},) for one design), one column per parameter of {self.name!r}"
+        if np.iscomplexobj(P):
+            raise ModelError("parameter rows must be real numbers", expected=expected,
+                             found="complex values")
+        try:
+            A = np.array(P, dtype=float, order="C", ndmin=1)
+        except (TypeError, ValueError):
+            raise ModelError("parameter rows must be real numbers", expected=expected,
+                             found=type(P).__name__) from None
+        if A.ndim == 1:
+            A = A[None, :]
+        if A.ndim != 2 or A.shape[1] != n:
+            raise ModelError("parameter rows have the wrong shape", expected=expected,
+                             found=f"shape {np.shape(P)}")
+        bad = ~np.isfinite(A)
+        if physical:
+            with np.errstate(invalid="ignore"):
+                bad |= admissible_mask(self.kinds, A)
+        if bad.any():
+            b, j = np.argwhere(bad)[0]
+            problem = check_parameter_value(self.kinds[j], float(A[b, j])) or "is not finite"
+            raise ModelError(f"parameter {self.param_names[j]} of design {b} {problem}",
+                             field=self.param_names[j])
+        return A
+
+    def check_matrices(self, mats: Matrices) -> None:
+        """Refuse matrices that overflowed (non-finite) or a mass matrix that is not
+        positive definite, naming the first design concerned."""
+        for key in ("M", "C", "K", "Kb", "Cb", "R"):
+            finite = np.isfinite(getattr(mats, key)).all(axis=(1, 2))
+            if not finite.all():
+                b = int(np.flatnonzero(~finite)[0])
+                raise ModelError(f"the {key} matrix of design {b} overflows (non-finite entries); "
+                                 "the parameters are too large for double precision",
+                                 expected="parameters of physical magnitude")
+        try:
+            np.linalg.cholesky(mats.M)
+        except np.linalg.LinAlgError:
+            w = np.linalg.eigvalsh(mats.M)[:, 0]
+            b = int(np.flatnonzero(~(w > 0))[0]) if (~(w > 0)).any() else 0
+            raise ModelError(f"the mass matrix of design {b} is singular or not positive definite "
+                             f"(smallest eigenvalue {w[b]:.3g})", field="inertia") from None
 
     # ----------------------------------------------------------------- response
     def frf(self, freq_hz, P: np.ndarray | None = None, *, outputs: list[str] | None = None,
@@ -339,7 +453,7 @@ class Model:
         ndarray, shape (B, len(outputs), F), complex
             Output per unit input amplitude (``|H|`` is the transmissibility).
         """
-        omega = 2 * np.pi * np.asarray(freq_hz, float).ravel()
+        omega = 2 * np.pi * checked_frequencies(freq_hz)
         names = self.outputs if outputs is None else list(outputs)
         unknown = [o for o in names if o not in self.outputs]
         if unknown:
@@ -405,7 +519,8 @@ class Model:
         if unknown:
             raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
                              expected=f"one of {', '.join(self.outputs)}")
-        mats = self.assemble(P)
+        bands = {name: checked_frequencies(f, f"bands[{name!r}]") for name, f in bands.items()}
+        mats = self._assemble(self.checked_rows(P, physical=False))
         B = mats.M.shape[0]
         out = {}
         for name, freq_hz in bands.items():
@@ -414,7 +529,7 @@ class Model:
             ix = np.ix_(np.arange(B), dofs, dofs)
             mag, _ = response.fast_response(
                 mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
-                mats.R[:, [o]][:, :, dofs], 2 * np.pi * np.asarray(freq_hz, float).ravel(),
+                mats.R[:, [o]][:, :, dofs], 2 * np.pi * freq_hz,
                 rtol=rtol, magnitude=True)
             out[name] = mag[:, 0]
         return out
@@ -436,7 +551,7 @@ class Model:
         DataFrame
             Columns ``freq_hz`` and one per output (``sth``, ``sth_x``: dimensionless).
         """
-        f = np.asarray(freq_hz, float).ravel()
+        f = checked_frequencies(freq_hz)
         P = self.params(params)
         mag = np.abs(self.frf(f, P, method=method))
         if P.shape[0] == 1:

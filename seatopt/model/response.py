@@ -372,6 +372,7 @@ def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ``_ROWS`` rows (``a`` zero-padded, one stacked ``matmul``), and rows in equal calls
     come out the same wherever they sit.
     """
+    a = np.ascontiguousarray(a)  # a strided or Fortran-ordered ``a`` takes another kernel
     m, k = a.shape
     pad = -m % _ROWS
     if pad:
