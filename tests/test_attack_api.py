@@ -106,7 +106,7 @@ NON_PHYSICAL = [
     ("m4", -80.0, "mass must be > 0"), ("k1v", -5.0, "stiffness must be >= 0"),
     ("c2v", -1.0, "damping must be >= 0"), ("k4h", np.nan, "finite"), ("c1v", np.inf, "finite"),
     ("k1v", -np.inf, "finite"), ("k1v", 1e200, "magnitude"), ("m1", 1e-200, "magnitude"),
-    ("k32", 1e13, "magnitude"), ("c3h", 1e-13, "magnitude"),
+    ("k32", 1e13, "magnitude"), ("c43", 1e-13, "magnitude"),
 ]
 
 
@@ -157,7 +157,7 @@ def test_wrong_parameter_shapes_name_the_expected_shape(h9, api, case):
 BAD_FREQS = {
     "empty": ([], "no frequencies"), "nan": ([1.0, np.nan], "finite"), "inf": ([np.inf], "finite"),
     "negative": ([-1.0, 2.0], ">= 0"), "2-D": (np.ones((2, 3)), "shape"),
-    "complex": ([1j], "real"), "strings": (["1 Hz"], "real numbers"), "None": (None, "real numbers"),
+    "complex": ([1j], "real numbers"), "strings": (["1 Hz"], "real numbers"), "None": (None, "real numbers"),
 }
 
 

@@ -115,6 +115,19 @@ def load_model(name_or_path: str | Path) -> Model:
     return Model(spec, source=path.resolve())
 
 
+def _real_array(x: Any, what: str, expected: str) -> np.ndarray:
+    """``x`` as a C-ordered float array of at least one dimension, or a ModelError."""
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError):  # ragged nested lists
+        raise ModelError(f"{what} must be real numbers in a regular array", expected=expected,
+                         found=type(x).__name__) from None
+    if a.dtype.kind not in "biuf":
+        found = "complex values" if a.dtype.kind == "c" else f"{a.dtype} values"
+        raise ModelError(f"{what} must be real numbers", expected=expected, found=found)
+    return np.array(a, dtype=float, order="C", ndmin=1)
+
+
 def checked_frequencies(freq_hz: Any, what: str = "freq_hz") -> np.ndarray:
     """Frequencies [Hz] as a 1-D float array, validated.
 
@@ -124,13 +137,7 @@ def checked_frequencies(freq_hz: Any, what: str = "freq_hz") -> np.ndarray:
         Not real numbers, not of shape (F,) (a scalar is taken as one frequency), empty,
         non-finite or negative.
     """
-    if np.iscomplexobj(freq_hz):
-        raise ModelError(f"{what}: frequencies must be real", expected="shape (F,) of Hz")
-    try:
-        f = np.array(freq_hz, dtype=float, ndmin=1)
-    except (TypeError, ValueError):
-        raise ModelError(f"{what}: frequencies must be real numbers", expected="shape (F,) of Hz",
-                         found=type(freq_hz).__name__) from None
+    f = _real_array(freq_hz, f"{what}: frequencies", "shape (F,) of Hz")
     if f.ndim != 1:
         raise ModelError(f"{what}: frequencies have the wrong shape", expected="shape (F,)",
                          found=f"shape {f.shape}")
@@ -384,14 +391,7 @@ class Model:
         if P is None:
             return self.nominal[None, :].copy()
         expected = f"shape (B, {n}) (or ({n},) for one design), one column per parameter of {self.name!r}"
-        if np.iscomplexobj(P):
-            raise ModelError("parameter rows must be real numbers", expected=expected,
-                             found="complex values")
-        try:
-            A = np.array(P, dtype=float, order="C", ndmin=1)
-        except (TypeError, ValueError):
-            raise ModelError("parameter rows must be real numbers", expected=expected,
-                             found=type(P).__name__) from None
+        A = _real_array(P, "parameter rows", expected)
         if A.ndim == 1:
             A = A[None, :]
         if A.ndim != 2 or A.shape[1] != n:
