@@ -20,9 +20,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.optimize import differential_evolution
 
+from seatopt.config.yamlio import dump_yaml, load_yaml
 from seatopt.design.experiment import load_experiment
 from seatopt.design.problem import Problem
 from seatopt.studies.table11 import load_study
@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seeds", type=int, default=2)
     a = p.parse_args(argv)
     names = a.experiments or load_study("table11")[0].experiments()
-    known = yaml.safe_load(OUT.read_text()) if OUT.exists() else {}
+    known = load_yaml(OUT)[0] if OUT.exists() else {}
     known = known or {}
     for name in names:
         for seed in range(a.seeds):
@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> None:
                                f" per variable, maxiter {a.maxiter}, seed {seed}, about {nfev} evaluations",
                                "problem_hash": exp.problem_hash, "x": dict(zip(exp.names, x, strict=True))}
         OUT.write_text("# Best-known objective values (benchmarks/best_known.py); lower replaces higher.\n"
-                       + yaml.safe_dump(known, sort_keys=True))
+                       + dump_yaml(known))
 
 
 if __name__ == "__main__":

@@ -43,7 +43,12 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
         raise ConfigError("fmin must be below fmax", field="--fmin", found=f"{fmin} >= {fmax}")
     if df <= 0:
         raise ConfigError("df must be > 0", field="--df", found=str(df))
+    from seatopt.config import limits
     from seatopt.config.schema import Grid
+
+    n = (fmax - fmin) / df + 1
+    if n > limits.get("grid_points"):
+        raise ConfigError(limits.message("grid_points", int(min(n, 1e300))), field="--df", found=str(df))
 
     return Grid(fmin=fmin, fmax=fmax, df=df).points()
 

@@ -6,6 +6,7 @@ import argparse
 import os
 import warnings
 
+from seatopt.config import limits
 from seatopt.errors import ConfigError
 
 
@@ -17,39 +18,91 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def _workers(text: str) -> int:
+    """``--workers``: a whole number from 1 to the limit ``workers``."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not 1 <= n <= limits.get("workers"):
+        raise argparse.ArgumentTypeError(
+            f"{n} is outside 1 .. {limits.get('workers')} (lift the limit with "
+            f"{limits.env('workers')}=N)")
+    return n
+
+
+def _seed_number(text: str) -> int:
+    value = int(text)
+    if not 0 <= value <= limits.INT64_MAX:
+        raise ConfigError("a seed must lie in 0 .. 2**63 - 1 (stored as int64)",
+                          field="--seeds", found=text.strip())
+    return value
+
+
 def _seeds(text: str | None) -> list[int] | None:
+    """``N`` (0..N-1), ``A:B`` or a comma list, refused before any list is built when it
+    selects more seeds than the limit ``seeds``."""
     if text is None:
         return None
+    cap = limits.get("seeds")
     try:
         if ":" in text:
-            a, b = text.split(":")
-            seeds = list(range(int(a), int(b)))
+            a, b = (_seed_number(x) if x.strip() else None for x in text.split(":"))
+            if a is None or b is None:
+                raise ValueError
+            count, make = b - a, lambda: list(range(a, b))
         elif "," in text or text.strip().startswith("["):
-            seeds = [int(x) for x in text.strip("[]").split(",") if x.strip()]
+            parts = [x for x in text.strip().strip("[]").split(",") if x.strip()]
+            count, make = len(parts), lambda: [_seed_number(x) for x in parts]
         else:
-            seeds = list(range(int(text)))
-    except ValueError:
+            n = int(text)
+            if n > limits.INT64_MAX:
+                raise ConfigError("N must be at most 2**63 - 1", field="--seeds", found=text)
+            count, make = n, lambda: list(range(n))
+        if count > cap:
+            raise ConfigError(f"selects {count} seeds; the limit is {cap} (a resource limit; "
+                              f"lift it with the environment variable {limits.env('seeds')}=N)",
+                              field="--seeds", found=repr(text))
+        seeds = make()
+    except ValueError as exc:
+        if isinstance(exc, ConfigError):
+            raise
         raise ConfigError("--seeds takes N (0..N-1), A:B or a comma list", field="--seeds",
-                          found=repr(text)) from None
+                          found=repr(text)[:80]) from None
     if not seeds:
         raise ConfigError("--seeds selects no seed", field="--seeds", found=repr(text))
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError("--seeds lists a seed twice", field="--seeds", found=repr(text)[:80])
     return seeds
 
 
 def _overrides(items: list[str]) -> dict:
-    import yaml
+    from seatopt.config.yamlio import MAX_DEPTH, parse_yaml
 
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
+        key = key.strip()
         if not sep or not key:
             raise ConfigError("--set takes FIELD=VALUE (e.g. objective.w1=0.3)", field="--set",
-                              found=repr(item))
+                              found=repr(item)[:80])
+        parts = key.split(".")
+        if len(parts) > MAX_DEPTH or not all(p.strip() for p in parts):
+            raise ConfigError(f"--set {key[:40]}: not a dotted field path of at most {MAX_DEPTH} names",
+                              field="--set", expected="e.g. objective.w1", found=repr(key)[:80])
+        cap = limits.get("set_chars")
+        if len(value) > cap:
+            raise ConfigError(f"--set {key}: the value has {len(value)} characters; the limit is {cap} "
+                              f"(lift it with the environment variable {limits.env('set_chars')}=N)",
+                              field="--set")
+        if not value.strip():
+            out[key] = None
+            continue
         try:
-            out[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"--set {key}: the value is not valid YAML ({exc.__class__.__name__})",
-                              field="--set", found=repr(value)) from None
+            out[key], _ = parse_yaml(value, "--set")
+        except ConfigError as exc:  # same rules as a file: YAML 1.2, no aliases, no tags
+            raise ConfigError(f"--set {key}: the value is not valid here ({exc.message})",
+                              field="--set", found=repr(value)[:80]) from None
     return out
 
 
@@ -112,7 +165,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     r = sub.add_parser("run", help="run experiment file(s): GA over seeds, results to runs/")
     r.add_argument("config", nargs="+", help="experiment name or .yaml path")
     r.add_argument("--seeds", help="N (0..N-1), A:B or a comma list; default: the file's")
-    r.add_argument("--workers", type=int, default=default_workers(), help="processes (all cores)")
+    r.add_argument("--workers", type=_workers, default=default_workers(), help="processes (all cores)")
     r.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a config field, e.g. objective.w1=0.3 (repeatable)")
     r.set_defaults(func=cmd_run)
@@ -127,6 +180,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--out", default="runs/table11", help="study output folder")
     t.add_argument("--runs-root", default=None, help="where run folders go (default: runs)")
     t.add_argument("--seeds", help="override every cell's seeds (N, A:B or list)")
-    t.add_argument("--workers", type=int, default=default_workers(), help="processes (all cores)")
+    t.add_argument("--workers", type=_workers, default=default_workers(), help="processes (all cores)")
     t.add_argument("--fresh", action="store_true", help="discard finished runs; do not resume")
     t.set_defaults(func=cmd_table11)

@@ -18,6 +18,7 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from seatopt.config import limits
 from seatopt.config.expr import NAME_RE, parse_coefficient
 from seatopt.config.yamlio import Lines, locate
 from seatopt.errors import ConfigError, ModelError, SeatoptError
@@ -420,6 +421,10 @@ class Grid(Strict):
     def _order(self) -> Grid:
         if self.fmin >= self.fmax:
             raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
+        # Before any array is made: df = 1e-8 would ask for 2e9 points.
+        n = (self.fmax - self.fmin) / self.df + 1
+        if not n <= limits.get("grid_points"):
+            raise Located(("df",), limits.message("grid_points", int(min(n, 1e300))))
         return self
 
     def points(self) -> np.ndarray:
@@ -501,10 +506,21 @@ class Optimizer(Strict):
             raise ValueError("seeds must be distinct")
         if any(s < 0 for s in v):
             raise ValueError("seeds must be >= 0")
+        if any(s > limits.INT64_MAX for s in v):
+            raise ValueError(f"seeds must be at most 2**63 - 1 = {limits.INT64_MAX} (stored as int64)")
+        limits.check("seeds", len(v))
         return v
 
     @model_validator(mode="after")
     def _islands(self) -> Optimizer:
+        for field, name, value in (("population", "population", self.population),
+                                   ("max_generations", "generations", self.max_generations),
+                                   ("islands", "islands", self.islands), ("polish", "polish", self.polish)):
+            if value > limits.get(name):
+                raise Located((field,), limits.message(name, value))
+        evaluations = self.population * (self.max_generations + 1) * len(self.seeds)
+        if evaluations > limits.get("evaluations"):
+            raise Located(("population",), limits.message("evaluations", evaluations))
         if self.population // self.islands < 2:
             raise ValueError(f"population {self.population} over {self.islands} islands leaves "
                              "fewer than 2 individuals per island")
@@ -530,6 +546,17 @@ class Experiment(Strict):
         if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
             raise ValueError("name must be letters, digits, '_', '-' or '.', as it names a folder")
         return v
+
+    @model_validator(mode="after")
+    def _batch_limit(self) -> Experiment:
+        """Every generation evaluates seeds x population designs on the band points in one
+        call: its size is known (and refused) before any array is made."""
+        g, o = self.objective.grid, self.optimizer
+        points = sum(int((b.fmax - b.fmin) / g.df) + 1 for b in self.objective.bands.values())
+        values = len(o.seeds) * o.population * points
+        if values > limits.get("batch_values"):
+            raise Located(("optimizer", "population"), limits.message("batch_values", values))
+        return self
 
 
 # --------------------------------------------------------------------------- study files

@@ -1,17 +1,84 @@
 """Safe YAML reading that remembers where each field was written.
 
-Only ``yaml.SafeLoader`` is used: no tag can construct a Python object. Duplicate keys,
-which PyYAML silently overwrites, are an error.
+Only a ``yaml.SafeLoader`` is used: no tag can construct a Python object. Scalars are
+resolved by the YAML 1.2 core schema (``1e-7`` and ``1.6e5`` are numbers, ``yes`` and
+``on`` are text, ``010`` is ten), not PyYAML's YAML 1.1 rules. Duplicate keys, which
+PyYAML silently overwrites, are an error, and so is what a hostile or broken file can
+hold: anchors and aliases, keys that are not text, tags beyond the core ones, control
+characters, nesting deeper than :data:`MAX_DEPTH`, files larger than the limit
+``yaml_bytes`` (:mod:`seatopt.config.limits`), and paths that are not regular files
+(FIFOs, devices, symlink loops).
 """
 
 from __future__ import annotations
 
+import os
+import re
+import stat
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from seatopt.config import limits
 from seatopt.errors import ConfigError
+
+MAX_DEPTH = 32  # the schema needs 5 levels; a deeper document is an error, not a recursion
+_CORE = "tag:yaml.org,2002:"
+_ALLOWED_TAGS = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "seq")}
+# Control characters YAML forbids or no config needs (tab, LF and CR are allowed).
+_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x84\x86-\x9f\ufffe\uffff]")
+
+
+class Loader(yaml.SafeLoader):
+    """``SafeLoader`` with the YAML 1.2 core schema's implicit types."""
+
+    yaml_implicit_resolvers: dict = {}
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    text = loader.construct_scalar(node)
+    sign = -1 if text.startswith("-") else 1
+    body = text.lstrip("+-")
+    if body.startswith("0o"):
+        return sign * int(body[2:], 8)
+    if body.startswith("0x"):
+        return sign * int(body[2:], 16)
+    return sign * int(body, 10)
+
+
+def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
+    text = loader.construct_scalar(node).lower()
+    if text.lstrip("+-") == ".inf":
+        return float("-inf") if text.startswith("-") else float("inf")
+    if text == ".nan":
+        return float("nan")
+    return float(text)
+
+
+for _tag, _pattern, _first in (
+    ("bool", r"^(?:true|True|TRUE|false|False|FALSE)$", "tTfF"),
+    ("null", r"^(?:~|null|Null|NULL|)$", ["~", "n", "N", ""]),
+    ("int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", "-+0123456789"),
+    ("float", r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+              r"|[-+]?\.(?:inf|Inf|INF)|\.nan|\.NaN|\.NAN)$", "-+0123456789."),
+):
+    Loader.add_implicit_resolver(_CORE + _tag, re.compile(_pattern), list(_first))
+Loader.add_constructor(_CORE + "int", _construct_int)
+Loader.add_constructor(_CORE + "float", _construct_float)
+
+
+class Dumper(yaml.SafeDumper):
+    """``SafeDumper`` that quotes every string :class:`Loader` would read as another type
+    (``1e5``, a hexadecimal hash of digits and one ``e``)."""
+
+    yaml_implicit_resolvers = Loader.yaml_implicit_resolvers
+
+
+def dump_yaml(obj: Any) -> str:
+    """YAML text that :func:`parse_yaml` reads back as ``obj``."""
+    return yaml.dump(obj, Dumper=Dumper, sort_keys=True)
+
 
 Lines = dict[tuple, int]
 
@@ -19,6 +86,14 @@ Lines = dict[tuple, int]
 def _index_lines(node: yaml.Node, path: tuple, lines: Lines, file: str,
                  visited: set | None = None) -> None:
     visited = set() if visited is None else visited
+    field = ".".join(map(str, path)) or None
+    if len(path) > MAX_DEPTH:
+        raise ConfigError(f"the document is nested deeper than {MAX_DEPTH} levels", file=file,
+                          field=None, line=node.start_mark.line + 1)
+    if node.tag not in _ALLOWED_TAGS:
+        raise ConfigError(f"the YAML tag {node.tag!r} is not supported", file=file, field=field,
+                          line=node.start_mark.line + 1,
+                          expected="plain text, numbers, true/false, null, lists and mappings")
     if id(node) in visited:
         # An alias: refusing it keeps reading linear (no "billion laughs" expansion);
         # seatopt's own reuse mechanism is `extends`.
@@ -31,8 +106,13 @@ def _index_lines(node: yaml.Node, path: tuple, lines: Lines, file: str,
     if isinstance(node, yaml.MappingNode):
         seen: dict[Any, int] = {}
         for knode, vnode in node.value:
-            key = knode.value
             line = knode.start_mark.line + 1
+            if not isinstance(knode, yaml.ScalarNode) or knode.tag != _CORE + "str":
+                shown = knode.value if isinstance(knode, yaml.ScalarNode) else knode.id
+                raise ConfigError("a key must be plain text", file=file, field=field, line=line,
+                                  expected="a name (quote it if it looks like a number)",
+                                  found=repr(shown)[:40])
+            key = knode.value
             if key in seen:
                 raise ConfigError(
                     f"duplicate key {key!r} (first written on line {seen[key]})",
@@ -71,20 +151,53 @@ def load_yaml(path: str | Path) -> tuple[Any, Lines]:
         duplicate keys.
     """
     p = Path(path)
-    if not p.exists():
-        raise ConfigError("no such file", file=p)
-    if p.is_dir():
-        raise ConfigError("is a directory", file=p, expected="a YAML file")
+    return parse_yaml(read_text(p, "a YAML file"), p)
+
+
+def read_text(p: Path, what: str) -> str:
+    """The UTF-8 text of a regular file of at most ``limits.get("yaml_bytes")`` bytes.
+
+    Refused without opening: a missing path, a symlink loop, a directory, a FIFO, a
+    device or a socket (opening a FIFO would block; a device can be endless).
+    """
     try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read the file ({exc})", file=p) from None
-    return parse_yaml(text, p)
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise ConfigError("no such file", file=p) from None
+    except OSError as exc:  # ELOOP (a symlink loop), ENAMETOOLONG, EACCES on a parent ...
+        raise ConfigError(f"cannot open the file ({exc.strerror})", file=p) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ConfigError("is a directory", file=p, expected=what)
+    if not stat.S_ISREG(st.st_mode):
+        raise ConfigError("is not a regular file (a FIFO, device or socket)", file=p, expected=what)
+    cap = limits.get("yaml_bytes")
+    if st.st_size > cap:
+        raise ConfigError(f"the file is too large ({st.st_size} bytes; the limit is {cap}, "
+                          f"lift it with {limits.env('yaml_bytes')}=N)", file=p)
+    try:
+        with open(p, "rb") as fh:
+            data = fh.read(cap + 1)
+    except OSError as exc:
+        raise ConfigError(f"cannot read the file ({exc.strerror})", file=p) from None
+    if len(data) > cap:  # it grew, or stat did not tell (a /proc file)
+        raise ConfigError(f"the file is too large (the limit is {cap} bytes, lift it with "
+                          f"{limits.env('yaml_bytes')}=N)", file=p)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise ConfigError(f"the file is not UTF-8 text (byte 0x{data[exc.start]:02x})", file=p,
+                          line=line) from None
 
 
 def parse_yaml(text: str, file: str | Path = "<string>") -> tuple[Any, Lines]:
     """Parse YAML text; see :func:`load_yaml`."""
-    loader = yaml.SafeLoader(text)
+    bad = _CONTROL.search(text)
+    if bad:
+        raise ConfigError(f"control character U+{ord(bad.group()):04X} in the text", file=file,
+                          line=text.count("\n", 0, bad.start()) + 1,
+                          expected="printable text (tab, newline allowed)")
+    loader = Loader(text)
     try:
         node = loader.get_single_node()
         if node is None:
@@ -96,9 +209,13 @@ def parse_yaml(text: str, file: str | Path = "<string>") -> tuple[Any, Lines]:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         problem = exc.problem or exc.context or "invalid YAML"
-        raise ConfigError(f"YAML syntax error: {problem}", file=file, line=line) from None
+        raise ConfigError(f"YAML syntax error: {' '.join(str(problem).split())}", file=file,
+                          line=line) from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"YAML error: {exc}", file=file) from None
+        text = " ".join(str(exc).split())
+        raise ConfigError(f"YAML error: {text[:200]}", file=file) from None
+    except RecursionError:  # nesting deep enough to exhaust the parser's recursion
+        raise ConfigError(f"the document is nested deeper than {MAX_DEPTH} levels", file=file) from None
     finally:
         loader.dispose()
     return data, lines

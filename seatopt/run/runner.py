@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from seatopt.config.schema import UNITS, Grid
+from seatopt.config.schema import UNITS, Experiment, Grid, validate
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.optimize.ga import SeedResult, run_ga
@@ -49,9 +49,16 @@ class Job:
     def resolve(self) -> Resolved:
         exp = load_experiment(self.source, overrides=self.overrides)
         if self.seeds is not None:
-            opt = exp.config.optimizer.model_copy(update={"seeds": list(self.seeds)})
-            exp.config = exp.config.model_copy(update={"optimizer": opt})
+            exp.config = _with_seeds(exp, self.seeds)
         return exp
+
+
+def _with_seeds(exp: Resolved, seeds: Sequence[int]) -> Experiment:
+    """The config of ``exp`` with other seeds, validated again (limits, int64, distinct)."""
+    data = exp.config.model_dump(mode="json")
+    data["optimizer"]["seeds"] = [int(s) for s in seeds]
+    lines = {**exp.lines, ("optimizer", "seeds"): (str(exp.source) if exp.source else None, None)}
+    return validate(Experiment, data, file=exp.source, lines=lines)
 
 
 def _seed_path(run_dir: Path, seed: int) -> Path:

@@ -1,0 +1,63 @@
+"""Resource limits: what a config or command line may ask for before any work starts.
+
+Each limit has a default that is far above what the study needs and far below what
+would exhaust a workstation, and an environment variable that lifts it
+(``SEATOPT_MAX_<NAME>``, e.g. ``SEATOPT_MAX_POPULATION=200000``). A request beyond a
+limit is a :class:`~seatopt.errors.ConfigError` (exit status 2) that names the limit
+and the variable.
+"""
+
+from __future__ import annotations
+
+import os
+
+from seatopt.errors import ConfigError
+
+# name: (default, what it bounds)
+DEFAULTS: dict[str, tuple[int, str]] = {
+    "grid_points": (200_000, "points of the objective's frequency grid (the grid check uses 10x)"),
+    "population": (100_000, "GA population"),
+    "generations": (1_000_000, "GA max_generations"),
+    "seeds": (100_000, "seeds in one run"),
+    "evaluations": (2_000_000_000, "population x max_generations x seeds of one run"),
+    "batch_values": (100_000_000, "seeds x population x band points evaluated per generation"),
+    "islands": (10_000, "GA islands"),
+    "polish": (100_000_000, "polish evaluations per seed"),
+    "workers": (1024, "worker processes"),
+    "yaml_bytes": (4_000_000, "bytes of one YAML file"),
+    "set_chars": (10_000, "characters of one --set value"),
+}
+INT64_MAX = 2**63 - 1
+
+
+def env(name: str) -> str:
+    """The environment variable that lifts limit ``name``."""
+    return f"SEATOPT_MAX_{name.upper()}"
+
+
+def get(name: str) -> int:
+    """The current value of limit ``name`` (the environment variable, else the default)."""
+    default, _ = DEFAULTS[name]
+    text = os.environ.get(env(name))
+    if text is None or not text.strip():
+        return default
+    try:
+        value = int(text)
+    except ValueError:
+        raise ConfigError(f"{env(name)} must be a whole number", field=env(name), found=repr(text)) from None
+    if value < 1:
+        raise ConfigError(f"{env(name)} must be >= 1", field=env(name), found=repr(text))
+    return value
+
+
+def message(name: str, value: int | float) -> str:
+    """``"... exceeds the limit N; lift it with SEATOPT_MAX_X=..."``."""
+    what = DEFAULTS[name][1]
+    return (f"{value} {what} exceeds the limit {get(name)} (a resource limit; lift it with "
+            f"the environment variable {env(name)}=N)")
+
+
+def check(name: str, value: int | float) -> None:
+    """Raise ValueError (for a pydantic validator) if ``value`` exceeds limit ``name``."""
+    if value > get(name):
+        raise ValueError(message(name, value))
