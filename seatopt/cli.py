@@ -7,13 +7,14 @@ User errors (:class:`~seatopt.errors.SeatoptError`) print one line and exit with
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import sys
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from seatopt.errors import ConfigError, SeatoptError
+from seatopt.errors import ConfigError, ModelError, SeatoptError
 
 
 def _parse_set(items: Sequence[str]) -> dict[str, float]:
@@ -62,6 +63,11 @@ def cmd_curves(args: argparse.Namespace) -> int:
     params = _parse_set(args.set)
     f = frequency_grid(args.fmin, args.fmax, args.df)
     df = model.transmissibility(f, params or None)
+    bad = ~np.isfinite(df[model.outputs].to_numpy()).all(axis=1)
+    if bad.any():  # a singular system (e.g. no spring holds a mass): refuse, never store it
+        raise ModelError(f"the response is not finite at {int(bad.sum())} of {bad.size} frequencies "
+                         f"(first {df.freq_hz[bad].iloc[0]:g} Hz): the system is singular there",
+                         file=model.source, expected="a design whose masses are held by springs")
     units = {"freq_hz": "Hz", **{o: "1" for o in model.outputs}}
     write_parquet(df, args.out, units=units, metadata={
         "model": model.name, "model_file": str(model.source), "overrides": params,
@@ -126,6 +132,24 @@ def _register_experiment_commands(sub: argparse._SubParsersAction) -> None:
 EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_register_experiment_commands]
 
 
+_OUTPUT_ERRNOS = {errno.ENOSPC, errno.EFBIG, errno.EPIPE, errno.EIO, errno.EDQUOT}
+
+
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
+def _say(line: str) -> None:
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``seatopt`` console script."""
     parser = build_parser()
@@ -135,9 +159,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SeatoptError as err:
         print(f"seatopt: error: {err}", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # output piped into `head` and closed: not an error of ours
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except BrokenPipeError:  # output piped into `head` and closed
+        _quiet_stdout()
+        _say("seatopt: output closed (broken pipe); finished results are kept, run again to resume")
         return 141
+    except OSError as exc:
+        if exc.errno not in _OUTPUT_ERRNOS:
+            raise
+        _quiet_stdout()  # stdout on a full disk or /dev/full
+        _say(f"seatopt: error: cannot write the output ({exc.strerror}); finished results are kept")
+        return 1
     except KeyboardInterrupt:
         print("seatopt: interrupted; finished results are kept, run again to resume",
               file=sys.stderr)

@@ -71,3 +71,8 @@ class ConfigError(SeatoptError):
 
 class ModelError(SeatoptError):
     """An invalid model file, or a model that cannot be evaluated (e.g. singular M)."""
+
+
+class OutputError(SeatoptError):
+    """An output cannot be written: the disk is full, a file-size limit is reached, or the
+    path names a device, FIFO or other non-regular file."""

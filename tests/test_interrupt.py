@@ -144,7 +144,9 @@ def check_nothing_half_written(root: Path) -> None:
         if p.name.startswith("."):
             # a temporary file of store.py, or (killed within microseconds) the probe of
             # runner.check_writable
-            assert p.name.endswith(".tmp") or p.name.startswith(".write-test-"), f"unexpected file {p}"
+            # or the run folder's lock (seatopt.run.lock)
+            assert p.name.endswith(".tmp") or p.name.startswith(".write-test-") or p.name == ".lock", \
+                f"unexpected file {p}"
             continue
         assert not p.name.endswith(".tmp"), p
         if p.suffix == ".parquet":

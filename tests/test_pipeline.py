@@ -18,6 +18,7 @@ import pytest
 from seatopt import cli
 from seatopt.design.experiment import load_experiment
 from seatopt.design.problem import Problem
+from seatopt.run import provenance
 from seatopt.run.runner import Job, finished_seeds, run_jobs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -161,7 +162,9 @@ def test_curves(run, optima):
 def test_run_json(run, optima):
     exp, d, _ = run
     rj = json.loads((d / "run.json").read_text())
-    assert rj["config_hash"] == exp.hash == d.name
+    assert rj["run_id"] == exp.hash == d.name
+    assert rj["config_hash"] == exp.config_hash  # config and model alone
+    assert rj["code"] == provenance.code_identity()  # the code part of the run id
     assert rj["config"] == exp.config.model_dump(mode="json")
     o = rj["config"]["optimizer"]
     assert (o["population"], o["max_generations"], o["seeds"]) == (12, 15, [0, 1])
@@ -194,10 +197,10 @@ def test_parquet_units_and_metadata(run):
         assert unit(schema, k) == "1"
     assert all(unit(schema, n) for n in exp.names)
     meta = json.loads(schema.metadata[b"seatopt"])
-    assert meta["config_hash"] == exp.hash and meta["units"]["k1v"] == "N/m"
+    assert meta["run_id"] == exp.hash and meta["units"]["k1v"] == "N/m"
     assert unit(pq.read_schema(d / "curves.parquet"), "freq_hz") == "Hz"
     hs = pq.read_schema(d / "history.parquet")
-    assert unit(hs, "best") == "1" and json.loads(hs.metadata[b"seatopt"])["config_hash"] == exp.hash
+    assert unit(hs, "best") == "1" and json.loads(hs.metadata[b"seatopt"])["run_id"] == exp.hash
 
 
 # --------------------------------------------------------------------------- resume, reproduce

@@ -44,11 +44,14 @@ def test_reference_exists():
 
 @pytest.mark.parametrize("run_dir", RUNS, ids=[p.parent.name for p in RUNS])
 def test_config_and_model_unchanged(run_dir):
-    """The run id is the hash of config + model: a drift here means the inputs changed."""
+    """run.json's config_hash is the hash of config + model: a drift here means the inputs
+    changed. (The run id, the folder's name, also hashes the code: it moves with every
+    change of the numerical code, which the recomputations below check instead.)"""
     exp = resolve_run(run_dir)
-    assert exp.hash == run_dir.name, (
-        f"{run_dir.parent.name}: the config or model now hashes to {exp.hash}, the reference was "
-        f"made with {run_dir.name}; results are no longer comparable (make refresh-reference)")
+    stored = json.loads((run_dir / "run.json").read_text())["config_hash"]
+    assert exp.config_hash == stored, (
+        f"{run_dir.parent.name}: the config or model now hashes to {exp.config_hash}, the reference "
+        f"was made with {stored}; results are no longer comparable (make refresh-reference)")
 
 
 @pytest.mark.parametrize("run_dir", RUNS, ids=[p.parent.name for p in RUNS])

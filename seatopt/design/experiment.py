@@ -65,6 +65,13 @@ class Resolved:
 
     @property
     def hash(self) -> str:
+        """The run id: the hash of :meth:`identity` and of the code
+        (:func:`seatopt.run.provenance.code_identity`). Other code, other run folder."""
+        return provenance.config_hash({"config": self.config_hash, "code": provenance.code_identity()})
+
+    @property
+    def config_hash(self) -> str:
+        """Hash of :meth:`identity` alone (config and model, whatever the code)."""
         return provenance.config_hash(self.identity())
 
     def identity(self) -> dict[str, Any]:

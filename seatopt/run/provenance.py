@@ -52,6 +52,37 @@ def git_commit() -> str:
         return "unknown"
 
 
+# What computes the numbers stored in a run folder: these subpackages of seatopt (reading
+# and validating configs, the model and its response, the design problem, the GA, the run
+# folder's rows and grid check), and these distributions. The CLI, plots, benchmarks and
+# study reports are left out: they present numbers, they do not make them.
+NUMERIC_SUBPACKAGES = ("config", "model", "design", "optimize", "run")
+NUMERIC_DISTRIBUTIONS = ("seatopt", "numpy", "scipy", "pymoo")
+
+
+@cache
+def source_hash() -> str:
+    """SHA-256 (hex, 16 characters) of the numerical source files (:data:`NUMERIC_SUBPACKAGES`),
+    by path relative to the package and content."""
+    root = PACKAGE
+    h = hashlib.sha256()
+    for sub in NUMERIC_SUBPACKAGES:
+        for f in sorted((root / sub).rglob("*.py")):
+            h.update(f.relative_to(root).as_posix().encode() + b"\0")
+            h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+@cache
+def code_identity() -> dict[str, str]:
+    """What identifies the code behind a number: Python, the versions of
+    :data:`NUMERIC_DISTRIBUTIONS` and the hash of the numerical source files. It is part
+    of every run id, so a run folder never holds seeds of two code versions."""
+    v = versions()
+    return {"python": v["python"], **{n: v[n] for n in NUMERIC_DISTRIBUTIONS},
+            "source": source_hash()}
+
+
 def now() -> str:
     """Current UTC time, ISO 8601."""
     return datetime.now(UTC).isoformat(timespec="seconds")
@@ -62,6 +93,7 @@ def record() -> dict[str, Any]:
     return {
         "versions": versions(),
         "git_commit": git_commit(),
+        "code": code_identity(),
         "platform": platform.platform(),
         "argv": sys.argv,
     }

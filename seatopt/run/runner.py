@@ -31,6 +31,7 @@ from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.optimize.ga import SeedResult, run_ga
 from seatopt.run import provenance
+from seatopt.run.lock import locked
 from seatopt.run.store import read_metadata, write_json, write_parquet
 
 CURVE_GRID = Grid(fmin=0.5, fmax=20.0, df=0.01)  # the curves stored with every run (Figs. 3-8)
@@ -66,19 +67,67 @@ def _seed_path(run_dir: Path, seed: int) -> Path:
 
 
 def finished_seeds(exp: Resolved) -> dict[int, Path]:
-    """Seeds of ``exp`` already finished in its run folder (same config hash)."""
-    out = {}
+    """Seeds of ``exp`` already finished in its run folder (same run id, files intact)."""
+    return seed_files(exp)[0]
+
+
+def _seed_problem(exp: Resolved, seed: int, p: Path) -> str | None:
+    """Why the seed files at ``p`` are not a finished seed of ``exp``, or None.
+
+    Both files are read in full (a truncated or corrupted Parquet file fails here, not
+    later in the assembly) and their content is checked against the run.
+    """
+    hist = p.with_suffix(".history.parquet")
+    if not hist.is_file():
+        return "its history file is missing"
+    try:
+        meta, hmeta = read_metadata(p), read_metadata(hist)
+        row, h = pd.read_parquet(p), pd.read_parquet(hist)
+    except Exception as exc:  # noqa: BLE001 - any failure to read means damaged
+        return f"unreadable ({type(exc).__name__}: {' '.join(str(exc).split())[:80]})"
+    for m in (meta, hmeta):
+        if m.get("run_id") != exp.hash:
+            return f"written by another run id ({m.get('run_id')}; other code or config)"
+        if m.get("seed") != seed:
+            return f"it holds seed {m.get('seed')}"
+    need = ["seed", "objective", *exp.names]
+    if (len(row) != 1 or any(c not in row for c in need) or int(row["seed"].iloc[0]) != seed
+            or row["run_id"].iloc[0] != exp.hash):
+        return "its row does not belong to this seed and run"
+    if len(h) == 0 or any(c not in h for c in ("seed", "generation", "best", "mean")) or \
+            not (h["seed"] == seed).all():
+        return "its history does not belong to this seed"
+    return None
+
+
+def seed_files(exp: Resolved) -> tuple[dict[int, Path], dict[int, tuple[Path, str]]]:
+    """``(finished, damaged)``: the seeds of ``exp`` whose files in its run folder are
+    intact, and those with a seed file that is not (path and reason)."""
+    ok, damaged = {}, {}
     for s in exp.config.optimizer.seeds:
         p = _seed_path(exp.run_dir, s)
-        if p.is_file() and p.with_suffix(".history.parquet").is_file():
-            try:
-                meta = read_metadata(p)
-                ok = meta.get("config_hash") == exp.hash and meta.get("seed") == s
-            except Exception:  # an unreadable file is treated as not finished
-                ok = False
-            if ok:
-                out[s] = p
-    return out
+        if not p.is_file():
+            continue
+        problem = _seed_problem(exp, s, p)
+        if problem is None:
+            ok[s] = p
+        else:
+            damaged[s] = (p, problem)
+    return ok, damaged
+
+
+def heal(exp: Resolved, progress: Callable[[str], None] | None = print) -> list[int]:
+    """Set aside damaged seed files of ``exp`` (renamed ``*.damaged``), one notice each;
+    the seeds are then recomputed. Returns those seeds."""
+    _, damaged = seed_files(exp)
+    for s, (p, why) in sorted(damaged.items()):
+        for f in (p, p.with_suffix(".history.parquet")):
+            if f.exists():
+                os.replace(f, f.with_name(f.name + ".damaged"))
+        if progress:
+            progress(f"notice: {exp.config.name} seed {s}: damaged seed file {p.name} ({why}); "
+                     f"set aside as {p.name}.damaged, the seed is recomputed")
+    return sorted(damaged)
 
 
 def _units(exp: Resolved) -> dict[str, str]:
@@ -109,16 +158,24 @@ def _finer(exp: Resolved) -> Resolved:
     return load_experiment(data)
 
 
+def _meta(exp: Resolved, **extra: Any) -> dict[str, Any]:
+    return {"run_id": exp.hash, "config_hash": exp.config_hash, "experiment": exp.config.name,
+            **extra, **provenance.record()}
+
+
 def _save_seed(exp: Resolved, obj: Problem, fine: Problem, r: SeedResult) -> dict[str, Any]:
-    meta = {"config_hash": exp.hash, "experiment": exp.config.name, "seed": r.seed,
-            **provenance.record()}
+    meta = _meta(exp, seed=r.seed)
     hist = pd.DataFrame(r.history, columns=["generation", "best", "mean"])
     hist.insert(0, "seed", r.seed)
     p = _seed_path(exp.run_dir, r.seed)
+    row = _seed_row(exp, obj, fine, r)
     write_parquet(hist, p.with_suffix(".history.parquet"), metadata=meta,
                   units={"best": "1", "mean": "1"})
-    row = _seed_row(exp, obj, fine, r)
-    write_parquet(pd.DataFrame([row]), p, metadata=meta, units=_units(exp))
+    try:
+        write_parquet(pd.DataFrame([row]), p, metadata=meta, units=_units(exp))
+    except BaseException:  # disk full, Ctrl-C: no history without its seed file
+        p.with_suffix(".history.parquet").unlink(missing_ok=True)
+        raise
     return row
 
 
@@ -132,18 +189,32 @@ def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
         return []
     obj, fine = Problem(exp), Problem(_finer(exp))
     rows = []
+    closed: list[BaseException] = []
 
     def saved(r: SeedResult) -> None:
         rows.append(_save_seed(exp, obj, fine, r))
-        if progress:
-            progress(f"{exp.config.name} seed {r.seed}: y = {r.f:.5g} after {r.n_gen} generations "
-                     f"({r.stop}, {r.seconds:.1f} s)")
+        if progress and not closed:
+            try:
+                progress(f"{exp.config.name} seed {r.seed}: y = {r.f:.5g} after {r.n_gen} generations "
+                         f"({r.stop}, {r.seconds:.1f} s)")
+            except OSError as exc:  # a closed pipe or a full disk behind stdout
+                closed.append(exc)
+
+    def generation(running: int, gen: int) -> None:
+        # Output failed: stop only now, when every seed that finished in this generation
+        # has been saved (a seed finishing beside the failed message is kept).
+        if closed:
+            raise closed[0]
+        if on_generation:
+            on_generation(running, gen)
 
     # One BLAS thread, always: a multi-threaded BLAS may round differently, and a seed's
     # result must not depend on how (or beside what) it was run.
     with threadpool_limits(limits=1):
         run_ga(obj, exp.lower, exp.upper, exp.integer, exp.config.optimizer, todo,
-               on_seed_done=saved, on_generation=on_generation)
+               on_seed_done=saved, on_generation=generation)
+    if closed:
+        raise closed[0]
     return rows
 
 
@@ -178,8 +249,11 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
     optima = pd.concat([pd.read_parquet(files[s]) for s in seeds], ignore_index=True)
     history = pd.concat([pd.read_parquet(files[s].with_suffix(".history.parquet")) for s in seeds],
                         ignore_index=True)
-    meta = {"config_hash": exp.hash, "experiment": exp.config.name, **provenance.record()}
+    meta = _meta(exp)
     d = exp.run_dir
+    # run.json marks a complete folder: gone while the others are rewritten, written last,
+    # so a failure in between (disk full) leaves no folder that looks complete but mixes.
+    (d / "run.json").unlink(missing_ok=True)
     write_parquet(optima, d / "optima.parquet", metadata=meta, units=_units(exp))
     write_parquet(history, d / "history.parquet", metadata=meta, units={"best": "1", "mean": "1"})
     write_parquet(curves(exp, optima), d / "curves.parquet", metadata=meta,
@@ -188,7 +262,8 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
     write_json(d / "run.json", {
         "experiment": exp.config.name,
         "config": exp.config.model_dump(mode="json"),
-        "config_hash": exp.hash,
+        "run_id": exp.hash,
+        "config_hash": exp.config_hash,
         "config_file": str(exp.source) if exp.source else None,
         "model_file": str(exp.model.source),
         "seeds": seeds,
@@ -254,6 +329,14 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
     exps = [j.resolve() for j in jobs]  # validate everything before starting anything
     for e in exps:
         check_writable(e)
+    with locked(e.run_dir for e in exps):
+        return _run_locked(jobs, exps, workers, progress)
+
+
+def _run_locked(jobs: Sequence[Job], exps: list[Resolved], workers: int,
+                progress: Callable[[str], None] | None) -> list[Resolved]:
+    for e in exps:
+        heal(e, progress)
     started = provenance.now()
     left = [len(e.config.optimizer.seeds) - len(finished_seeds(e)) for e in exps]
     todo = [(j, e) for j, e, n in zip(jobs, exps, left, strict=True) if n]
@@ -265,7 +348,7 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1,
         for j, _ in todo:
             run_seeds(j, progress=(lambda m: progress("  " + m)) if progress else None)
     else:
-        pool = ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), initializer=_ignore_sigint)
         try:
             pending = {pool.submit(_worker, j, os.getpid()) for j, _ in todo}
             while pending:

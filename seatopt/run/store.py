@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
@@ -17,7 +18,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from seatopt.errors import ConfigError
+from seatopt.errors import OutputError
 
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)
@@ -31,11 +32,12 @@ def atomic_open(path: str | Path, mode: str = "wb"):
     file under its final name is always complete.
     """
     path = Path(path)
+    check_output_path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as exc:
-        raise ConfigError(f"cannot write output ({exc.strerror})", file=path) from None
+        raise OutputError(f"cannot write output ({_reason(exc)})", file=path) from None
     tmp = Path(tmp)
     try:
         os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; outputs get the usual mode
@@ -44,9 +46,35 @@ def atomic_open(path: str | Path, mode: str = "wb"):
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+    except OSError as exc:  # disk full (ENOSPC), file-size limit (EFBIG), quota, I/O error
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"cannot write output ({_reason(exc)}); nothing was written under this name",
+                          file=path) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or " ".join(str(exc).split())[:120] or type(exc).__name__
+
+
+def check_output_path(path: str | Path) -> None:
+    """Refuse an output path that exists and is not a regular file (a device such as
+    ``/dev/full`` or ``/dev/null``, a FIFO, a socket, a directory): the atomic rename would
+    replace it by a regular file."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return
+    except OSError as exc:  # a symlink loop, a parent that is a file ...
+        raise OutputError(f"cannot write output ({_reason(exc)})", file=path) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise OutputError("the output is a directory", file=path, expected="a file name")
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputError("the output is not a regular file (a device, FIFO or socket); refusing "
+                          "to replace it", file=path, expected="a regular file name")
 
 
 def write_parquet(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | None = None,
