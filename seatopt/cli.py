@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import errno
 import os
+import signal
 import sys
 from collections.abc import Callable, Sequence
 
@@ -132,6 +133,23 @@ def _register_experiment_commands(sub: argparse._SubParsersAction) -> None:
 EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_register_experiment_commands]
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that it unwinds like Ctrl-C: temporary files
+    are removed and the workers stopped; finished seeds are kept."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _on_sigterm():
+    """Turn SIGTERM into :class:`Terminated` (main thread only); returns the old handler."""
+    try:
+        return signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread (an embedding application)
+        return None
+
+
 _OUTPUT_ERRNOS = {errno.ENOSPC, errno.EFBIG, errno.EPIPE, errno.EIO, errno.EDQUOT}
 
 
@@ -154,8 +172,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``seatopt`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = _on_sigterm()
     try:
         return int(args.func(args) or 0)
+    except Terminated:
+        _say("seatopt: terminated (SIGTERM); finished results are kept, run again to resume")
+        return 143
     except SeatoptError as err:
         print(f"seatopt: error: {err}", file=sys.stderr)
         return 2
@@ -173,6 +195,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("seatopt: interrupted; finished results are kept, run again to resume",
               file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -39,7 +39,10 @@ def read_chain(path: str | Path, kind: str, error: type[SeatoptError],
     """
     chain: list[tuple[Path, dict[str, Any], Lines]] = []
     seen: list[Path] = []
-    current: Path | None = Path(path).resolve()
+    try:
+        current: Path | None = Path(path).resolve()
+    except (OSError, RuntimeError, ValueError) as exc:  # a symlink loop (RuntimeError in 3.11), NUL
+        raise error(f"cannot open the file ({' '.join(str(exc).split())[:80]})", file=path) from None
     while current is not None:
         if current in seen:
             cycle = " -> ".join(p.name for p in [*seen, current])
@@ -65,8 +68,9 @@ def _base_path(base: Any, file: Path, lines: Lines, kind: str, error: type[Seato
                     expected=f"{a} {what} name or a path relative to this file", found=repr(base))
     if paths.looks_like_path(base):
         candidate = file.parent / base
-        if not candidate.is_file():
-            raise error(f"the file it extends does not exist: {candidate}", **where,
+        problem = paths.not_a_file(candidate)
+        if problem:
+            raise error(f"the file it extends {problem}: {candidate}", **where,
                         expected=f"{a} {what} file (path relative to this file)")
         return candidate.resolve()
     try:

@@ -24,6 +24,24 @@ def config_dirs(kind: str) -> list[Path]:
     return seen
 
 
+def not_a_file(p: Path) -> str | None:
+    """Why ``p`` cannot be read as a config file (missing, a directory, a FIFO, device or
+    socket, a symlink loop), or None for a regular file. Never opens ``p``."""
+    import stat
+
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        return "does not exist"
+    except (OSError, ValueError) as exc:  # ELOOP, ENAMETOOLONG, NUL in the path
+        return f"cannot be opened ({getattr(exc, 'strerror', None) or exc})"
+    if stat.S_ISDIR(mode):
+        return "is a directory"
+    if not stat.S_ISREG(mode):
+        return "is not a regular file (a FIFO, device or socket)"
+    return None
+
+
 def looks_like_path(name: str) -> bool:
     """True when ``name`` is a file path rather than a bare config name."""
     return name.endswith((".yaml", ".yml")) or os.sep in name or "/" in name

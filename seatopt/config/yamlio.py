@@ -31,15 +31,32 @@ _CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x84\x86-\x9f\ufffe\uffff
 
 
 class Loader(yaml.SafeLoader):
-    """``SafeLoader`` with the YAML 1.2 core schema's implicit types."""
+    """``SafeLoader`` with the YAML 1.2 core schema's implicit types, and a nesting limit
+    checked while composing (PyYAML's composer recurses once per level)."""
 
     yaml_implicit_resolvers: dict = {}
+    file = "<string>"
+    _depth = 0
+
+    def compose_node(self, parent, index):  # noqa: ANN001 - PyYAML's signature
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH + 1:
+                line = self.peek_event().start_mark.line + 1
+                raise ConfigError(f"the document is nested deeper than {MAX_DEPTH} levels",
+                                  file=self.file, line=line)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
 
 def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
     text = loader.construct_scalar(node)
     sign = -1 if text.startswith("-") else 1
     body = text.lstrip("+-")
+    if len(body) > 40:  # also keeps clear of Python's 4300-digit conversion limit
+        raise yaml.constructor.ConstructorError(None, None, f"integer with {len(body)} digits is too "
+                                                "large", node.start_mark)
     if body.startswith("0o"):
         return sign * int(body[2:], 8)
     if body.startswith("0x"):
@@ -166,6 +183,8 @@ def read_text(p: Path, what: str) -> str:
         raise ConfigError("no such file", file=p) from None
     except OSError as exc:  # ELOOP (a symlink loop), ENAMETOOLONG, EACCES on a parent ...
         raise ConfigError(f"cannot open the file ({exc.strerror})", file=p) from None
+    except ValueError:  # a NUL byte in the path
+        raise ConfigError("cannot open the file (the path holds a NUL byte)", file=repr(str(p))) from None
     if stat.S_ISDIR(st.st_mode):
         raise ConfigError("is a directory", file=p, expected=what)
     if not stat.S_ISREG(st.st_mode):
@@ -198,6 +217,7 @@ def parse_yaml(text: str, file: str | Path = "<string>") -> tuple[Any, Lines]:
                           line=text.count("\n", 0, bad.start()) + 1,
                           expected="printable text (tab, newline allowed)")
     loader = Loader(text)
+    loader.file = str(file)
     try:
         node = loader.get_single_node()
         if node is None:

@@ -153,8 +153,9 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         origin = _origin(lines, ("model", "name"), file)
         p = Path(model_name)
         p = p if p.is_absolute() or origin is None else origin.parent / p
-        if not p.is_file():
-            raise _err(file, lines, ("model", "name"), f"the model file does not exist: {p}",
+        problem = paths.not_a_file(p)
+        if problem:
+            raise _err(file, lines, ("model", "name"), f"the model file {problem}: {p}",
                        expected="a model name or a path relative to this file")
         model_name = str(p)
     try:
