@@ -41,7 +41,7 @@ def read_chain(path: str | Path, kind: str, error: type[SeatoptError],
     seen: list[Path] = []
     problem = paths.not_a_file(Path(path))
     if problem and problem != "does not exist":  # (a missing file keeps load_yaml's message)
-        raise error(f"the file {problem}", file=path, expected=f"a YAML {what} file")
+        raise error(f"the file {problem}", file=path, expected="a YAML file")
     try:
         current: Path | None = Path(path).resolve()
     except (OSError, RuntimeError, ValueError) as exc:  # a symlink loop (RuntimeError in 3.11), NUL
