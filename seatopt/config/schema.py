@@ -393,6 +393,9 @@ class Variable(Strict):
             raise ValueError(f"lower bound {lo} must be below upper bound {hi}")
         if lo < 0:
             raise ValueError(f"bounds must be >= 0 for springs and dampers, found lower {lo}")
+        if explicit and hi > MAGNITUDE[1]:
+            raise ValueError(f"upper bound {hi:g} exceeds {MAGNITUDE[1]:g} (SI): the matrices would "
+                             "overflow or lose all precision")
         return self
 
 

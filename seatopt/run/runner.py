@@ -13,6 +13,7 @@ resolved model). Inside:
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import time
@@ -85,11 +86,13 @@ def _seed_problem(exp: Resolved, seed: int, p: Path) -> str | None:
         row, h = pd.read_parquet(p), pd.read_parquet(hist)
     except Exception as exc:  # noqa: BLE001 - any failure to read means damaged
         return f"unreadable ({type(exc).__name__}: {' '.join(str(exc).split())[:80]})"
-    for m in (meta, hmeta):
+    for m, frame, name in ((meta, row, "seed file"), (hmeta, h, "history")):
         if m.get("run_id") != exp.hash:
             return f"written by another run id ({m.get('run_id')}; other code or config)"
         if m.get("seed") != seed:
             return f"it holds seed {m.get('seed')}"
+        if m.get("digest") != digest(frame):
+            return f"the {name}'s content does not match its checksum"
     need = ["seed", "objective", *exp.names]
     if (len(row) != 1 or any(c not in row for c in need) or int(row["seed"].iloc[0]) != seed
             or row["run_id"].iloc[0] != exp.hash):
@@ -158,6 +161,22 @@ def _finer(exp: Resolved) -> Resolved:
     return load_experiment(data)
 
 
+def digest(df: pd.DataFrame) -> str:
+    """SHA-256 of a frame's column names, dtypes and values (bit patterns of numbers):
+    stored in a seed file's metadata, so a file whose numbers were altered on disk, yet
+    still reads as Parquet, is detected."""
+    h = hashlib.sha256()
+    for name in df.columns:
+        col = df[name]
+        h.update(f"{name}\0{col.dtype.kind}\0".encode())
+        values = col.to_numpy()
+        if values.dtype.kind in "biuf":
+            h.update(np.ascontiguousarray(values).tobytes())
+        else:
+            h.update("\0".join(map(str, values.tolist())).encode())
+    return h.hexdigest()
+
+
 def _meta(exp: Resolved, **extra: Any) -> dict[str, Any]:
     return {"run_id": exp.hash, "config_hash": exp.config_hash, "experiment": exp.config.name,
             **extra, **provenance.record()}
@@ -169,10 +188,11 @@ def _save_seed(exp: Resolved, obj: Problem, fine: Problem, r: SeedResult) -> dic
     hist.insert(0, "seed", r.seed)
     p = _seed_path(exp.run_dir, r.seed)
     row = _seed_row(exp, obj, fine, r)
-    write_parquet(hist, p.with_suffix(".history.parquet"), metadata=meta,
+    frame = pd.DataFrame([row])
+    write_parquet(hist, p.with_suffix(".history.parquet"), metadata={**meta, "digest": digest(hist)},
                   units={"best": "1", "mean": "1"})
     try:
-        write_parquet(pd.DataFrame([row]), p, metadata=meta, units=_units(exp))
+        write_parquet(frame, p, metadata={**meta, "digest": digest(frame)}, units=_units(exp))
     except BaseException:  # disk full, Ctrl-C: no history without its seed file
         p.with_suffix(".history.parquet").unlink(missing_ok=True)
         raise
