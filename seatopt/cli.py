@@ -63,7 +63,8 @@ def cmd_curves(args: argparse.Namespace) -> int:
     model = load_model(args.model)
     params = _parse_set(args.set)
     f = frequency_grid(args.fmin, args.fmax, args.df)
-    df = model.transmissibility(f, params or None)
+    with np.errstate(all="ignore"):  # a singular design is reported below, in one line
+        df = model.transmissibility(f, params or None)
     bad = ~np.isfinite(df[model.outputs].to_numpy()).all(axis=1)
     if bad.any():  # a singular system (e.g. no spring holds a mass): refuse, never store it
         raise ModelError(f"the response is not finite at {int(bad.sum())} of {bad.size} frequencies "
