@@ -17,6 +17,7 @@ import subprocess
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from attack_helpers import CELL, SEEDS, no_partial_files, run_cli, same_results, seatopt_cmd, set_args, small
@@ -31,7 +32,8 @@ from seatopt.run.runner import Job, finished_seeds, run_jobs
 def reference(tmp_path_factory) -> Path:
     """The shipped cell at a reduced budget, uninterrupted, in-process."""
     root = tmp_path_factory.mktemp("env-ref")
-    return run_jobs([Job(CELL, overrides=small(root / "runs"), seeds=SEEDS)], workers=1, progress=None)[0].run_dir
+    exps = run_jobs([Job(CELL, overrides=small(root / "runs"), seeds=SEEDS)], workers=1, progress=None)
+    return exps[0].run_dir
 
 
 def job(out: Path, seeds=SEEDS) -> Job:
@@ -252,7 +254,7 @@ def test_two_concurrent_runs_of_one_experiment_never_mix(tmp_path, reference):
     results = [(p.wait(timeout=300), *p.communicate()) for p in procs]
     codes = sorted(r[0] for r in results)
     assert codes[0] == 0, results
-    for rc, out, err in results:
+    for rc, _out, err in results:
         assert "Traceback" not in err
         if rc:
             assert rc == 2 and "another seatopt process" in one_line(rc, err), err
@@ -267,7 +269,8 @@ def test_concurrent_runs_of_different_experiments_share_an_output_root(tmp_path,
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     procs = [subprocess.Popen(seatopt_cmd("run", c, "--workers", "1", "--seeds", "0:4",
                                           *set_args(tmp_path / "runs")),
-                              cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                              cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              env=env)
              for c in (CELL, other)]
     for p in procs:
         assert p.wait(timeout=300) == 0, p.communicate()[1]
@@ -284,7 +287,8 @@ def test_other_code_gives_a_new_run_folder_and_keeps_the_old(tmp_path, capsys, m
     upgraded = {**provenance.code_identity(), "source": "0123456789abcdef"}
     monkeypatch.setattr(provenance, "code_identity", lambda: upgraded)
     exp = job(out).resolve()
-    assert exp.hash != reference.name and exp.config_hash == json.loads((old / "run.json").read_text())["config_hash"]
+    assert exp.hash != reference.name
+    assert exp.config_hash == json.loads((old / "run.json").read_text())["config_hash"]
     # seeds of the old code copied into the new folder are not reused
     shutil.copytree(old / "seeds", exp.run_dir / "seeds")
     progress: list[str] = []
@@ -340,8 +344,8 @@ def _altered_number(p: Path) -> None:
     df = t.to_pandas()
     col = "objective" if "objective" in df else "best"
     df.loc[0, col] = df.loc[0, col] * (1 + 1e-15) + 1e-300
-    import pyarrow as pa
-    pq.write_table(pa.Table.from_pandas(df, preserve_index=False).replace_schema_metadata(t.schema.metadata), p)
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    pq.write_table(table.replace_schema_metadata(t.schema.metadata), p)
 
 
 def _no_metadata(p: Path) -> None:
