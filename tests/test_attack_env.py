@@ -121,7 +121,8 @@ def test_curves_on_a_full_disk(tmp_path, capsys, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("after", [0, pytest.param(1, marks=pytest.mark.slow), 3,
+@pytest.mark.parametrize("after", [0, pytest.param(1, marks=pytest.mark.slow),
+                                   pytest.param(3, marks=pytest.mark.slow),
                                    pytest.param(8, marks=pytest.mark.slow), 9,
                                    pytest.param(10, marks=pytest.mark.slow)])
 def test_run_on_a_disk_that_fills_up_then_resume(after, tmp_path, capsys, monkeypatch, reference):
@@ -156,6 +157,7 @@ def test_curves_beyond_the_file_size_limit(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_run_beyond_the_file_size_limit_then_resume(tmp_path, reference):
     proc = subprocess.run(seatopt_cmd("run", CELL, "--workers", "1", "--seeds", "0:4",
                                       *set_args(tmp_path / "runs")),
@@ -367,8 +369,12 @@ DAMAGE = {"truncated": _truncate_half, "empty": _empty, "flipped-bytes": _flip_m
           "another-seeds-file": _other_seed}
 
 
+FAST_DAMAGE = ("truncated", "altered-number", "another-seeds-file")
+
+
 @pytest.mark.parametrize("which", ["seed", pytest.param("history", marks=pytest.mark.slow)])
-@pytest.mark.parametrize("damage", list(DAMAGE))
+@pytest.mark.parametrize("damage", [d if d in FAST_DAMAGE else pytest.param(d, marks=pytest.mark.slow)
+                                    for d in DAMAGE])
 def test_a_damaged_seed_file_heals(damage, which, tmp_path, reference):
     out = tmp_path / "runs"
     shutil.copytree(reference.parent.parent, out)
