@@ -108,6 +108,7 @@ def _overrides(items: list[str]) -> dict:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     from seatopt.design.experiment import load_experiment
+    from seatopt.run import provenance
     from seatopt.run.runner import check_writable
 
     with warnings.catch_warnings(record=True) as caught:
@@ -131,7 +132,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     print(f"  optimizer  GA ({o.engine}), population {o.population}, <= {o.max_generations} "
           f"generations, stall {o.stall_generations}, tol {o.function_tolerance:g}, "
           f"{o.encoding} encoding, islands {o.islands}, seeds {o.seeds}")
-    print(f"  run folder {exp.run_dir}  (config hash {exp.hash})")
+    print(f"  run folder {exp.run_dir}  (run id = config hash {exp.config_hash} + code "
+          f"{provenance.code_identity()['source']})")
     return 0
 
 
