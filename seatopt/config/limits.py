@@ -9,7 +9,9 @@ and the variable.
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 
 from seatopt.errors import ConfigError
 
@@ -35,8 +37,26 @@ def env(name: str) -> str:
     return f"SEATOPT_MAX_{name.upper()}"
 
 
+_lifted = 0
+
+
+@contextlib.contextmanager
+def lifted() -> Iterator[None]:
+    """No work limits inside (file and ``--set`` sizes still apply): for configs derived
+    from one already checked (the grid check's ten times finer grid evaluates one design
+    at a time)."""
+    global _lifted
+    _lifted += 1
+    try:
+        yield
+    finally:
+        _lifted -= 1
+
+
 def get(name: str) -> int:
     """The current value of limit ``name`` (the environment variable, else the default)."""
+    if _lifted and name not in ("yaml_bytes", "set_chars"):
+        return 2**62
     default, _ = DEFAULTS[name]
     text = os.environ.get(env(name))
     if text is None or not text.strip():

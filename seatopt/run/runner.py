@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from seatopt.config import limits
 from seatopt.config.schema import UNITS, Experiment, Grid, validate
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
@@ -158,7 +159,8 @@ def _finer(exp: Resolved) -> Resolved:
     data["objective"]["grid"]["df"] /= 10
     if exp.source is not None:  # a relative model path is relative to the experiment file
         data["model"]["name"] = str(exp.model.source)
-    return load_experiment(data)
+    with limits.lifted():  # exp passed the limits; this grid serves one design at a time
+        return load_experiment(data)
 
 
 def digest(df: pd.DataFrame) -> str:
