@@ -209,3 +209,14 @@ def test_the_api_applies_the_same_limits(tmp_path):
     with pytest.raises(ConfigError, match="2\\*\\*63"):
         run_jobs([Job(CELL, overrides={"output": str(tmp_path)}, seeds=(2**64,))])
     assert not any(tmp_path.iterdir())
+
+
+def test_the_grid_check_of_a_config_within_the_limits_is_not_refused():
+    """The grid check evaluates each optimum on a grid ten times finer: derived from a
+    checked config, it is not held to the limits (one design at a time)."""
+    from seatopt.design.experiment import load_experiment
+    from seatopt.run.runner import _finer
+
+    exp = load_experiment(CELL, overrides={"objective.grid.df": 1e-4, "optimizer.population": 200})
+    assert exp.freq.size == 195_001
+    assert _finer(exp).freq.size == 1_950_001
