@@ -121,14 +121,14 @@ def test_curves_on_a_full_disk(tmp_path, capsys, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("after", [0, pytest.param(1, marks=pytest.mark.slow),
-                                   pytest.param(3, marks=pytest.mark.slow),
+@pytest.mark.parametrize("after", [0, pytest.param(1, marks=pytest.mark.slow), 3,
                                    pytest.param(8, marks=pytest.mark.slow), 9,
                                    pytest.param(10, marks=pytest.mark.slow)])
 def test_run_on_a_disk_that_fills_up_then_resume(after, tmp_path, capsys, monkeypatch, reference):
-    """The disk fills after ``after`` files: during the seeds (0-7: 4 seeds x 2 files) or
-    the assembly (8-10). One line, nothing partial, no run.json; freed, the rerun completes
-    and equals the uninterrupted run."""
+    """The disk fills after ``after`` files: during the seeds (0-7: 4 seeds x 2 files,
+    history first; after 3 the second seed's history is written and its seed file fails)
+    or the assembly (8-10). One line, nothing partial (no history without its seed file),
+    no run.json; freed, the rerun completes and equals the uninterrupted run."""
     full = FullDisk(monkeypatch, after)
     rc = main(["run", CELL, "--seeds", "0:4", "--workers", "1", *set_args(tmp_path / "runs")])
     assert "No space left on device" in one_line(rc, capsys.readouterr().err)

@@ -97,7 +97,7 @@ GROUPINGS = {
 }
 
 
-@pytest.mark.parametrize("grouping", [g if g in ("one at a time", "interleaved") else
+@pytest.mark.parametrize("grouping", [g if g == "one at a time" else
                                       pytest.param(g, marks=pytest.mark.slow) for g in GROUPINGS])
 def test_seeds_in_any_grouping_equal_one_run(grouping, tmp_path, reference):
     """Groups of seeds run one after another into the run folder (the lockstep batch is
