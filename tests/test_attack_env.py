@@ -198,7 +198,7 @@ def test_run_with_stdout_on_dev_full_keeps_the_finished_seeds(tmp_path, referenc
 
 
 @pytest.mark.parametrize("workers", ["1", pytest.param("2", marks=pytest.mark.slow)])
-def test_a_closed_pipe_keeps_every_finished_seed(workers, tmp_path, reference):
+def test_a_closed_pipe_keeps_every_finished_seed(workers, tmp_path):
     """Output read up to its first seed line, then the pipe closed (``| head``): the run
     stops with one line and status 141; every seed that finished is kept and is not run
     again; the resumed run equals the uninterrupted one."""
@@ -214,10 +214,17 @@ def test_a_closed_pipe_keeps_every_finished_seed(workers, tmp_path, reference):
     rc = proc.wait(timeout=300)
     assert "broken pipe" in one_line(rc, err, status=141)
     no_partial_files(tmp_path)
-    rdir = tmp_path / "runs" / CELL / reference.name
+    rdir = Job(CELL, overrides=small(tmp_path / "runs", **{"optimizer.max_generations": 40}),
+               seeds=SEEDS).resolve().run_dir
     kept = {p: p.stat().st_mtime_ns for p in (rdir / "seeds").glob("*.parquet")} if rdir.exists() else {}
+    if workers == "1":
+        # The four seeds stop together (generation 40): the pipe fails on the first one's
+        # message, and the other three, finished beside it, must be kept too.
+        assert len(kept) == 8, sorted(p.name for p in kept)
     again = run_cli(args, tmp_path)
     assert again.returncode == 0, again.stderr
+    if workers == "1":
+        assert "running" not in again.stdout, again.stdout  # nothing to recompute
     for p, mtime in kept.items():
         assert p.stat().st_mtime_ns == mtime, f"{p.name} was recomputed although it had finished"
 
