@@ -104,9 +104,13 @@ def _input_changes() -> tuple[list[str], list[str]]:
     """Runs whose config/model hash changed, and what changed (one line per distinct change)."""
     runs, pairs = [], []
     for name, d in BY_NAME.items():
-        h = resolve_run(d).hash
-        if h != d.name:
-            runs.append(f"{name} ({d.name} -> {h})")
+        # run.json's config_hash is the hash of config + model (the run id, the folder's
+        # name, also hashes the code: it moves with every change of the numerical code,
+        # which the recomputations below check instead).
+        h = resolve_run(d).config_hash
+        stored = json.loads((d / "run.json").read_text())["config_hash"]
+        if h != stored:
+            runs.append(f"{name} ({stored} -> {h})")
             changes = model_changes(d)
             text = ("model " + "; ".join(changes[:5]) + (" ..." if len(changes) > 5 else "")
                     if changes else "the experiment config (the model is unchanged)")
@@ -143,7 +147,8 @@ def test_summary(recomputed):
 
 
 def test_config_and_model_unchanged():
-    """The run id is the hash of config + model: a drift here means the inputs changed."""
+    """run.json's config_hash is the hash of config + model: a drift here means the inputs
+    changed."""
     runs, changes = _input_changes()
     if runs:
         _fail(f"{len(runs)} run(s) now hash differently, so their results are no longer "

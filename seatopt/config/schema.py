@@ -18,6 +18,7 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from seatopt.config import limits
 from seatopt.config.expr import NAME_RE, parse_coefficient
 from seatopt.config.yamlio import Lines, locate
 from seatopt.errors import ConfigError, ModelError, SeatoptError
@@ -79,6 +80,11 @@ NON_NEGATIVE = {
 }
 
 
+# Magnitudes of a non-zero parameter value [SI]: beyond them M, C, K overflow or lose all
+# precision (a spring of 1e13 N/m beside one of 1e2 N/m leaves the latter below rounding).
+MAGNITUDE = (1e-12, 1e12)
+
+
 def check_parameter_value(kind: ParameterKind, value: float) -> str | None:
     """Why ``value`` is not admissible for a parameter of ``kind``, or None."""
     if not math.isfinite(value):
@@ -87,7 +93,20 @@ def check_parameter_value(kind: ParameterKind, value: float) -> str | None:
         return f"a {kind.value} must be > 0, found {value!r}"
     if kind in NON_NEGATIVE and value < 0:
         return f"a {kind.value} must be >= 0, found {value!r}"
+    if value != 0 and not MAGNITUDE[0] <= abs(value) <= MAGNITUDE[1]:
+        return (f"must be 0 or of magnitude {MAGNITUDE[0]:g} to {MAGNITUDE[1]:g} in SI units "
+                f"(beyond, the matrices overflow or lose all precision), found {value!r}")
     return None
+
+
+def admissible_mask(kinds: list[ParameterKind], P: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`check_parameter_value`: True where ``P[:, j]`` is *not* admissible
+    for ``kinds[j]`` (``P`` of shape (B, len(kinds)))."""
+    positive = np.array([k in POSITIVE for k in kinds])
+    non_negative = np.array([k in NON_NEGATIVE for k in kinds])
+    a = np.abs(P)
+    return (~np.isfinite(P) | (positive & ~(P > 0)) | (non_negative & (P < 0))
+            | ((P != 0) & ((a < MAGNITUDE[0]) | (a > MAGNITUDE[1]))))
 
 
 Coefficient = float | str
@@ -381,6 +400,9 @@ class Variable(Strict):
             raise ValueError(f"lower bound {lo} must be below upper bound {hi}")
         if lo < 0:
             raise ValueError(f"bounds must be >= 0 for springs and dampers, found lower {lo}")
+        if explicit and hi > MAGNITUDE[1]:
+            raise ValueError(f"upper bound {hi:g} exceeds {MAGNITUDE[1]:g} (SI): the matrices would "
+                             "overflow or lose all precision")
         return self
 
 
@@ -409,6 +431,10 @@ class Grid(Strict):
     def _order(self) -> Grid:
         if self.fmin >= self.fmax:
             raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
+        # Before any array is made: df = 1e-8 would ask for 2e9 points.
+        n = (self.fmax - self.fmin) / self.df + 1
+        if not n <= limits.get("grid_points"):
+            raise Located(("df",), limits.message("grid_points", int(min(n, 1e300))))
         return self
 
     def points(self) -> np.ndarray:
@@ -701,10 +727,21 @@ class Optimizer(Strict):
             raise ValueError("seeds must be distinct")
         if any(s < 0 for s in v):
             raise ValueError("seeds must be >= 0")
+        if any(s > limits.INT64_MAX for s in v):
+            raise ValueError(f"seeds must be at most 2**63 - 1 = {limits.INT64_MAX} (stored as int64)")
+        limits.check("seeds", len(v))
         return v
 
     @model_validator(mode="after")
     def _islands(self) -> Optimizer:
+        for field, name, value in (("population", "population", self.population),
+                                   ("max_generations", "generations", self.max_generations),
+                                   ("islands", "islands", self.islands), ("polish", "polish", self.polish)):
+            if value > limits.get(name):
+                raise Located((field,), limits.message(name, value))
+        evaluations = self.population * (self.max_generations + 1) * len(self.seeds)
+        if evaluations > limits.get("evaluations"):
+            raise Located(("population",), limits.message("evaluations", evaluations))
         if self.population // self.islands < 2:
             raise ValueError(f"population {self.population} over {self.islands} islands leaves "
                              "fewer than 2 individuals per island")
@@ -768,6 +805,18 @@ class Experiment(Strict):
             if not out.get(k):
                 out.pop(k, None)
         return out
+
+    @model_validator(mode="after")
+    def _batch_limit(self) -> Experiment:
+        """Every generation evaluates seeds x population designs on the band points in one
+        call: its size is known (and refused) before any array is made."""
+        g, o = self.objective.grid, self.optimizer
+        terms = [*self.objective.term_list().values(), *self.constraints.values()]
+        points = sum(int((t.band[1] - t.band[0]) / g.df) + 1 for t in terms if t.band is not None)
+        values = len(o.seeds) * o.population * points
+        if values > limits.get("batch_values"):
+            raise Located(("optimizer", "population"), limits.message("batch_values", values))
+        return self
 
 
 # --------------------------------------------------------------------------- study files

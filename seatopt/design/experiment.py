@@ -89,6 +89,13 @@ class Resolved:
 
     @property
     def hash(self) -> str:
+        """The run id: the hash of :meth:`identity` and of the code
+        (:func:`seatopt.run.provenance.code_identity`). Other code, other run folder."""
+        return provenance.config_hash({"config": self.config_hash, "code": provenance.code_identity()})
+
+    @property
+    def config_hash(self) -> str:
+        """Hash of :meth:`identity` alone (config and model, whatever the code)."""
         return provenance.config_hash(self.identity())
 
     def identity(self) -> dict[str, Any]:
@@ -198,8 +205,9 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
         origin = _origin(lines, ("model", "name"), file)
         p = Path(model_name)
         p = p if p.is_absolute() or origin is None else origin.parent / p
-        if not p.is_file():
-            raise _err(file, lines, ("model", "name"), f"the model file does not exist: {p}",
+        problem = paths.not_a_file(p)
+        if problem:
+            raise _err(file, lines, ("model", "name"), f"the model file {problem}: {p}",
                        expected="a model name or a path relative to this file")
         model_name = str(p)
     try:

@@ -83,6 +83,7 @@ def _pool_init(events: Any, parent: int) -> None:
     per worker); BLAS runs one thread per process; progress goes to ``events``."""
     global _QUEUE, _PARENT, _LIMITS
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's SIGTERM handler is not ours
     _LIMITS = threadpool_limits(limits=1)
     _QUEUE, _PARENT = events, parent
 
