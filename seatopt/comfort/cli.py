@@ -87,17 +87,21 @@ def spec_from(args: argparse.Namespace, model):
 def _common(p: argparse.ArgumentParser, many: bool = False) -> None:
     p.add_argument("target", metavar="MODEL|RUN", nargs="+" if many else None,
                    help="model name or .yaml, or a run folder (runs/<experiment>/<run-id>): its "
-                   "best seed's optimum" + ("; several give one report" if many else ""))
+                   "best seed's optimum" + ("; several give one report" if many else "")
+                   + ", e.g. headrest10 or runs/headrest10_comfort_roadC/<run-id>")
     p.add_argument("--comfort", default="road_C_20", help="comfort spec in configs/comfort or a "
-                   ".yaml (inputs, grid, measures); default road_C_20")
+                   ".yaml (inputs, grid, measures); default road_C_20, e.g. --comfort white_zx")
     p.add_argument("--road", choices=list("ABCDEFGH"),
-                   help="ISO 8608 road class on the model's vertical input (replaces the spec's)")
-    p.add_argument("--speed", type=float, help="vehicle speed [m/s] for --road (default 20)")
+                   help="ISO 8608 road class on the model's vertical input (replaces the spec's), "
+                   "e.g. --road C")
+    p.add_argument("--speed", type=float, help="vehicle speed [m/s] for --road (default 20), e.g. --speed 25")
     p.add_argument("--vehicle", choices=["golden_car", "none"],
-                   help="road through the Golden Car quarter vehicle (default) or on the frame as is")
+                   help="road through the Golden Car quarter vehicle (default) or on the frame as is, "
+                   "e.g. --vehicle none")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override a parameter (SI units); repeatable")
-    p.add_argument("--run-seed", type=int, help="for a RUN: this seed's optimum instead of the best")
+                   help="override a parameter (SI units); repeatable, e.g. --set k1v=20000")
+    p.add_argument("--run-seed", type=int, help="for a RUN: this seed's optimum instead of the best, "
+                   "e.g. --run-seed 3")
 
 
 def _positive(name: str, v: float) -> None:
@@ -193,19 +197,27 @@ def cmd_comfort(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``ride`` and ``comfort`` to the ``seatopt`` parser."""
-    r = sub.add_parser("ride", help="time-domain ride simulation: a_w, VDV, MTVV, crest factor, "
-                       "comfort category; histories to Parquet and a figure")
+    from seatopt.cli import add_command
+
+    r = add_command(sub, "ride", help="time-domain ride simulation: a_w, VDV, MTVV, crest "
+                    "factor, comfort category; histories to Parquet and a figure", examples=[
+                        "seatopt ride headrest10 --road C --speed 20 --duration 60",
+                        "seatopt ride runs/headrest10_comfort_roadC/<run-id> --seed 1 --out /tmp/ride"])
     _common(r)
-    r.add_argument("--duration", type=float, default=60.0, help="record length [s] (60)")
-    r.add_argument("--fs", type=float, default=1000.0, help="sampling rate [Hz] (1000)")
-    r.add_argument("--warmup", type=float, default=10.0, help="discarded lead-in [s] (10)")
-    r.add_argument("--seed", type=int, default=0, help="seed of the input's random phases (0)")
-    r.add_argument("--out", help="output folder (default runs/ride/<model or experiment>_<input>_s<seed>)")
+    r.add_argument("--duration", type=float, default=60.0, help="record length [s] (60), e.g. --duration 120")
+    r.add_argument("--fs", type=float, default=1000.0, help="sampling rate [Hz] (1000), e.g. --fs 500")
+    r.add_argument("--warmup", type=float, default=10.0, help="discarded lead-in [s] (10), e.g. --warmup 5")
+    r.add_argument("--seed", type=int, default=0, help="seed of the input's random phases (0), e.g. --seed 1")
+    r.add_argument("--out", help="output folder (default runs/ride/<model or experiment>_<input>_s<seed>), "
+                   "e.g. --out /tmp/ride")
     r.set_defaults(func=cmd_ride)
 
-    c = sub.add_parser("comfort", help="spectral comfort metrics (a_w, SEAT, travel, category) "
-                       "of a model, a design or a run's optimum")
+    c = add_command(sub, "comfort", help="spectral comfort metrics (a_w, SEAT, travel, "
+                    "category) of a model, a design or a run's optimum", examples=[
+                        "seatopt comfort harsha9 headrest10",
+                        "seatopt comfort runs/harsha9_comfort_roadC/<run-id> --road D --out c.parquet"])
     _common(c, many=True)
-    c.add_argument("--out", help="write the metrics to this .parquet file")
-    c.add_argument("--figure", help="write the designs' transmissibility curves on 0.1-20 Hz to this PNG")
+    c.add_argument("--out", help="write the metrics to this .parquet file, e.g. --out comfort.parquet")
+    c.add_argument("--figure", help="write the designs' transmissibility curves on 0.1-20 Hz to this PNG, "
+                   "e.g. --figure comfort.png")
     c.set_defaults(func=cmd_comfort)
