@@ -60,7 +60,7 @@ def test_pareto_writes_the_front_with_every_variable_term_and_constraint(tmp_pat
         front = pd.read_parquet(d / "pareto.parquet")
         assert (d / "pareto.png").stat().st_size > 10_000
         info = json.loads((d / "pareto.json").read_text())
-        assert info["seeds"] == [0, 1] and info["front"] == len(front) and info["config_hash"] == d.name
+        assert info["seeds"] == [0, 1] and info["front"] == len(front) and info["run_id"] == d.name
         terms = ["rms_sth_x", "rms_sth"]
         cons = ["sag", "torso_braking"] if name.endswith("seat") else []
         assert {"seed", *exp.names, *terms, *cons, "feasible"} <= set(front.columns)

@@ -290,7 +290,7 @@ def test_the_sweep_outputs(serial_sweep):
     assert schema.field("k1v").metadata[b"unit"] == b"N/m"
     assert schema.field("objective.w1").metadata[b"unit"] == b"1"
     meta = json.loads(schema.metadata[b"seatopt"])
-    assert meta["axes"] == ["objective.w1"] and len(meta["config_hashes"]) == 4
+    assert meta["axes"] == ["objective.w1"] and len(meta["run_ids"]) == 4
     md = (serial_sweep / "sweep.md").read_text()
     assert "## harsha9_rms_w0.5 (harsha9)" in md and "| 0.7 | 0.3 |" in md
     png = (serial_sweep / "sweep.png").read_bytes()

@@ -115,7 +115,10 @@ def _plain(v: Any) -> Any:
 def is_design_file(name: str | Path) -> bool:
     """True when ``name`` is a YAML file whose top level has ``seatopt_design``."""
     p = Path(str(name))
-    if not (paths.looks_like_path(str(name)) and p.is_file()):
+    try:
+        if not (paths.looks_like_path(str(name)) and p.is_file()):
+            return False
+    except (OSError, ValueError):  # a name too long, a NUL: the caller's own reader reports it
         return False
     try:
         data, _ = load_yaml(p)
@@ -196,7 +199,7 @@ def design_from_row(exp, row: pd.Series, *, run_dir: Path | None = None) -> Desi
     metric_cols = [c for c in ("objective", "rms_sth", "max_sth", "rms_sth_x", "max_sth_x")
                    if c in row.index]
     source = {"experiment": exp.config.name, "run": str(run_dir or exp.run_dir),
-              "config_hash": exp.hash, "seed": int(row["seed"]),
+              "run_id": exp.hash, "config_hash": exp.config_hash, "seed": int(row["seed"]),
               "metrics": {c: float(row[c]) for c in metric_cols}}
     return Design(name, params, units, source,
                   description=f"optimum of {exp.config.name}, seed {int(row['seed'])}, "

@@ -410,7 +410,7 @@ def assembled(exp: Resolved) -> bool:
         rj = json.loads((d / "run.json").read_text())
     except (OSError, ValueError):
         return False
-    return rj.get("config_hash") == exp.hash and rj.get("seeds") == list(exp.config.optimizer.seeds)
+    return rj.get("run_id") == exp.hash and rj.get("seeds") == list(exp.config.optimizer.seeds)
 
 
 def split_seeds(seeds: Sequence[int], groups: int) -> list[tuple[int, ...]]:

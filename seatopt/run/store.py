@@ -131,6 +131,7 @@ def write_table(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | N
         Any other suffix.
     """
     path = Path(path)
+    check_output_path(path)  # a device, FIFO or folder is refused before anything else
     fmt = TABLE_FORMATS.get(path.suffix.lower())
     if fmt is None:
         raise ConfigError(f"cannot tell the output format from the suffix {path.suffix!r}",

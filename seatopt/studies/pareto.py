@@ -72,12 +72,14 @@ def run_pareto(exp: Resolved, seeds: list[int] | None = None,
     from seatopt.run.runner import _term_unit, _units
 
     units = {**_units(exp), **{n: _term_unit(exp, n) for n in problem.objective_names}}
-    meta = {"config_hash": exp.hash, "experiment": exp.config.name, **provenance.record()}
+    meta = {"run_id": exp.hash, "config_hash": exp.config_hash, "experiment": exp.config.name,
+            **provenance.record()}
     d = exp.run_dir
     write_parquet(front, d / "pareto.parquet", metadata=meta, units=units)
     write_json(d / "pareto.json", {
         "experiment": exp.config.name, "config": exp.config.model_dump(mode="json"),
-        "config_hash": exp.hash, "config_file": str(exp.source) if exp.source else None,
+        "run_id": exp.hash, "config_hash": exp.config_hash,
+        "config_file": str(exp.source) if exp.source else None,
         "model_file": str(exp.model.source), "seeds": seeds, "algorithm": "pymoo NSGA2",
         "per_seed": [{"seed": r.seed, "front": len(r.X), "n_gen": r.n_gen, "n_eval": r.n_eval,
                       "n_feasible": r.n_feasible, "n_penalised": r.n_penalised,
@@ -199,9 +201,9 @@ def pareto(exps: list[Resolved], seeds: list[int] | None = None, progress=print)
     for e in exps:
         d = e.run_dir
         want = list(e.config.optimizer.seeds if seeds is None else seeds)
-        try:  # a finished front of the same config and seeds is reused (the folder is its hash)
+        try:  # a finished front of the same config and seeds is reused (the folder is its run id)
             info = json.loads((d / "pareto.json").read_text())
-            reuse = info["config_hash"] == e.hash and info["seeds"] == want
+            reuse = info["run_id"] == e.hash and info["seeds"] == want
         except (OSError, ValueError, KeyError):
             reuse = False
         if reuse and (d / "pareto.parquet").is_file():

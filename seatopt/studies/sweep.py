@@ -294,7 +294,7 @@ def run_sweep(source: str | Path, *, seeds: Sequence[int] | None = None,
     units = {**_point_units(exps, list(points[0].values)), **_row_units(exps)}
     meta = {"sweep": sweep.name, "sweep_file": str(file), "axes": list(sweep.axes), "mode": sweep.mode,
             "set": sweep.set, "overrides": cli, "seeds": seeds,
-            "config_hashes": {p.name: e.hash for p, e in zip(points, exps, strict=True)},
+            "run_ids": {p.name: e.hash for p, e in zip(points, exps, strict=True)},
             **provenance.record()}
     write_parquet(table, folder / "sweep.parquet", units=units, metadata=meta)
     aggs = {getattr(e.config.objective, "aggregate", "rms") for e in exps}
@@ -357,7 +357,8 @@ def optimum_row(run_dir: str | Path) -> dict[str, Any]:
     best = optima.loc[y.idxmin()]
     metrics = [c for c in optima.columns if c.startswith(("rms_", "max_"))]
     variables = sorted(rj["config"]["variables"])
-    return {"model": best["model"], "run_id": rj["config_hash"], "n_seeds": len(optima),
+    return {"model": best["model"], "run_id": rj.get("run_id", rj["config_hash"]),
+            "n_seeds": len(optima),
             "best": float(y.min()), "median": float(y.median()), "worst": float(y.max()),
             "best_seed": int(best["seed"]), **{m: float(best[m]) for m in metrics},
             **{v: float(best[v]) for v in variables}}

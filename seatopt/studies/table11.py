@@ -146,7 +146,7 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
     replay = _replay(study, s)
     meta = {"study": study.name, "study_file": str(study_file), **provenance.record(),
             "runs": {n: str(i["exp"].run_dir) for n, i in s.items()},
-            "config_hashes": {n: i["exp"].hash for n, i in s.items()}}
+            "run_ids": {n: i["exp"].hash for n, i in s.items()}}
     out.mkdir(parents=True, exist_ok=True)
     write_parquet(table, out / "table11.parquet", metadata=meta)
     write_parquet(optima, out / "optima.parquet", metadata=meta)
