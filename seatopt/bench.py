@@ -53,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="optimiser grid step [Hz] (default: the study cells' grid, 0.0025)")
     p.add_argument("--rounds", type=int, default=7, help="alternating timing rounds (7)")
     p.add_argument("--seed", type=int, default=0, help="random designs' seed (0)")
+    p.add_argument("--baseline-evals", type=int, default=15000,
+                   help="budget of the baseline comparison, per seed (15000; 0 skips it)")
+    p.add_argument("--skip-ga", action="store_true", help="do not time the GA runs")
     p.add_argument("--no-pin", action="store_true",
                    help="do not limit BLAS threads or pin the CPU (measures the machine as is)")
     return p
@@ -160,6 +163,43 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     return time.perf_counter() - t0, spent[0], res.n_gen, res.n_eval
 
 
+def _load_baseline():
+    """``benchmarks/baseline.py`` of this checkout (the afternoon baseline)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "baseline.py"
+    spec = importlib.util.spec_from_file_location("seatopt_bench_baseline", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def baseline_comparison(name: str = "harsha9_rms_w0.5", evals: int = 15000, seed: int = 0
+                        ) -> dict[str, float]:
+    """One seed of seatopt against one seed of the afternoon baseline, same budget, CPU time.
+
+    seatopt: the cell's own GA settings (``run_ga`` and :class:`~seatopt.design.problem.Problem`)
+    with ``population * max_generations`` capped at ``evals``; the baseline:
+    ``benchmarks/baseline.py`` (pymoo's GA, integer operators, ``numpy.linalg.solve`` per
+    design on the same band points). Both are timed in this process.
+    """
+    from seatopt.design.experiment import load_experiment
+    from seatopt.design.problem import Problem
+    from seatopt.optimize.ga import run_ga
+
+    exp0 = load_experiment(name)
+    pop = exp0.config.optimizer.population
+    c0 = time.process_time()
+    exp = load_experiment(name, overrides={"optimizer.seeds": [seed],
+                                           "optimizer.max_generations": max(1, evals // pop)})
+    (res,) = run_ga(Problem(exp), exp.lower, exp.upper, exp.integer, exp.config.optimizer)
+    ours = time.process_time() - c0
+    f_base, theirs, n_base = _load_baseline().run_baseline(name, evals, seed)
+    return {"cpu": ours, "cpu_baseline": theirs, "f": res.f, "f_baseline": f_base,
+            "n_eval": res.n_eval, "n_eval_baseline": n_base}
+
+
 def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
     """All figures for one model; see the module docstring."""
     from seatopt import load_model
@@ -231,7 +271,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{r['ratio_median']:8.1f} {r['ratio_wall']:6.1f}  {r['opt']:11.4g} "
               f"{r['opt_bm']:11.4g} {r['opt_ref']:11.4g}  {r['diff']:12.2e}")
         print(f"{'':12s} [{r['fast_wall']:9.4g}] [{r['ref_wall']:9.4g}] {'':25s}[{r['opt_wall']:9.4g}]")
-    for name in args.models:
+    for name in [] if args.skip_ga else args.models:
         ga = ga_run_seconds(name)
         if ga is None:
             print(f"ga run {name}: no study cell to time")
@@ -240,6 +280,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"ga run {name}: {total:.2f} s wall for {gens} generations, {n} evaluations: "
                   f"evaluation {ev:.2f} s ({ev / total:.0%}), optimiser {total - ev:.2f} s "
                   f"({(total - ev) / total:.0%})")
+    if args.baseline_evals > 0:
+        b = baseline_comparison("harsha9_rms_w0.5", args.baseline_evals, 0)
+        print(f"baseline harsha9_rms_w0.5, seed 0, budget {args.baseline_evals}: seatopt "
+              f"{b['cpu']:.2f} s CPU ({b['n_eval']} evaluations), afternoon baseline "
+              f"{b['cpu_baseline']:.2f} s CPU ({b['n_eval_baseline']} evaluations)")
+        print(f"bench baseline harsha9_rms_w0.5 cpu_ratio={b['cpu_baseline'] / b['cpu']:.1f} "
+              f"objective={b['f']:.4f} baseline_objective={b['f_baseline']:.4f}")
     last = results.get("headrest10") or results[args.models[-1]]
     label = "headrest10" if "headrest10" in results else args.models[-1]
     print(f"bench {label} grid{args.points} evals_per_s={last['fast']:.0f} "

@@ -654,18 +654,266 @@ def barycentric_response(M, C, K, fk, fc, r, omega, plan: BarycentricPlan | None
     return H, bound
 
 
+# --------------------------------------------------------------------------- Chebyshev
+
+# Sub-bands of the Chebyshev path: at most _RATIO times as high as they start and at most
+# _WIDTH wide [rad/s]. The rounding of the interpolated D and N grows with their dynamic
+# range over a sub-band (poles below it, a lightly damped one inside it), and the error
+# bound with it; measured in BENCHMARKS.md.
+_RATIO = 1.5
+_WIDTH = 2 * np.pi * 1.0
+_MIN_WIDTH = 2 * np.pi * 0.25
+# Blocks with more DOFs than this are solved at every point by the sparse elimination:
+# a polynomial of degree 2n has too large a dynamic range over any useful sub-band.
+_MAX_INTERP_DOFS = 12
+_CPLANS: dict[tuple, ChebyshevPlan] = {}
+
+# Designs (per block) that went through the fast path, and how many of them fell back
+# to the modal form because the bound exceeded rtol: reported by ``seatopt bench`` and
+# in run.json (:func:`fallback_stats`).
+_STATS = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0}
+
+
+def fallback_stats(reset: bool = False) -> dict[str, int]:
+    """Counts since the last reset: block-designs evaluated, of them sent to the modal
+    fallback, points solved by the per-point elimination, of them sent to LAPACK."""
+    out = dict(_STATS)
+    if reset:
+        for k in _STATS:
+            _STATS[k] = 0
+    return out
+
+
+@dataclass(frozen=True)
+class ChebyshevPlan:
+    """Design-independent part of the Chebyshev evaluation on one grid, for degree 2n."""
+
+    node_y: np.ndarray  # (S*J,) [rad^2/s^2]
+    node_w: np.ndarray  # (S*J,) [rad/s]
+    seg_nodes: np.ndarray  # (S+1,)
+    seg_pts: np.ndarray  # (S+1,)
+    pts: np.ndarray  # (P,) grid indices, sub-band by sub-band
+    identity: bool  # pts is 0..P-1 (the grid is sorted and all interpolated)
+    xs: np.ndarray  # (P,) mapped coordinate in [-1, 1]
+    wpt: np.ndarray  # (P,) [rad/s]
+    Vm: np.ndarray  # (J, J) node values to monomial coefficients in x
+    vabs: float  # max row sum of |Vm|
+    lebesgue: float
+    elim: np.ndarray  # grid indices solved by the per-point elimination
+    direct: np.ndarray  # grid indices solved by LAPACK (not finite)
+
+
+def chebyshev_plan(omega, n: int, interpolate: bool = True) -> ChebyshevPlan:
+    """Sub-bands and Chebyshev nodes (``n + 1`` per sub-band, in ``y = w^2``) for ``omega``.
+
+    ``Re D(jw)`` is a polynomial of degree ``n`` in ``y``, ``Im D(jw) / w`` of degree
+    ``n - 1``, and so are both parts of ``N = H D`` (``deg N < 2n``): ``n + 1`` values fix
+    them exactly. Sub-bands with fewer points than nodes, and every point when
+    ``interpolate`` is false, go to the per-point elimination. Cached by grid.
+    """
+    omega = np.asarray(omega, float).ravel()
+    key = (omega.tobytes(), int(n), bool(interpolate))
+    if key in _CPLANS:
+        return _CPLANS[key]
+    J = int(n) + 1
+    finite = np.isfinite(omega)
+    direct = np.flatnonzero(~finite)
+    fin = np.flatnonzero(finite)
+    elim, segs = [], []
+    if fin.size and interpolate:
+        wabs = np.abs(omega[fin])
+        lo, hi = float(wabs.min()), float(wabs.max())
+        edges = [lo]
+        while edges[-1] < hi:
+            e = edges[-1]
+            edges.append(min(hi, max(e * _RATIO, e + _MIN_WIDTH), e + _WIDTH))
+        edges = np.array(edges if len(edges) > 1 else [lo, hi])
+        which = np.clip(np.searchsorted(edges[1:-1], wabs, side="right"), 0, len(edges) - 2)
+        for i in range(len(edges) - 1):
+            idx = fin[which == i]
+            if idx.size <= J or np.ptp(omega[idx] ** 2) <= 1e-9 * max(omega[idx].max() ** 2, 1.0):
+                elim.append(idx)
+            else:
+                segs.append(idx)
+    elif fin.size:
+        elim.append(fin)
+    xq = np.cos(np.pi * (np.arange(J) + 0.5) / J)  # Chebyshev points of the first kind
+    Vm = np.linalg.inv(np.vander(xq, J, increasing=True))
+    ny, nw, sn, sp, pts, xs, wpt = [], [], [0], [0], [], [], []
+    for idx in segs:
+        y = omega[idx] ** 2
+        a, b = float(y.min()), float(y.max())
+        yq = (a + b) / 2 + (b - a) / 2 * xq
+        ny.append(yq)
+        nw.append(np.sqrt(yq))
+        sn.append(sn[-1] + J)
+        sp.append(sp[-1] + idx.size)
+        pts.append(idx)
+        xs.append((2 * y - (a + b)) / (b - a))
+        wpt.append(np.abs(omega[idx]))
+    def cat(v):
+        return (np.concatenate(v) if v else np.zeros(0))
+    pts = cat(pts).astype(np.int64)
+    plan = ChebyshevPlan(
+        cat(ny), cat(nw), np.array(sn, np.int64), np.array(sp, np.int64),
+        pts, bool(pts.size == omega.size and np.array_equal(pts, np.arange(pts.size))),
+        cat(xs), cat(wpt), Vm, float(np.abs(Vm).sum(axis=1).max()),
+        float(1 + 2 / np.pi * np.log(J + 1)), np.sort(cat(elim)).astype(np.int64), direct)
+    if len(_CPLANS) >= 32:
+        _CPLANS.pop(next(iter(_CPLANS)))
+    _CPLANS[key] = plan
+    return plan
+
+
+_SCHEDULES: dict[bytes, tuple] = {}
+
+
+def _schedule(pattern: np.ndarray, n: int) -> tuple:
+    """The elimination schedule of :func:`_symbolic` as flat integer arrays for the kernels.
+
+    Returns ``(rows, cols, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag,
+    corner)``: stored entries, and per step the pivot, the rows below it (their entry in
+    the pivot column) and, per row, the entries updated and their sources in the pivot row.
+    """
+    key = pattern.tobytes() + bytes([n]) + bytes(pattern.shape)
+    if key not in _SCHEDULES:
+        entries, steps = _symbolic(pattern, n)
+        pos = {e: i for i, e in enumerate(entries)}
+        piv, ell_ptr, ell_pos, upd_ptr, tgt, src = [], [0], [], [0], [], []
+        for k, below, right in steps:
+            piv.append(pos[k, k])
+            for i in below:
+                ell_pos.append(pos[i, k])
+                for j in right:
+                    tgt.append(pos[i, j])
+                    src.append(pos[k, j])
+                upd_ptr.append(len(tgt))
+            ell_ptr.append(len(ell_pos))
+        o = pattern.shape[0] - n
+        def arr(v):
+            return (np.array(v, np.int64))
+        rows, cols = np.array(entries).T
+        _SCHEDULES[key] = (rows, cols, arr(piv), arr(ell_ptr), arr(ell_pos), arr(upd_ptr),
+                           arr(tgt), arr(src), arr([pos[i, i] for i in range(n)]),
+                           arr([pos[n + j, n] for j in range(o)]))
+    return _SCHEDULES[key]
+
+
+def _entries(M, C, K, fk, fc, r):
+    """Stored entries of the bordered matrix per design and the elimination schedule."""
+    B, n, _ = M.shape
+    o = r.shape[1]
+    X = np.zeros((n + o, n + 1, B, 3))
+    for c, mat in enumerate((K, C, M)):
+        X[:n, :n, :, c] = mat.transpose(1, 2, 0)
+    X[:n, n, :, 0], X[:n, n, :, 1] = fk.T, fc.T
+    X[n:, :n, :, 0] = r.transpose(1, 2, 0)
+    pattern = np.any(X != 0, axis=(2, 3))
+    pattern[n:, n] = True  # the corner is always stored (zero if no path to the output)
+    sched = _schedule(pattern, n)
+    vals = np.ascontiguousarray(X[sched[0], sched[1]].transpose(2, 1, 0))  # (3, B, E)
+    return vals, sched[2:]
+
+
+def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = False,
+                       interpolate: bool | None = None):
+    """Response by exact Chebyshev interpolation of ``N`` and ``D`` in ``w^2`` (compiled).
+
+    Parameters
+    ----------
+    M, C, K, fk, fc, r, omega
+        As in :func:`direct_response`.
+    rtol : float
+        Points of the per-point elimination above it go to the direct solve.
+    magnitude : bool
+        Return ``|H|``.
+    interpolate : bool, optional
+        Interpolate (default for blocks of at most ``_MAX_INTERP_DOFS`` DOFs) or solve
+        every point by the sparse elimination.
+
+    Returns
+    -------
+    H : ndarray, shape (B, o, F)
+        Complex, or ``|H|`` if ``magnitude``.
+    bound : ndarray, shape (B, o)
+        First-order bound on the relative error of the interpolated points (maximum over
+        them): Clenshaw's and the coefficients' rounding ``4 (n + 2) eps sum |c_k|``, plus
+        node values off by ``16 eps kappa`` times the Lebesgue constant, over ``|D|`` and
+        ``|N|`` at their smallest in the sub-band. Points of the per-point elimination
+        are exact here (their own condition check sends them to the direct solve).
+    """
+    from seatopt.model import kernels
+
+    omega = np.asarray(omega, float).ravel()
+    B, n, _ = M.shape
+    o = r.shape[1]
+    interpolate = n <= _MAX_INTERP_DOFS if interpolate is None else interpolate
+    plan = chebyshev_plan(omega, n, interpolate)
+    vals, sched = _entries(M, C, K, fk, fc, r)
+    H = np.empty((B, o, omega.size), float if magnitude else complex)
+    bound = np.zeros((B, o))
+    with np.errstate(all="ignore"):
+        if plan.pts.size:
+            out = H if plan.identity else np.empty((B, o, plan.pts.size), H.dtype)
+            kern = kernels.chebyshev_kernel(n + 1, o, magnitude)
+            kern(vals[0], vals[1], vals[2], plan.node_y, plan.node_w, plan.seg_nodes,
+                 plan.seg_pts, plan.xs, plan.wpt, plan.Vm, plan.vabs, plan.lebesgue,
+                 *sched, out, out, bound)
+            if not plan.identity:
+                H[:, :, plan.pts] = out
+        if plan.elim.size:
+            w = np.abs(omega[plan.elim])
+            bpt = np.empty((B, w.size))
+            Hr = np.empty((B, o, w.size))
+            Hi = np.empty((B, o, w.size)) if not magnitude else Hr
+            kernels.elimination_kernel(vals[0], vals[1], vals[2], w * w, w, *sched,
+                                       magnitude, Hr, Hi, bpt)
+            if magnitude:
+                H[:, :, plan.elim] = Hr
+            else:
+                sign = np.where(omega[plan.elim] < 0, -1.0, 1.0)  # H(-jw) = conj H(jw)
+                H[:, :, plan.elim] = Hr + 1j * (sign * Hi)
+            ib, jp = np.nonzero(~(bpt <= rtol))
+            _STATS["points"] += bpt.size
+            _STATS["point_fallback"] += ib.size
+            if ib.size:
+                jf = plan.elim[jp]
+                wq = omega[jf][:, None, None]
+                Z = K[ib] - wq**2 * M[ib] + 1j * wq * C[ib]
+                q = solve_or_nan(Z, (fk[ib] + 1j * wq[:, 0] * fc[ib])[..., None])[..., 0]
+                Hd = np.einsum("kon,kn->ko", r[ib], q)
+                H[ib, :, jf] = np.abs(Hd) if magnitude else Hd
+    if plan.pts.size and not magnitude and omega[plan.pts].min() < 0:
+        neg = plan.pts[omega[plan.pts] < 0]
+        H[:, :, neg] = H[:, :, neg].conj()
+    if plan.direct.size:
+        Hd = direct_response(M, C, K, fk, fc, r, omega[plan.direct])
+        H[:, :, plan.direct] = np.abs(Hd) if magnitude else Hd
+    bound[~np.isfinite(bound)] = np.inf
+    return H, bound
+
+
 def fast_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = False):
-    """The fast path: barycentric, falling back per design to the modal form.
+    """The fast path: compiled Chebyshev interpolation, falling back per design to the
+    per-point sparse elimination where its error bound exceeds ``rtol`` (and from there,
+    per point, to the direct solve).
 
     Parameters and return value as in :func:`direct_response` (``|H|`` if ``magnitude``);
-    also returns the number of designs that left the barycentric form.
+    also returns the number of designs that left the interpolation.
     """
     omega = np.asarray(omega, float).ravel()
     if M.shape[0] == 0:  # an empty batch (e.g. no new designs this generation)
         return np.zeros((0, r.shape[1], omega.size), float if magnitude else complex), 0
-    H, bound = barycentric_response(M, C, K, fk, fc, r, omega, magnitude=magnitude)
+    H, bound = chebyshev_response(M, C, K, fk, fc, r, omega, rtol, magnitude=magnitude)
     bad = ~np.all(bound <= rtol, axis=1) | ~np.all(np.isfinite(H), axis=(1, 2))
+    _STATS["designs"] += M.shape[0]
+    _STATS["fallback"] += int(bad.sum())
     if bad.any():
-        H[bad], _ = modal_response(M[bad], C[bad], K[bad], fk[bad], fc[bad], r[bad], omega,
-                                   rtol, magnitude=magnitude)
+        H[bad], _ = chebyshev_response(M[bad], C[bad], K[bad], fk[bad], fc[bad], r[bad], omega,
+                                       rtol, magnitude=magnitude, interpolate=False)
+        still = ~np.all(np.isfinite(H[bad]), axis=(1, 2))
+        if still.any():  # not finite after the elimination: the modal form decides
+            ib = np.flatnonzero(bad)[still]
+            H[ib], _ = modal_response(M[ib], C[ib], K[ib], fk[ib], fc[ib], r[ib], omega,
+                                      rtol, magnitude=magnitude)
     return H, int(bad.sum())

@@ -1,0 +1,323 @@
+"""Compiled (numba) kernels of the fast frequency response (see :mod:`seatopt.model.response`).
+
+Two kernels, both one design at a time (a design's result cannot depend on its batch):
+
+* :func:`chebyshev_kernel`: per design, exact values of ``D = det Z`` and ``N = H D`` at
+  Chebyshev nodes of each sub-band (one sparse elimination per node, all nodes of a
+  design vectorised together), their real even/odd parts interpolated as polynomials in
+  ``y = w^2`` (Chebyshev coefficients), then Clenshaw's recurrence at every frequency.
+* :func:`elimination_kernel`: the same sparse elimination at every frequency (no
+  interpolation): for large blocks, where a polynomial of high degree has too large a
+  dynamic range over any useful sub-band.
+
+Both eliminate without pivoting on the structurally non-zero entries of the bordered
+matrix ``[[Z, f], [r, 0]]`` (``Z = K - w^2 M + j w C``, ``f = fk + j w fc``), with the
+schedule of :func:`seatopt.model.response._symbolic`; the corner left at the end is
+``-H``, the product of the pivots ``det Z``. The ratio of the largest diagonal entry to
+the smallest pivot is a condition estimate that enters the error bound.
+
+Units: as in :mod:`seatopt.model.response` (SI, angular frequency [rad/s]).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+EPS = float(np.finfo(float).eps)
+
+
+# Reductions with fast-math flags, so that they vectorise. A NaN would be lost here, but
+# a NaN response is caught on the output itself (``fast_response`` sends it to the fallback).
+@njit(cache=True, fastmath=True)
+def _smallest(a, n):
+    m = a[0]
+    for i in range(n):
+        m = min(m, a[i])
+    return m
+
+
+@njit(cache=True, fastmath=True)
+def _largest(a, n):
+    m = a[0]
+    for i in range(n):
+        m = max(m, a[i])
+    return m
+
+
+@njit(cache=True, error_model="numpy")
+def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src,
+               diag, corner, Er, Ei, tr, ti, want_det, dr, di, dmax, pmin, ir, ii, kap2):
+    """Eliminate at nodes ``(y, w)`` (``y = w^2``); entries ``Er, Ei`` (E, T) overwritten.
+
+    Fills ``dr, di`` (``det Z``, if ``want_det``) and ``kap2`` (squared ratio of the
+    largest diagonal magnitude to the smallest pivot), length T, and leaves ``-H`` of
+    output ``j`` in ``Er[corner[j]], Ei[corner[j]]``. ``dmax, pmin, ir, ii``: work arrays.
+    """
+    nE = Kv.size
+    T = y.size
+    for e in range(nE):
+        k, c, m = Kv[e], Cv[e], Mv[e]
+        for t in range(T):
+            Er[e, t] = k - y[t] * m
+            Ei[e, t] = w[t] * c
+    for t in range(T):
+        dr[t] = 1.0
+        di[t] = 0.0
+        dmax[t] = 0.0
+        pmin[t] = np.inf
+    for d in diag:
+        for t in range(T):
+            a = Er[d, t] * Er[d, t] + Ei[d, t] * Ei[d, t]
+            dmax[t] = max(dmax[t], a)
+    for k in range(piv.size):
+        p = piv[k]
+        for t in range(T):
+            pr, pi = Er[p, t], Ei[p, t]
+            m2 = pr * pr + pi * pi
+            pmin[t] = min(pmin[t], m2)
+            if want_det:
+                a = dr[t] * pr - di[t] * pi
+                di[t] = dr[t] * pi + di[t] * pr
+                dr[t] = a
+            s = 1.0 / m2
+            ir[t] = pr * s
+            ii[t] = -pi * s
+        for q in range(ell_ptr[k], ell_ptr[k + 1]):
+            lp = ell_pos[q]
+            for t in range(T):  # ell = E[i, k] / pivot
+                a = Er[lp, t] * ir[t] - Ei[lp, t] * ii[t]
+                tr[t] = a
+                ti[t] = Er[lp, t] * ii[t] + Ei[lp, t] * ir[t]
+            for u in range(upd_ptr[q], upd_ptr[q + 1]):
+                g, s_ = upd_tgt[u], upd_src[u]
+                for t in range(T):  # E[i, j] -= ell * E[k, j]
+                    Er[g, t] -= tr[t] * Er[s_, t] - ti[t] * Ei[s_, t]
+                    Ei[g, t] -= tr[t] * Ei[s_, t] + ti[t] * Er[s_, t]
+    for t in range(T):
+        kap2[t] = dmax[t] / pmin[t]
+
+
+# The Chebyshev kernel is generated per (nodes J, outputs o, magnitude or complex): the
+# Horner recurrences of all 2 + 2 o polynomials are unrolled, so every value stays in a
+# register and the loop over frequencies is the innermost, vectorised one (an
+# array-at-a-time recurrence was 2-4x slower). Sources are written to a cache folder so
+# that numba's on-disk cache applies across processes.
+_TEMPLATE = """
+import numpy as np
+from numba import njit
+from seatopt.model.kernels import _eliminate, _largest, _smallest, EPS
+
+
+@njit(cache=True, error_model="numpy")
+def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, xs, wpt, Vm, Vabs, lebesgue,
+           piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner, out_re, out_im,
+           bound):
+    B = Kv.shape[0]
+    nE = Kv.shape[1]
+    o = corner.size
+    S = seg_nodes.size - 1
+    Tn = node_y.size
+    J = {J}
+    npoly = 2 + 2 * o
+    Er = np.empty((nE, Tn))
+    Ei = np.empty((nE, Tn))
+    tr = np.empty(Tn)
+    ti = np.empty(Tn)
+    W = np.empty((7, Tn))
+    dr, di, dmax, pmin, ir, ii, kap2 = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
+    vals = np.empty((npoly, J))
+    coef = np.empty((npoly, J))
+    err = np.empty(npoly)
+    nmax = np.zeros(o)
+    maxp = 0
+    for s in range(S):
+        maxp = max(maxp, seg_pts[s + 1] - seg_pts[s])
+    d2a = np.empty(maxp)
+    n2a = np.empty((o, maxp))
+    for b in range(B):
+        _eliminate(Kv[b], Cv[b], Mv[b], node_y, node_w, piv, ell_ptr, ell_pos, upd_ptr,
+                   upd_tgt, upd_src, diag, corner, Er, Ei, tr, ti, True, dr, di, dmax, pmin,
+                   ir, ii, kap2)
+        for j in range(o):
+            bound[b, j] = 0.0
+        for s in range(S):
+            n0 = seg_nodes[s]
+            dm = 0.0
+            kap = 0.0
+            wmin = np.inf
+            for q in range(J):
+                t = n0 + q
+                dm = max(dm, dr[t] * dr[t] + di[t] * di[t])
+                kap = max(kap, kap2[t])
+                wmin = min(wmin, node_w[t])
+            sc = 1.0 / np.sqrt(dm)  # scale-free: the largest |D| of the sub-band is 1
+            kap = np.sqrt(kap)
+            for j in range(o):
+                nmax[j] = 0.0
+            for q in range(J):
+                t = n0 + q
+                Dr, Di = dr[t] * sc, di[t] * sc
+                vals[0, q] = Dr
+                vals[1, q] = Di / node_w[t]
+                for j in range(o):  # N = H D = -corner * D
+                    cr, ci = -Er[corner[j], t], -Ei[corner[j], t]
+                    nr, ni = cr * Dr - ci * Di, cr * Di + ci * Dr
+                    vals[2 + 2 * j, q] = nr
+                    vals[3 + 2 * j, q] = ni / node_w[t]
+                    nmax[j] = max(nmax[j], np.sqrt(nr * nr + ni * ni))
+            node_err = 16.0 * kap * EPS * lebesgue
+            for p in range(npoly):
+                sabs = 0.0
+                vmax = 0.0
+                for q in range(J):
+                    vmax = max(vmax, abs(vals[p, q]))
+                for i in range(J):
+                    acc = 0.0
+                    for q in range(J):
+                        acc += Vm[i, q] * vals[p, q]
+                    coef[p, i] = acc
+                    sabs += abs(acc)
+                scale = 1.0 if p < 2 else nmax[(p - 2) // 2]
+                # Horner (|x| <= 1) + the coefficients' rounding (Vabs: sum of |Vm|) + the
+                # nodes' error
+                err[p] = EPS * (2.0 * J * sabs + J * Vabs * vmax) + node_err * scale / (
+                    wmin if p % 2 else 1.0)
+            p0 = seg_pts[s]
+            P = seg_pts[s + 1] - p0
+{LOAD}
+            xv = xs[p0:p0 + P]  # views: plain indices vectorise, offsets do not
+            wv = wpt[p0:p0 + P]
+{VIEWS}
+            for i in range(P):
+                x = xv[i]
+                w_ = wv[i]
+{EVAL}
+            whi = _largest(wv, P)
+            eD = (err[0] + whi * err[1]) / np.sqrt(_smallest(d2a, P))
+            for j in range(o):
+                nmin = _smallest(n2a[j], P)
+                e = eD + (err[2 + 2 * j] + whi * err[3 + 2 * j]) / np.sqrt(nmin) + 8.0 * EPS
+                if not e <= bound[b, j]:  # NaN propagates as a failed bound
+                    bound[b, j] = e
+"""
+
+
+def _source(J: int, o: int, magnitude: bool) -> str:
+    load, ev = [], []
+    for p in range(2 + 2 * o):
+        load.append("            " + ", ".join(f"c{p}_{k}" for k in range(J))
+                    + " = " + ", ".join(f"coef[{p}, {k}]" for k in range(J))
+                    + (", 0.0" if J == 1 else ""))
+        expr = f"c{p}_{J - 1}"
+        for k in range(J - 2, -1, -1):
+            expr = f"({expr}) * x + c{p}_{k}"
+        ev.append(f"                v{p} = {expr}")
+    views = []
+    for j in range(o):
+        views.append(f"            re{j} = out_re[b, {j}, p0:p0 + P]")
+        views.append(f"            nn{j} = n2a[{j}]")
+
+    ev.append("                dI = v1 * w_")
+    ev.append("                d2 = v0 * v0 + dI * dI")
+    ev.append("                d2a[i] = d2")
+    for j in range(o):
+        a, bb = 2 + 2 * j, 3 + 2 * j
+        ev.append(f"                nI = v{bb} * w_")
+        ev.append(f"                n2 = v{a} * v{a} + nI * nI")
+        ev.append(f"                nn{j}[i] = n2")
+        if magnitude:
+            ev.append(f"                re{j}[i] = np.sqrt(n2 / d2)")
+        else:
+            ev.append("                inv = 1.0 / d2")
+            ev.append(f"                re{j}[i] = complex((v{a} * v0 + nI * dI) * inv, "
+                      f"(nI * v0 - v{a} * dI) * inv)")
+    return _TEMPLATE.replace("{J}", str(J)).replace("{LOAD}", "\n".join(load)).replace(
+        "{VIEWS}", "\n".join(views)).replace("{EVAL}", "\n".join(ev))
+
+
+_KERNELS: dict[tuple[int, int, bool], object] = {}
+
+
+def _cache_dir() -> Path:
+    import numba
+
+    base = os.environ.get("SEATOPT_KERNEL_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "seatopt")
+    return Path(base) / f"kernels-numba{numba.__version__}"
+
+
+def chebyshev_kernel(J: int, o: int, magnitude: bool):
+    """The compiled Chebyshev kernel for ``J`` nodes per sub-band and ``o`` outputs.
+
+    Arguments of the returned function: the stored entries ``Kv, Cv, Mv`` (B, E); the
+    nodes ``node_y, node_w`` (``y = w^2`` [rad^2/s^2], ``w`` [rad/s]); offsets
+    ``seg_nodes, seg_pts``; per point ``xs`` (the mapped coordinate in [-1, 1]) and ``wpt``
+    [rad/s]; ``Vm`` (node values to monomial coefficients in ``x``) and the largest row
+    sum of ``|Vm|``; the nodes' Lebesgue constant; the elimination schedule; outputs
+    ``out_re, out_im`` (B, o, P), points in sub-band order (``out_re`` complex, unless
+    magnitude; ``out_im`` unused); ``bound`` (B, o), the first-order bound on the
+    relative error (maximum over the points).
+    """
+    key = (int(J), int(o), bool(magnitude))
+    if key not in _KERNELS:
+        src = _source(*key)
+        tag = hashlib.sha256(src.encode()).hexdigest()[:12]
+        name = f"cheb_J{J}_o{o}_{'mag' if magnitude else 'cplx'}_{tag}"
+        try:
+            folder = _cache_dir()
+            folder.mkdir(parents=True, exist_ok=True)
+            path = folder / f"{name}.py"
+            if not path.exists():
+                tmp = path.with_suffix(f".tmp{os.getpid()}")
+                tmp.write_text(src)
+                os.replace(tmp, path)
+            spec = importlib.util.spec_from_file_location(name, path)
+            mod = importlib.util.module_from_spec(spec)
+            sys.modules[name] = mod  # numba's cache re-imports it by name
+            spec.loader.exec_module(mod)
+            fn = mod.kernel
+        except OSError:  # no writable cache folder: compile in memory, every process
+            ns: dict = {}
+            exec(compile(src.replace("cache=True", "cache=False"), name, "exec"), ns)
+            fn = ns["kernel"]
+        _KERNELS[key] = fn
+    return _KERNELS[key]
+
+
+@njit(cache=True, error_model="numpy")
+def elimination_kernel(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src,
+                       diag, corner, magnitude, out_re, out_im, bound_pt):
+    """Response of every design at the points ``(y = w^2, w)``, one sparse elimination
+    per point, into ``out_re, out_im`` (B, o, T) (``|H|`` in ``out_re`` if ``magnitude``);
+    ``bound_pt`` (B, T) gets ``16 eps kappa`` per point."""
+    B = Kv.shape[0]
+    nE = Kv.shape[1]
+    o = corner.size
+    T = y.size
+    Er = np.empty((nE, T))
+    Ei = np.empty((nE, T))
+    tr = np.empty(T)
+    ti = np.empty(T)
+    W = np.empty((7, T))
+    dr, di, dmax, pmin, ir, ii, kap2 = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
+    for b in range(B):
+        _eliminate(Kv[b], Cv[b], Mv[b], y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt,
+                   upd_src, diag, corner, Er, Ei, tr, ti, False, dr, di, dmax, pmin, ir, ii,
+                   kap2)
+        for t in range(T):
+            bound_pt[b, t] = 16.0 * EPS * np.sqrt(kap2[t])
+        for j in range(o):
+            c = corner[j]
+            for t in range(T):
+                if magnitude:
+                    out_re[b, j, t] = np.sqrt(Er[c, t] ** 2 + Ei[c, t] ** 2)
+                else:
+                    out_re[b, j, t] = -Er[c, t]
+                    out_im[b, j, t] = -Ei[c, t]
