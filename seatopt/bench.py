@@ -46,7 +46,8 @@ BANDS = {"sth": (4.0, 8.0), "sth_x": (1.0, 2.0)}  # the objective's bands [Hz]
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="seatopt bench", description=__doc__.splitlines()[0])
-    p.add_argument("--models", nargs="+", default=["harsha9", "headrest10"], metavar="MODEL")
+    p.add_argument("--models", nargs="+", default=["harsha9", "headrest10", "chain20", "chain40"],
+                   metavar="MODEL", help="models to time; chain20/chain40: benchmarks/ (synthetic)")
     p.add_argument("--designs", type=int, default=50, help="designs per call, a GA population (50)")
     p.add_argument("--points", type=int, default=400, help="frequencies on 0.5-20 Hz (400)")
     p.add_argument("--df", type=float, default=None,
@@ -200,11 +201,24 @@ def baseline_comparison(name: str = "harsha9_rms_w0.5", evals: int = 15000, seed
             "n_eval": res.n_eval, "n_eval_baseline": n_base}
 
 
-def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
-    """All figures for one model; see the module docstring."""
+SYNTHETIC = ("chain20", "chain40")  # benchmarks/<name>.yaml (benchmarks/chains.py)
+
+
+def _model(name: str):
+    from pathlib import Path
+
     from seatopt import load_model
 
-    model = load_model(name)
+    if name in SYNTHETIC:
+        return load_model(Path(__file__).resolve().parent.parent / "benchmarks" / f"{name}.yaml")
+    return load_model(name)
+
+
+def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
+    """All figures for one model; see the module docstring."""
+    from seatopt.model import response
+
+    model = _model(name)
     P = random_designs(model, args.designs, args.seed)
     f = np.linspace(0.5, 20.0, args.points)
     bands = {o: band_grid(*BANDS[o], args.df) for o in BANDS if o in model.outputs}
@@ -213,11 +227,13 @@ def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
     def optimiser(method: str):
         return [np.abs(model.frf(g, P, outputs=[o], method=method))[:, 0] for o, g in bands.items()]
 
+    response.fallback_stats(reset=True)
     fast = model.frf(f, P)  # warm-up: plan caches, page faults
     ref = model.frf(f, P, method="direct")
     diff = float(np.max(np.abs(fast - ref) / np.abs(ref)))
     ref_bands = optimiser("direct")
     mags = model.band_magnitudes(bands, P)
+    stats = response.fallback_stats(reset=True)
     diff = max(diff, *(float(np.max(np.abs(a - b) / b))
                        for a, b in zip(optimiser("fast") + list(mags.values()), ref_bands * 2,
                                        strict=True)))
@@ -240,6 +256,8 @@ def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
         "opt": P.shape[0] / cpu["opt"], "opt_bm": P.shape[0] / cpu["bm"],
         "opt_ref": P.shape[0] / cpu["opt_ref"], "opt_wall": P.shape[0] / wall["opt"],
         "diff": diff, "points_opt": sum(g.size for g in bands.values()),
+        "fallback": stats["fallback"] / max(stats["designs"], 1),
+        "point_fallback": stats["point_fallback"] / max(stats["points"], 1),
     }
 
 
@@ -263,13 +281,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"{'':12s} {'grid400 [evaluations/s]':^46s}  {'optimiser grid [designs/s]':^36s}")
     print(f"{'model':12s} {'fast':>11s} {'reference':>11s} {'ratio':>7s} {'(median)':>8s} "
           f"{'(wall)':>6s}  {'frf x2':>11s} {'band_mags':>11s} {'reference':>11s}  "
-          f"{'max rel diff':>12s}")
+          f"{'max rel diff':>12s} {'fallback':>9s}")
     results = {}
     for name in args.models:
         r = results[name] = bench_model(name, args)
         print(f"{name:12s} {r['fast']:11.4g} {r['ref']:11.4g} {r['ratio']:7.1f} "
               f"{r['ratio_median']:8.1f} {r['ratio_wall']:6.1f}  {r['opt']:11.4g} "
-              f"{r['opt_bm']:11.4g} {r['opt_ref']:11.4g}  {r['diff']:12.2e}")
+              f"{r['opt_bm']:11.4g} {r['opt_ref']:11.4g}  {r['diff']:12.2e} {r['fallback']:9.2%}")
         print(f"{'':12s} [{r['fast_wall']:9.4g}] [{r['ref_wall']:9.4g}] {'':25s}[{r['opt_wall']:9.4g}]")
     for name in [] if args.skip_ga else args.models:
         ga = ga_run_seconds(name)
@@ -287,10 +305,13 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{b['cpu_baseline']:.2f} s CPU ({b['n_eval_baseline']} evaluations)")
         print(f"bench baseline harsha9_rms_w0.5 cpu_ratio={b['cpu_baseline'] / b['cpu']:.1f} "
               f"objective={b['f']:.4f} baseline_objective={b['f_baseline']:.4f}")
-    last = results.get("headrest10") or results[args.models[-1]]
-    label = "headrest10" if "headrest10" in results else args.models[-1]
-    print(f"bench {label} grid{args.points} evals_per_s={last['fast']:.0f} "
-          f"ratio_vs_reference={last['ratio']:.1f}")
+    print("  fallback: share of block-designs whose interpolation bound exceeded rtol (all grids "
+          "of the warm-up), recomputed by the per-point elimination")
+    for label in [m for m in results if m != "headrest10"] + ["headrest10"]:
+        if label in results:
+            r = results[label]
+            print(f"bench {label} grid{args.points} evals_per_s={r['fast']:.0f} "
+                  f"ratio_vs_reference={r['ratio']:.1f} fallback={r['fallback']:.4f}")
     return 0
 
 

@@ -116,7 +116,7 @@ from seatopt.model.kernels import _eliminate, _largest, _smallest, EPS
 
 
 @njit(cache=True, error_model="numpy")
-def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, xs, wpt, Vm, Vabs, lebesgue,
+def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm, lebesgue,
            piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner, out_re, out_im,
            bound):
     B = Kv.shape[0]
@@ -134,6 +134,7 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, xs, wpt, Vm, Vabs, le
     dr, di, dmax, pmin, ir, ii, kap2 = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
     vals = np.empty((npoly, J))
     coef = np.empty((npoly, J))
+    acoef = np.empty((npoly, J))
     err = np.empty(npoly)
     nmax = np.zeros(o)
     maxp = 0
@@ -174,23 +175,23 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, xs, wpt, Vm, Vabs, le
                     nmax[j] = max(nmax[j], np.sqrt(nr * nr + ni * ni))
             node_err = 16.0 * kap * EPS * lebesgue
             for p in range(npoly):
-                sabs = 0.0
-                vmax = 0.0
-                for q in range(J):
-                    vmax = max(vmax, abs(vals[p, q]))
                 for i in range(J):
                     acc = 0.0
+                    rnd = 0.0
                     for q in range(J):
                         acc += Vm[i, q] * vals[p, q]
+                        rnd += abs(Vm[i, q] * vals[p, q])
                     coef[p, i] = acc
-                    sabs += abs(acc)
+                    # |x|^k weights of the running error: Horner's rounding and the
+                    # rounding of the coefficient itself
+                    acoef[p, i] = {HORNER} * abs(acc) + {J} * EPS * rnd
                 scale = 1.0 if p < 2 else nmax[(p - 2) // 2]
-                # Horner (|x| <= 1) + the coefficients' rounding (Vabs: sum of |Vm|) + the
-                # nodes' error
-                err[p] = EPS * (2.0 * J * sabs + J * Vabs * vmax) + node_err * scale / (
-                    wmin if p % 2 else 1.0)
+                # node values off by 16 eps kappa (relative to the largest), times the
+                # Lebesgue constant anywhere in the sub-band
+                err[p] = node_err * scale / (wmin if p % 2 else 1.0)
             p0 = seg_pts[s]
             P = seg_pts[s + 1] - p0
+            d0 = seg_dst[s]
 {LOAD}
             xv = xs[p0:p0 + P]  # views: plain indices vectorise, offsets do not
             wv = wpt[p0:p0 + P]
@@ -198,12 +199,10 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, xs, wpt, Vm, Vabs, le
             for i in range(P):
                 x = xv[i]
                 w_ = wv[i]
+                ax = abs(x)
 {EVAL}
-            whi = _largest(wv, P)
-            eD = (err[0] + whi * err[1]) / np.sqrt(_smallest(d2a, P))
             for j in range(o):
-                nmin = _smallest(n2a[j], P)
-                e = eD + (err[2 + 2 * j] + whi * err[3 + 2 * j]) / np.sqrt(nmin) + 8.0 * EPS
+                e = np.sqrt(_largest(n2a[j], P)) + 8.0 * EPS
                 if not e <= bound[b, j]:  # NaN propagates as a failed bound
                     bound[b, j] = e
 """
@@ -212,34 +211,42 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, xs, wpt, Vm, Vabs, le
 def _source(J: int, o: int, magnitude: bool) -> str:
     load, ev = [], []
     for p in range(2 + 2 * o):
-        load.append("            " + ", ".join(f"c{p}_{k}" for k in range(J))
-                    + " = " + ", ".join(f"coef[{p}, {k}]" for k in range(J))
-                    + (", 0.0" if J == 1 else ""))
-        expr = f"c{p}_{J - 1}"
+        for pre, get in (("c", "coef[{p}, {k}]"), ("a", "acoef[{p}, {k}]")):
+            load.append("            " + ", ".join(f"{pre}{p}_{k}" for k in range(J))
+                        + ("," if J == 1 else "") + " = "
+                        + ", ".join(get.format(p=p, k=k) for k in range(J)))
+        load.append(f"            g{p} = err[{p}]")
+        expr, aexpr = f"c{p}_{J - 1}", f"a{p}_{J - 1}"
         for k in range(J - 2, -1, -1):
             expr = f"({expr}) * x + c{p}_{k}"
+            aexpr = f"({aexpr}) * ax + a{p}_{k}"
         ev.append(f"                v{p} = {expr}")
+        # running error bound: Horner's and the coefficients' rounding, the nodes' error
+        ev.append(f"                e{p} = {aexpr} + g{p}")
+    ev.append("                eD = e0 + e1 * w_")
     views = []
     for j in range(o):
-        views.append(f"            re{j} = out_re[b, {j}, p0:p0 + P]")
+        views.append(f"            re{j} = out_re[b, {j}, d0:d0 + P]")
         views.append(f"            nn{j} = n2a[{j}]")
 
     ev.append("                dI = v1 * w_")
     ev.append("                d2 = v0 * v0 + dI * dI")
-    ev.append("                d2a[i] = d2")
     for j in range(o):
         a, bb = 2 + 2 * j, 3 + 2 * j
         ev.append(f"                nI = v{bb} * w_")
         ev.append(f"                n2 = v{a} * v{a} + nI * nI")
-        ev.append(f"                nn{j}[i] = n2")
+        ev.append("                inv = 1.0 / d2")
+        ev.append(f"                eN = e{a} + e{bb} * w_")
+        # relative error of H <= eD/|D| + eN/|N|; squared, <= 2 (eD^2/|D|^2 + eN^2/|N|^2)
+        ev.append(f"                nn{j}[i] = 2.0 * (eD * eD * inv + eN * eN / n2)")
         if magnitude:
-            ev.append(f"                re{j}[i] = np.sqrt(n2 / d2)")
+            ev.append(f"                re{j}[i] = np.sqrt(n2 * inv)")
         else:
-            ev.append("                inv = 1.0 / d2")
             ev.append(f"                re{j}[i] = complex((v{a} * v0 + nI * dI) * inv, "
                       f"(nI * v0 - v{a} * dI) * inv)")
-    return _TEMPLATE.replace("{J}", str(J)).replace("{LOAD}", "\n".join(load)).replace(
-        "{VIEWS}", "\n".join(views)).replace("{EVAL}", "\n".join(ev))
+    out = _TEMPLATE.replace("{HORNER}", repr(2.0 * J * EPS)).replace("{J}", str(J))
+    return out.replace("{LOAD}", "\n".join(load)).replace("{VIEWS}", "\n".join(views)).replace(
+        "{EVAL}", "\n".join(ev))
 
 
 _KERNELS: dict[tuple[int, int, bool], object] = {}
@@ -258,9 +265,10 @@ def chebyshev_kernel(J: int, o: int, magnitude: bool):
 
     Arguments of the returned function: the stored entries ``Kv, Cv, Mv`` (B, E); the
     nodes ``node_y, node_w`` (``y = w^2`` [rad^2/s^2], ``w`` [rad/s]); offsets
-    ``seg_nodes, seg_pts``; per point ``xs`` (the mapped coordinate in [-1, 1]) and ``wpt``
-    [rad/s]; ``Vm`` (node values to monomial coefficients in ``x``) and the largest row
-    sum of ``|Vm|``; the nodes' Lebesgue constant; the elimination schedule; outputs
+    ``seg_nodes, seg_pts``, and where each sub-band's points go in the output
+    (``seg_dst``); per point ``xs`` (the mapped coordinate in [-1, 1]) and ``wpt``
+    [rad/s]; ``Vm`` (node values to monomial coefficients in ``x``); the nodes' Lebesgue
+    constant; the elimination schedule; outputs
     ``out_re, out_im`` (B, o, P), points in sub-band order (``out_re`` complex, unless
     magnitude; ``out_im`` unused); ``bound`` (B, o), the first-order bound on the
     relative error (maximum over the points).

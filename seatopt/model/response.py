@@ -693,11 +693,11 @@ class ChebyshevPlan:
     seg_nodes: np.ndarray  # (S+1,)
     seg_pts: np.ndarray  # (S+1,)
     pts: np.ndarray  # (P,) grid indices, sub-band by sub-band
-    identity: bool  # pts is 0..P-1 (the grid is sorted and all interpolated)
+    seg_dst: np.ndarray  # (S,) first grid index of each sub-band's points, if contiguous
+    contiguous: bool  # every sub-band's points are consecutive grid points, in order
     xs: np.ndarray  # (P,) mapped coordinate in [-1, 1]
     wpt: np.ndarray  # (P,) [rad/s]
     Vm: np.ndarray  # (J, J) node values to monomial coefficients in x
-    vabs: float  # max row sum of |Vm|
     lebesgue: float
     elim: np.ndarray  # grid indices solved by the per-point elimination
     direct: np.ndarray  # grid indices solved by LAPACK (not finite)
@@ -753,11 +753,12 @@ def chebyshev_plan(omega, n: int, interpolate: bool = True) -> ChebyshevPlan:
         wpt.append(np.abs(omega[idx]))
     def cat(v):
         return (np.concatenate(v) if v else np.zeros(0))
-    pts = cat(pts).astype(np.int64)
+    contiguous = all(np.array_equal(i, np.arange(i[0], i[0] + i.size)) for i in segs)
+    dst = np.array([i[0] for i in segs] if contiguous else sp[:-1], np.int64)
     plan = ChebyshevPlan(
         cat(ny), cat(nw), np.array(sn, np.int64), np.array(sp, np.int64),
-        pts, bool(pts.size == omega.size and np.array_equal(pts, np.arange(pts.size))),
-        cat(xs), cat(wpt), Vm, float(np.abs(Vm).sum(axis=1).max()),
+        cat(pts).astype(np.int64), dst, bool(contiguous),
+        cat(xs), cat(wpt), Vm,
         float(1 + 2 / np.pi * np.log(J + 1)), np.sort(cat(elim)).astype(np.int64), direct)
     if len(_CPLANS) >= 32:
         _CPLANS.pop(next(iter(_CPLANS)))
@@ -854,12 +855,12 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
     bound = np.zeros((B, o))
     with np.errstate(all="ignore"):
         if plan.pts.size:
-            out = H if plan.identity else np.empty((B, o, plan.pts.size), H.dtype)
+            out = H if plan.contiguous else np.empty((B, o, plan.pts.size), H.dtype)
             kern = kernels.chebyshev_kernel(n + 1, o, magnitude)
             kern(vals[0], vals[1], vals[2], plan.node_y, plan.node_w, plan.seg_nodes,
-                 plan.seg_pts, plan.xs, plan.wpt, plan.Vm, plan.vabs, plan.lebesgue,
-                 *sched, out, out, bound)
-            if not plan.identity:
+                 plan.seg_pts, plan.seg_dst, plan.xs, plan.wpt, plan.Vm,
+                 plan.lebesgue, *sched, out, out, bound)
+            if not plan.contiguous:
                 H[:, :, plan.pts] = out
         if plan.elim.size:
             w = np.abs(omega[plan.elim])
