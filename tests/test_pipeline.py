@@ -63,7 +63,8 @@ def test_run_folder_layout(run):
     assert sorted(p.name for p in d.iterdir()) == [
         "curves.parquet", "history.parquet", "optima.parquet", "run.json", "seeds"]
     assert sorted(p.name for p in (d / "seeds").iterdir()) == [
-        "seed-0000.history.parquet", "seed-0000.parquet", "seed-0001.history.parquet", "seed-0001.parquet"]
+        "evaluator-0000.json", "seed-0000.history.parquet", "seed-0000.parquet",
+        "seed-0001.history.parquet", "seed-0001.parquet"]
     assert not list(d.rglob("*.tmp")) and not list(d.rglob(".*"))  # atomic writes left nothing
     assert sorted(finished_seeds(exp)) == [0, 1]
     assert sum("seed" in line and "generations" in line for line in lines) == 2
@@ -178,6 +179,10 @@ def test_run_json(run, optima):
     assert started.tzinfo is not None and started <= finished
     y = optima["objective"]
     assert rj["summary"] == pytest.approx({"best": y.min(), "median": y.median(), "worst": y.max()})
+    ev = rj["evaluator"]  # both bands of every evaluated design went through the fast path
+    assert ev["block_designs"] >= 2 * optima["n_eval"].sum()
+    assert 0 <= ev["fallback_designs"] <= ev["block_designs"]
+    assert ev["fallback_share"] == ev["fallback_designs"] / ev["block_designs"]
 
 
 def test_parquet_units_and_metadata(run):

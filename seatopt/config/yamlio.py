@@ -6,6 +6,7 @@ which PyYAML silently overwrites, are an error.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -82,8 +83,23 @@ def load_yaml(path: str | Path) -> tuple[Any, Lines]:
     return parse_yaml(text, p)
 
 
+# Parsed documents by (text, file name): a study loads the same experiment and model
+# files many times (97 parses for `make table11` before this cache). Callers get deep
+# copies, so they may change what they get.
+_PARSED: dict[tuple[str, str], tuple[Any, Lines]] = {}
+
+
 def parse_yaml(text: str, file: str | Path = "<string>") -> tuple[Any, Lines]:
     """Parse YAML text; see :func:`load_yaml`."""
+    key = (text, str(file))
+    if key not in _PARSED:
+        if len(_PARSED) >= 256:
+            _PARSED.pop(next(iter(_PARSED)))
+        _PARSED[key] = _parse(text, file)
+    return copy.deepcopy(_PARSED[key])
+
+
+def _parse(text: str, file: str | Path) -> tuple[Any, Lines]:
     loader = yaml.SafeLoader(text)
     try:
         node = loader.get_single_node()

@@ -14,7 +14,8 @@ from typing import Any
 
 from seatopt.config.paths import PACKAGE
 
-PACKAGES = ("seatopt", "numpy", "scipy", "pydantic", "pyyaml", "pymoo", "pandas", "pyarrow")
+PACKAGES = ("seatopt", "numpy", "scipy", "pydantic", "pyyaml", "pymoo", "pandas", "pyarrow", "numba",
+            "llvmlite")
 
 
 def canonical_json(obj: Any) -> str:

@@ -7,6 +7,8 @@ resolved model). Inside:
 * ``seeds/seed-<n>.parquet`` and ``seeds/seed-<n>.history.parquet``: one finished seed,
   written atomically the moment it stops (history first, so a seed file implies its
   history). These make a killed run resumable: seeds already there are skipped.
+* ``seeds/evaluator-<n>.json``: how often the fast evaluator fell back in one batch of
+  seeds (summed into ``run.json``'s ``evaluator``).
 * ``optima.parquet``, ``history.parquet``, ``curves.parquet``, ``run.json``: assembled
   from the seed files once every seed is done.
 """
@@ -29,6 +31,7 @@ from threadpoolctl import threadpool_limits
 from seatopt.config.schema import UNITS, Grid
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
+from seatopt.model import response
 from seatopt.optimize.ga import SeedResult, run_ga
 from seatopt.run import provenance
 from seatopt.run.store import read_metadata, write_json, write_parquet
@@ -134,10 +137,31 @@ def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
 
     # One BLAS thread, always: a multi-threaded BLAS may round differently, and a seed's
     # result must not depend on how (or beside what) it was run.
+    response.fallback_stats(reset=True)
     with threadpool_limits(limits=1):
         run_ga(obj, exp.lower, exp.upper, exp.integer, exp.config.optimizer, todo,
                on_seed_done=saved, on_generation=on_generation)
+    # How often the fast evaluator fell back (summed into run.json by assemble)
+    write_json(exp.run_dir / "seeds" / f"evaluator-{min(todo):04d}.json",
+               {"seeds": todo, **response.fallback_stats(reset=True)})
     return rows
+
+
+def _evaluator_stats(run_dir: Path) -> dict[str, Any]:
+    """Sum of the evaluator counts the seed runs left (see :func:`run_seeds`)."""
+    import json
+
+    tot = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0}
+    for f in sorted((run_dir / "seeds").glob("evaluator-*.json")):
+        data = json.loads(f.read_text())
+        for k in tot:
+            tot[k] += int(data.get(k, 0))
+    return {"block_designs": tot["designs"], "fallback_designs": tot["fallback"],
+            "fallback_share": tot["fallback"] / tot["designs"] if tot["designs"] else None,
+            "direct_points": tot["point_fallback"],
+            "note": "block-designs of the fast evaluator whose interpolation error bound "
+                    "exceeded rtol and were recomputed by the per-point elimination; "
+                    "direct_points: points of that elimination sent on to LAPACK"}
 
 
 def _ignore_sigint() -> None:
@@ -186,6 +210,7 @@ def assemble(exp: Resolved, started: str | None = None) -> Path:
         "model_file": str(exp.model.source),
         "seeds": seeds,
         "summary": {"best": float(y.min()), "median": float(np.median(y)), "worst": float(y.max())},
+        "evaluator": _evaluator_stats(d),
         "started": started, "finished": provenance.now(),
         **provenance.record(),
     })
