@@ -53,35 +53,37 @@ def _largest(a, n):
 
 @njit(cache=True, error_model="numpy")
 def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src,
-               diag, corner, Er, Ei, tr, ti, want_det, dr, di, dmax, pmin, ir, ii, kap2):
+               diag, corner, Er, Ei, tr, ti, want_det, dr, di, Mg, tm, ir, ii, relD, relC,
+               wl, ml):
     """Eliminate at nodes ``(y, w)`` (``y = w^2``); entries ``Er, Ei`` (E, T) overwritten.
 
-    Fills ``dr, di`` (``det Z``, if ``want_det``) and ``kap2`` (squared ratio of the
-    largest diagonal magnitude to the smallest pivot), length T, and leaves ``-H`` of
-    output ``j`` in ``Er[corner[j]], Ei[corner[j]]``. ``dmax, pmin, ir, ii``: work arrays.
+    Fills ``dr, di`` (``det Z``, if ``want_det``) and leaves ``-H`` of output ``j`` in
+    ``Er[corner[j]], Ei[corner[j]]``. Error estimate, first order, by a running error
+    analysis: ``Mg`` (E, T) carries, per entry, the magnitude of what its rounding errors
+    scale with (``|k| + y |m| + w |c|`` to start with, so the cancellation in
+    ``K - w^2 M`` counts; then ``|ell| (Mg_kj + |E_kj| rel(ell))`` per update), so that an
+    entry is off by about ``eps Mg``. ``relD`` gets ``sum_k Mg_kk / |u_kk|`` (relative
+    error of ``det Z`` in units of eps), ``relC[j]`` the same for output ``j``'s corner.
+    ``tm, ir, ii, wl, ml``: work arrays (T,).
     """
     nE = Kv.size
     T = y.size
     for e in range(nE):
         k, c, m = Kv[e], Cv[e], Mv[e]
+        ak, ac, am = abs(k), abs(c), abs(m)
         for t in range(T):
             Er[e, t] = k - y[t] * m
             Ei[e, t] = w[t] * c
+            Mg[e, t] = ak + y[t] * am + w[t] * ac
     for t in range(T):
         dr[t] = 1.0
         di[t] = 0.0
-        dmax[t] = 0.0
-        pmin[t] = np.inf
-    for d in diag:
-        for t in range(T):
-            a = Er[d, t] * Er[d, t] + Ei[d, t] * Ei[d, t]
-            dmax[t] = max(dmax[t], a)
+        relD[t] = 0.0
     for k in range(piv.size):
         p = piv[k]
         for t in range(T):
             pr, pi = Er[p, t], Ei[p, t]
             m2 = pr * pr + pi * pi
-            pmin[t] = min(pmin[t], m2)
             if want_det:
                 a = dr[t] * pr - di[t] * pi
                 di[t] = dr[t] * pi + di[t] * pr
@@ -89,19 +91,29 @@ def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_sr
             s = 1.0 / m2
             ir[t] = pr * s
             ii[t] = -pi * s
+            tm[t] = Mg[p, t] * np.sqrt(s)  # relative error of the pivot
+            relD[t] += tm[t]
         for q in range(ell_ptr[k], ell_ptr[k + 1]):
             lp = ell_pos[q]
-            for t in range(T):  # ell = E[i, k] / pivot
-                a = Er[lp, t] * ir[t] - Ei[lp, t] * ii[t]
-                tr[t] = a
-                ti[t] = Er[lp, t] * ii[t] + Ei[lp, t] * ir[t]
+            for t in range(T):  # ell = E[i, k] / pivot, and Mg-weight of the update
+                er, ei = Er[lp, t], Ei[lp, t]
+                tr[t] = er * ir[t] - ei * ii[t]
+                ti[t] = er * ii[t] + ei * ir[t]
+                mag_l = np.sqrt(tr[t] * tr[t] + ti[t] * ti[t])
+                mag_e = np.sqrt(er * er + ei * ei)
+                wl[t] = mag_l * (Mg[lp, t] / mag_e + tm[t]) if mag_e > 0 else 0.0
+                ml[t] = mag_l
             for u in range(upd_ptr[q], upd_ptr[q + 1]):
                 g, s_ = upd_tgt[u], upd_src[u]
                 for t in range(T):  # E[i, j] -= ell * E[k, j]
+                    mag_s = np.sqrt(Er[s_, t] * Er[s_, t] + Ei[s_, t] * Ei[s_, t])
+                    Mg[g, t] += ml[t] * Mg[s_, t] + wl[t] * mag_s
                     Er[g, t] -= tr[t] * Er[s_, t] - ti[t] * Ei[s_, t]
                     Ei[g, t] -= tr[t] * Ei[s_, t] + ti[t] * Er[s_, t]
-    for t in range(T):
-        kap2[t] = dmax[t] / pmin[t]
+    for j in range(corner.size):
+        c = corner[j]
+        for t in range(T):
+            relC[j, t] = Mg[c, t] / np.sqrt(Er[c, t] * Er[c, t] + Ei[c, t] * Ei[c, t])
 
 
 # The Chebyshev kernel is generated per (nodes J, outputs o, magnitude or complex): the
@@ -130,8 +142,10 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
     Ei = np.empty((nE, Tn))
     tr = np.empty(Tn)
     ti = np.empty(Tn)
-    W = np.empty((7, Tn))
-    dr, di, dmax, pmin, ir, ii, kap2 = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
+    W = np.empty((8, Tn))
+    dr, di, tm, ir, ii, relD, wl, ml = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7]
+    Mg = np.empty((nE, Tn))
+    relC = np.empty((o, Tn))
     vals = np.empty((npoly, J))
     coef = np.empty((npoly, J))
     acoef = np.empty((npoly, J))
@@ -144,22 +158,20 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
     n2a = np.empty((o, maxp))
     for b in range(B):
         _eliminate(Kv[b], Cv[b], Mv[b], node_y, node_w, piv, ell_ptr, ell_pos, upd_ptr,
-                   upd_tgt, upd_src, diag, corner, Er, Ei, tr, ti, True, dr, di, dmax, pmin,
-                   ir, ii, kap2)
+                   upd_tgt, upd_src, diag, corner, Er, Ei, tr, ti, True, dr, di, Mg, tm,
+                   ir, ii, relD, relC, wl, ml)
         for j in range(o):
             bound[b, j] = 0.0
         for s in range(S):
             n0 = seg_nodes[s]
             dm = 0.0
-            kap = 0.0
             wmin = np.inf
             for q in range(J):
                 t = n0 + q
                 dm = max(dm, dr[t] * dr[t] + di[t] * di[t])
-                kap = max(kap, kap2[t])
                 wmin = min(wmin, node_w[t])
             sc = 1.0 / np.sqrt(dm)  # scale-free: the largest |D| of the sub-band is 1
-            kap = np.sqrt(kap)
+            errD = 0.0
             for j in range(o):
                 nmax[j] = 0.0
             for q in range(J):
@@ -167,13 +179,14 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
                 Dr, Di = dr[t] * sc, di[t] * sc
                 vals[0, q] = Dr
                 vals[1, q] = Di / node_w[t]
+                errD = max(errD, relD[t] * np.sqrt(Dr * Dr + Di * Di))
                 for j in range(o):  # N = H D = -corner * D
                     cr, ci = -Er[corner[j], t], -Ei[corner[j], t]
                     nr, ni = cr * Dr - ci * Di, cr * Di + ci * Dr
                     vals[2 + 2 * j, q] = nr
                     vals[3 + 2 * j, q] = ni / node_w[t]
-                    nmax[j] = max(nmax[j], np.sqrt(nr * nr + ni * ni))
-            node_err = 16.0 * kap * EPS * lebesgue
+                    nmax[j] = max(nmax[j], (relD[t] + relC[j, t]) * np.sqrt(nr * nr + ni * ni))
+            node_err = 4.0 * EPS * lebesgue
             for p in range(npoly):
                 for i in range(J):
                     acc = 0.0
@@ -185,8 +198,8 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
                     # |x|^k weights of the running error: Horner's rounding and the
                     # rounding of the coefficient itself
                     acoef[p, i] = {HORNER} * abs(acc) + {J} * EPS * rnd
-                scale = 1.0 if p < 2 else nmax[(p - 2) // 2]
-                # node values off by 16 eps kappa (relative to the largest), times the
+                scale = errD if p < 2 else nmax[(p - 2) // 2]
+                # node values off by 4 eps (their running error estimate), times the
                 # Lebesgue constant anywhere in the sub-band
                 err[p] = node_err * scale / (wmin if p % 2 else 1.0)
             p0 = seg_pts[s]
@@ -304,7 +317,7 @@ def elimination_kernel(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt
                        diag, corner, magnitude, out_re, out_im, bound_pt):
     """Response of every design at the points ``(y = w^2, w)``, one sparse elimination
     per point, into ``out_re, out_im`` (B, o, T) (``|H|`` in ``out_re`` if ``magnitude``);
-    ``bound_pt`` (B, T) gets ``16 eps kappa`` per point."""
+    ``bound_pt`` (B, T) gets the running error estimate of ``H`` per point."""
     B = Kv.shape[0]
     nE = Kv.shape[1]
     o = corner.size
@@ -313,14 +326,19 @@ def elimination_kernel(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt
     Ei = np.empty((nE, T))
     tr = np.empty(T)
     ti = np.empty(T)
-    W = np.empty((7, T))
-    dr, di, dmax, pmin, ir, ii, kap2 = W[0], W[1], W[2], W[3], W[4], W[5], W[6]
+    W = np.empty((8, T))
+    dr, di, tm, ir, ii, relD, wl, ml = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7]
+    Mg = np.empty((nE, T))
+    relC = np.empty((o, T))
     for b in range(B):
         _eliminate(Kv[b], Cv[b], Mv[b], y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt,
-                   upd_src, diag, corner, Er, Ei, tr, ti, False, dr, di, dmax, pmin, ir, ii,
-                   kap2)
+                   upd_src, diag, corner, Er, Ei, tr, ti, False, dr, di, Mg, tm, ir, ii,
+                   relD, relC, wl, ml)
         for t in range(T):
-            bound_pt[b, t] = 16.0 * EPS * np.sqrt(kap2[t])
+            e = 0.0
+            for j in range(o):
+                e = max(e, relC[j, t])
+            bound_pt[b, t] = 4.0 * EPS * e + 8.0 * EPS
         for j in range(o):
             c = corner[j]
             for t in range(T):
