@@ -33,6 +33,20 @@ from numba import njit
 EPS = float(np.finfo(float).eps)
 
 
+@njit(cache=True, error_model="numpy")
+def sparse_rows_matmul(a, indptr, indices, data, m):
+    """``a @ b`` for ``b`` given by rows in CSR form (``indptr, indices, data``), ``m``
+    columns: each row of the result summed in a fixed order, whatever ``a``'s height."""
+    n, k = a.shape
+    out = np.zeros((n, m))
+    for i in range(n):
+        for t in range(k):
+            v = a[i, t]
+            for q in range(indptr[t], indptr[t + 1]):
+                out[i, indices[q]] += v * data[q]
+    return out
+
+
 # Reductions with fast-math flags, so that they vectorise. A NaN would be lost here, but
 # a NaN response is caught on the output itself (``fast_response`` sends it to the fallback).
 @njit(cache=True, fastmath=True)

@@ -366,17 +366,29 @@ _ROWS = 16
 def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a @ b`` for real 2-D arrays, with every row's result independent of ``a``'s height.
 
-    OpenBLAS picks its kernel from the shapes (a small-matrix kernel, a vector kernel for
-    one row, ...) and kernels round differently, so a design's row of ``a @ b`` could
-    change with the number of designs in the batch. Here every BLAS call gets exactly
-    ``_ROWS`` rows (``a`` zero-padded, one stacked ``matmul``), and rows in equal calls
-    come out the same wherever they sit.
+    BLAS picks its kernel (and so its rounding) from the shapes, even for a stacked
+    product of fixed-height blocks (numpy may merge them into one call), so a design's
+    matrices could change with the size of its batch (observed at 16383 against 16384
+    designs). Here the product is a compiled loop over ``b``'s non-zero entries (the
+    model's scatter matrices are 0/1 with one entry per row), each row summed in a fixed
+    order.
     """
-    m, k = a.shape
-    pad = -m % _ROWS
-    if pad:
-        a = np.concatenate([a, np.zeros((pad, k))])
-    return (a.reshape(-1, _ROWS, k) @ b).reshape(-1, b.shape[1])[:m]
+    from seatopt.model import kernels
+
+    key = (b.__array_interface__["data"][0], b.shape, b.strides)
+    csr = _CSR.get(key)
+    if csr is None or csr[0] is not b:
+        rows, cols = np.nonzero(b)
+        indptr = np.searchsorted(rows, np.arange(b.shape[0] + 1)).astype(np.int64)
+        csr = (b, indptr, cols.astype(np.int64), np.ascontiguousarray(b[rows, cols], float))
+        if len(_CSR) >= 64:
+            _CSR.pop(next(iter(_CSR)))
+        _CSR[key] = csr
+    return kernels.sparse_rows_matmul(np.ascontiguousarray(a, float), csr[1], csr[2], csr[3],
+                                      b.shape[1])
+
+
+_CSR: dict[tuple, tuple] = {}
 
 
 def _as_slice(idx: np.ndarray) -> np.ndarray | slice:
