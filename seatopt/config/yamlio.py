@@ -12,6 +12,7 @@ characters, nesting deeper than :data:`MAX_DEPTH`, files larger than the limit
 
 from __future__ import annotations
 
+import copy
 import os
 import re
 import stat
@@ -209,8 +210,23 @@ def read_text(p: Path, what: str) -> str:
                           line=line) from None
 
 
+# Parsed documents by (text, file name): a study loads the same experiment and model
+# files many times (97 parses for `make table11` before this cache). Callers get deep
+# copies, so they may change what they get.
+_PARSED: dict[tuple[str, str], tuple[Any, Lines]] = {}
+
+
 def parse_yaml(text: str, file: str | Path = "<string>") -> tuple[Any, Lines]:
     """Parse YAML text; see :func:`load_yaml`."""
+    key = (text, str(file))
+    if key not in _PARSED:
+        if len(_PARSED) >= 256:
+            _PARSED.pop(next(iter(_PARSED)))
+        _PARSED[key] = _parse(text, file)
+    return copy.deepcopy(_PARSED[key])
+
+
+def _parse(text: str, file: str | Path) -> tuple[Any, Lines]:
     bad = _CONTROL.search(text)
     if bad:
         raise ConfigError(f"control character U+{ord(bad.group()):04X} in the text", file=file,
