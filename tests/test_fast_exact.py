@@ -221,3 +221,18 @@ def test_large_batches_do_not_change_a_design():
     H = model.frf(f, P[:16385])
     for i in probe:
         assert np.array_equal(model.frf(f, P[i:i + 1])[0], H[i])
+
+
+def test_a_free_body_at_zero_frequency_is_not_finite_on_the_fast_path():
+    """No spring or damper holds the occupant: at 0 Hz the system is singular (the direct
+    solve gives NaN) and the fast path must say so too, not report a finite value."""
+    model = load_model("harsha9")
+    seat = [n for n in model.param_names if n[0] in "kc" and n not in ("k3v", "c3v")]
+    P = model.params({n: 0.0 for n in seat})
+    f = np.array([0.0, 0.5, 1.0])
+    with np.errstate(all="ignore"):
+        fast = np.abs(model.frf(f, P, method="fast"))
+        direct = np.abs(model.frf(f, P, method="direct"))
+    assert np.isnan(direct[..., 0]).all(), "the reference no longer sees the singularity"
+    assert np.isnan(fast[..., 0]).all()
+    np.testing.assert_array_equal(fast[..., 1:], direct[..., 1:])

@@ -902,6 +902,13 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
     if plan.direct.size:
         Hd = direct_response(M, C, K, fk, fc, r, omega[plan.direct])
         H[:, :, plan.direct] = np.abs(Hd) if magnitude else Hd
+    static = np.flatnonzero(omega == 0)
+    if static.size:
+        # At w = 0 a design with a free body (a singular K) has no response: the sparse
+        # elimination skips the zero force there and would report 0. The direct solve
+        # says NaN, as the reference does, so that it is refused or penalised, never stored.
+        Hd = direct_response(M, C, K, fk, fc, r, omega[static])
+        H[:, :, static] = np.abs(Hd) if magnitude else Hd
     bound[~np.isfinite(bound)] = np.inf
     return H, bound
 
