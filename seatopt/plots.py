@@ -26,6 +26,16 @@ from seatopt.run.store import atomic_open  # noqa: E402
 LOG_TICKS = [0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100]
 
 
+def save_figure(fig, path: str | Path, *, dpi: int = 110) -> Path:
+    """Write ``fig`` as PNG atomically (never a half-written file) and close it."""
+    try:
+        with atomic_open(path, "wb") as fh:
+            fig.savefig(fh, dpi=dpi, format="png")
+    finally:
+        plt.close(fig)
+    return Path(path)
+
+
 def _clusters(x, y, labels: list, table: pd.DataFrame, aggregate: str) -> list:
     """Consecutive points closer than 1.5% of the plot's span, merged under one label
     (``0.1–0.9``), so that nearly equal optima do not print their labels on each other."""
@@ -101,12 +111,7 @@ def sweep_figure(path: Path, table: pd.DataFrame, axes: list[str], *, aggregate:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(title)
-    try:
-        with atomic_open(path, "wb") as fh:
-            fig.savefig(fh, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 @dataclass
@@ -191,11 +196,7 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
     fig.suptitle(title, fontsize=11)
     if path is None:
         return fig
-    try:
-        with atomic_open(path, "wb") as fh:
-            fig.savefig(fh, dpi=dpi, format="png")
-    finally:
-        plt.close(fig)
+    save_figure(fig, path, dpi=dpi)
     return fig
 
 

@@ -9,9 +9,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
+from helpers import assert_frames_bitwise_equal
 
 CELL = "headrest10_rms_w0.5"  # a shipped cell (configs/experiments)
 SEEDS = (0, 1, 2, 3)
@@ -30,16 +30,7 @@ def set_args(out: Path, **extra) -> list[str]:
     return args
 
 
-def frames_equal(a: pd.DataFrame, b: pd.DataFrame, ignore=()) -> None:
-    a, b = a.drop(columns=list(ignore)), b.drop(columns=list(ignore))
-    assert list(a.columns) == list(b.columns)
-    assert len(a) == len(b)
-    for col in a.columns:
-        x, y = a[col].to_numpy(), b[col].to_numpy()
-        if x.dtype.kind == "f":
-            assert y.dtype == x.dtype and np.array_equal(x.view(np.uint64), y.view(np.uint64)), col
-        else:
-            assert x.tolist() == y.tolist(), col
+frames_equal = assert_frames_bitwise_equal
 
 
 def same_results(rdir: Path, ref: Path, by_seed: bool = False) -> None:

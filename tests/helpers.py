@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import shutil
+import signal
 import sys
 from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
 
 
 def seatopt_exe() -> str:
@@ -25,3 +30,39 @@ def shipped_model_changed(name: str, what: str) -> str:
     """
     return (f"{what}: the shipped model file configs/models/{name}.yaml (or a file it extends) "
             "changed; if that is deliberate, update this test's expected value")
+
+
+def assert_frames_bitwise_equal(a: pd.DataFrame, b: pd.DataFrame, ignore=()) -> None:
+    """Same columns, rows and every float to the last bit (``ignore``: e.g. wall times)."""
+    a, b = a.drop(columns=list(ignore)), b.drop(columns=list(ignore))
+    assert list(a.columns) == list(b.columns)
+    assert len(a) == len(b)
+    for col in a.columns:
+        x, y = a[col].to_numpy(), b[col].to_numpy()
+        if x.dtype.kind == "f":
+            assert y.dtype == x.dtype and np.array_equal(x.view(np.uint64), y.view(np.uint64)), col
+        else:
+            assert x.tolist() == y.tolist(), col
+
+
+class _Alarm(Exception):
+    pass
+
+
+def run_quickly(argv: list[str], seconds: float = 2.0) -> int:
+    """``seatopt.cli.main(argv)`` in this process, failing the test if it takes longer than
+    ``seconds`` (a hang on a FIFO or device is a failure, not a stuck suite)."""
+    from seatopt.cli import main
+
+    def on_alarm(signum, frame):
+        raise _Alarm
+
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        return main(argv)
+    except _Alarm:
+        pytest.fail(f"seatopt {' '.join(argv)[:100]} took more than {seconds} s")
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)

@@ -6,35 +6,17 @@ refused, never stored wrong.
 
 from __future__ import annotations
 
-import signal
 from pathlib import Path
 
 import pytest
+from helpers import run_quickly
 
 import seatopt
-from seatopt.cli import main
 
 ROOT = Path(seatopt.__file__).resolve().parent.parent
 CELL = "harsha9_rms_w0.5"
 
 
-class Alarm(Exception):
-    pass
-
-
-def run_quickly(argv: list[str], seconds: float = 2.0) -> int:
-    def on_alarm(signum, frame):
-        raise Alarm
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        return main(argv)
-    except Alarm:
-        pytest.fail(f"seatopt {' '.join(argv)[:100]} took more than {seconds} s")
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def refused(argv: list[str], capsys, tmp_path: Path, *words: str) -> str:

@@ -9,14 +9,13 @@ Each case is tried as an experiment file (``seatopt validate``) and as a model f
 from __future__ import annotations
 
 import os
-import signal
 import socket
 from pathlib import Path
 
 import pytest
+from helpers import run_quickly
 
 import seatopt
-from seatopt.cli import main
 from seatopt.config.yamlio import dump_yaml, parse_yaml
 from seatopt.errors import ConfigError
 
@@ -25,23 +24,6 @@ BASE9 = ROOT / "configs" / "experiments" / "base" / "harsha9.yaml"
 MODEL9 = ROOT / "configs" / "models" / "harsha9.yaml"
 
 
-class Alarm(Exception):
-    pass
-
-
-def run_quickly(argv: list[str], seconds: float = 2.0) -> int:
-    def on_alarm(signum, frame):
-        raise Alarm
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        return main(argv)
-    except Alarm:
-        pytest.fail(f"seatopt {' '.join(argv)[:80]} took more than {seconds} s")
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def one_line(rc: int, capsys, name: str | None = None) -> str:

@@ -19,11 +19,10 @@ import subprocess
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from helpers import seatopt_exe
+from helpers import assert_frames_bitwise_equal, seatopt_exe
 
 import seatopt
 from seatopt.design.experiment import load_experiment
@@ -163,17 +162,6 @@ def check_not_finished(rdir: Path) -> None:
     for name in FINAL:
         assert not (rdir / name).exists(), f"{name} exists although the run was killed before the end"
 
-
-def assert_frames_bitwise_equal(a: pd.DataFrame, b: pd.DataFrame, ignore=()) -> None:
-    a, b = a.drop(columns=list(ignore)), b.drop(columns=list(ignore))
-    assert list(a.columns) == list(b.columns)
-    assert len(a) == len(b)
-    for col in a.columns:
-        x, y = a[col].to_numpy(), b[col].to_numpy()
-        if x.dtype.kind == "f":
-            assert y.dtype == x.dtype and np.array_equal(x.view(np.uint64), y.view(np.uint64)), col
-        else:
-            assert x.tolist() == y.tolist(), col
 
 
 def assert_same_results(rdir: Path, ref: Path) -> None:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from helpers import seatopt_exe
+from helpers import assert_frames_bitwise_equal, seatopt_exe
 
 import seatopt
 from seatopt.cli import main
@@ -22,17 +22,6 @@ from seatopt.run.runner import Job, run_jobs
 BASES = Path(seatopt.__file__).resolve().parent.parent / "configs" / "experiments" / "base"
 TINY = {"optimizer.population": 12, "optimizer.max_generations": 25}
 
-
-def assert_frames_bitwise_equal(a: pd.DataFrame, b: pd.DataFrame, ignore=()) -> None:
-    a, b = a.drop(columns=list(ignore)), b.drop(columns=list(ignore))
-    assert list(a.columns) == list(b.columns)
-    assert len(a) == len(b)
-    for col in a.columns:
-        x, y = a[col].to_numpy(), b[col].to_numpy()
-        if x.dtype.kind == "f":
-            assert y.dtype == x.dtype and np.array_equal(x.view(np.uint64), y.view(np.uint64)), col
-        else:
-            assert x.tolist() == y.tolist(), col
 
 
 def assert_same_run(a: Path, b: Path) -> None:

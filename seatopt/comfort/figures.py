@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 
 from seatopt.comfort.metrics import COMFORT_SCALE, ComfortEvaluator  # noqa: E402
 from seatopt.comfort.ride import RideResult, running_rms  # noqa: E402
-from seatopt.run.store import atomic_open  # noqa: E402
+from seatopt.plots import save_figure  # noqa: E402
 
 
 def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator, P: np.ndarray, title: str,
@@ -84,12 +84,7 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator, P: np.ndar
     cats = ", ".join(f"{row.measure}: {row.category}" for _, row in accel.iterrows())
     fig.suptitle(f"{title}\n{cats}  (ISO 2631-1 Annex C; limits "
                  + ", ".join(f"{lo:g}" for _, lo, _ in COMFORT_SCALE[1:]) + " m/s$^2$)", fontsize=10)
-    try:
-        with atomic_open(path, "wb") as fh:
-            fig.savefig(fh, dpi=100, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def transmissibility_figure(path: Path, designs: list[tuple[str, object, np.ndarray]],
@@ -117,9 +112,4 @@ def transmissibility_figure(path: Path, designs: list[tuple[str, object, np.ndar
         ax.legend(fontsize=7)
     names = ", ".join(dict.fromkeys(m.name for _, m, _ in designs))
     fig.suptitle(f"{names}: transmissibility on {fmin:g}-{fmax:g} Hz (shaded: the paper's objective bands)")
-    try:
-        with atomic_open(path, "wb") as fh:
-            fig.savefig(fh, dpi=100, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)

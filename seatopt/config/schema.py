@@ -24,6 +24,15 @@ from seatopt.config.yamlio import Lines, locate
 from seatopt.errors import ConfigError, ModelError, SeatoptError
 
 
+def folder_name(v: str) -> str:
+    """A name that is also a folder name: letters, digits, ``_``, ``-`` and ``.``."""
+    import re
+
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
+        raise ValueError("name must be letters, digits, '_', '-' or '.', as it names a folder")
+    return v
+
+
 class Strict(BaseModel):
     """Base for every schema class: unknown keys are errors, no silent coercion."""
 
@@ -766,14 +775,7 @@ class Experiment(Strict):
     optimizer: Optimizer = Field(default_factory=Optimizer)
     output: str = Field(default="runs", description="folder under which runs/<name>/<run-id>/ go")
 
-    @field_validator("name")
-    @classmethod
-    def _name(cls, v: str) -> str:
-        import re
-
-        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
-            raise ValueError("name must be letters, digits, '_', '-' or '.', as it names a folder")
-        return v
+    _name = field_validator("name")(classmethod(lambda cls, v: folder_name(v)))
 
     @model_validator(mode="after")
     def _terms(self) -> Experiment:
@@ -943,14 +945,7 @@ class Sweep(Strict):
     seeds: list[int] | None = Field(default=None, min_length=1)
     output: str = Field(default="runs/sweeps", description="the sweep goes to <output>/<name>/")
 
-    @field_validator("name")
-    @classmethod
-    def _name(cls, v: str) -> str:
-        import re
-
-        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", v):
-            raise ValueError("name must be letters, digits, '_', '-' or '.', as it names a folder")
-        return v
+    _name = field_validator("name")(classmethod(lambda cls, v: folder_name(v)))
 
     @field_validator("axes", mode="before")
     @classmethod

@@ -27,7 +27,7 @@ from seatopt.design.experiment import Resolved
 from seatopt.design.problem import Problem
 from seatopt.optimize.nsga2 import merge_fronts, run_nsga2
 from seatopt.run import provenance
-from seatopt.run.store import atomic_open, write_json, write_parquet
+from seatopt.run.store import write_json, write_parquet
 
 REFERENCE = PACKAGE.parent / "runs" / "reference" / "runs"
 
@@ -151,10 +151,9 @@ def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
     fronts : list of (label, front DataFrame, term names)
     optima : list of (label, DataFrame from :func:`weighted_sum_optima`)
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from seatopt.plots import save_figure  # sets the Agg backend
 
     fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
     names = fronts[0][2][:2]
@@ -180,12 +179,7 @@ def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="best")
     ax.set_title("Pareto fronts (NSGA-II) and weighted-sum optima (GA)")
-    try:
-        with atomic_open(path, "wb") as fh:
-            fig.savefig(fh, dpi=110, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=110)
 
 
 def pareto(exps: list[Resolved], seeds: list[int] | None = None, progress=print) -> list[Path]:
