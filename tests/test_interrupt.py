@@ -327,14 +327,24 @@ def test_damaged_or_partial_seed_files_are_recomputed(tmp_path, reference):
 
 # ---------------------------------------------------------------------- SIGINT
 
+# A second experiment with a budget of seconds, run after "small" by the same process: the
+# Ctrl-C below always lands while work is left, however fast the evaluator (a run that
+# ended before the signal would exit 0 and test nothing).
+SLOW = ("optimizer:\n  population: 200\n  max_generations: 400\n  stall_generations: 400\n"
+        "  seeds: [0, 1]\n")
+
+
 def test_sigint_stops_with_one_line_and_keeps_finished_seeds(tmp_path, runs):
     config = write_experiment(tmp_path, "small", tmp_path / "out")
+    slow = tmp_path / "slow.yaml"
+    slow.write_text(f"extends: {BASE9}\nname: slow\noutput: {tmp_path / 'out'}\n{SLOW}")
     rdir = run_dir(config)
-    run = runs([config], 1, tmp_path)
+    run = runs([config, slow], 1, tmp_path)
     run.wait_until(lambda: seed_files(rdir), what="the first seed file")
     kept = seed_files(rdir)
     run.kill_group(signal.SIGINT)  # what Ctrl-C in a terminal does
-    assert run.wait() == 130
+    assert run.wait() == 130, (run.stdout, run.stderr)
+    check_not_finished(run_dir(slow))
     err = run.stderr
     assert "Traceback" not in err + run.stdout
     lines = err.strip().splitlines()

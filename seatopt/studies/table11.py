@@ -60,7 +60,8 @@ def _summary(exp: Resolved, known: dict[str, dict]) -> dict:
     ref = float(entry["value"]) if entry and entry.get("problem_hash") == exp.problem_hash else np.inf
     best_known = min(ref, float(y.min()))
     return {"exp": exp, "optima": optima, "best": best, "y": y, "best_known": best_known,
-            "best_known_source": "independent optimiser" if ref <= y.min() else "this run",
+            # equal to rounding (the evaluator's last bits) is still the independent optimiser's value
+            "best_known_source": "independent optimiser" if ref <= y.min() * (1 + 1e-9) else "this run",
             "success": float(np.mean(y <= best_known * (1 + SUCCESS_RTOL)))}
 
 
