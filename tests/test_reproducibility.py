@@ -4,7 +4,9 @@ column of optima.parquet but wall_s, and the history), in one process or another
 
 from __future__ import annotations
 
+import pickle
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -107,3 +109,37 @@ def test_serial_and_parallel_give_identical_results(tmp_path, capsys):
     assert "on 2 process(es)" in proc.stdout
     for s, p in zip(serial, parallel, strict=True):
         assert_same_run(load_experiment(s).run_dir, load_experiment(p).run_dir)
+
+
+_HISTORY_SCRIPT = """
+import pickle, sys
+import numpy as np
+import seatopt
+from threadpoolctl import threadpool_limits
+from seatopt.design import Problem
+from seatopt.optimize.ga import run_ga
+
+if sys.argv[1] == "after-other-work":  # fill the heap with another model's evaluations first
+    other = seatopt.load_experiment("harsha9_rms_w0.5")
+    rng = np.random.default_rng(0)
+    lo, hi = np.log(other.lower), np.log(other.upper)
+    X = np.exp(lo + (hi - lo) * rng.random((3000, lo.size)))
+    Problem(other)(np.clip(np.round(X), other.lower, other.upper))
+exp = seatopt.load_experiment("headrest10_rms_w0.5", overrides={
+    "objective.w1": 0.1, "objective.w2": 0.9, "optimizer.max_generations": 20})
+with threadpool_limits(limits=1):
+    rs = run_ga(Problem(exp), exp.lower, exp.upper, exp.integer, exp.config.optimizer, [0, 1, 2])
+sys.stdout.buffer.write(pickle.dumps([(r.x.tobytes(), float(r.f), r.history) for r in rs]))
+"""
+
+
+def test_a_run_does_not_depend_on_what_its_process_computed_before():
+    """A seed's numbers must not depend on the process's history (caches, the heap): the
+    same GA in a fresh process and after another model's evaluations, bit for bit."""
+    out = {}
+    for mode in ("fresh", "after-other-work"):
+        proc = subprocess.run([sys.executable, "-c", _HISTORY_SCRIPT, mode], capture_output=True,
+                              timeout=300)
+        assert proc.returncode == 0, proc.stderr.decode()[-2000:]
+        out[mode] = pickle.loads(proc.stdout)
+    assert out["fresh"] == out["after-other-work"]

@@ -152,24 +152,27 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
     Tn = node_y.size
     J = {J}
     npoly = 2 + 2 * o
-    Er = np.empty((nE, Tn))
-    Ei = np.empty((nE, Tn))
-    tr = np.empty(Tn)
-    ti = np.empty(Tn)
-    W = np.empty((8, Tn))
+    # Work arrays start at zero, never as np.empty: an entry read before it is written
+    # (in the error bound) made results depend on what the heap held before, i.e. on what
+    # the process had computed earlier (found comparing a sweep run twice).
+    Er = np.zeros((nE, Tn))
+    Ei = np.zeros((nE, Tn))
+    tr = np.zeros(Tn)
+    ti = np.zeros(Tn)
+    W = np.zeros((8, Tn))
     dr, di, tm, ir, ii, relD, wl, ml = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7]
-    Mg = np.empty((nE, Tn))
-    relC = np.empty((o, Tn))
-    vals = np.empty((npoly, J))
-    coef = np.empty((npoly, J))
-    acoef = np.empty((npoly, J))
-    err = np.empty(npoly)
+    Mg = np.zeros((nE, Tn))
+    relC = np.zeros((o, Tn))
+    vals = np.zeros((npoly, J))
+    coef = np.zeros((npoly, J))
+    acoef = np.zeros((npoly, J))
+    err = np.zeros(npoly)
     nmax = np.zeros(o)
     maxp = 0
     for s in range(S):
         maxp = max(maxp, seg_pts[s + 1] - seg_pts[s])
-    d2a = np.empty(maxp)
-    n2a = np.empty((o, maxp))
+    d2a = np.zeros(maxp)
+    n2a = np.zeros((o, maxp))
     for b in range(B):
         _eliminate(Kv[b], Cv[b], Mv[b], node_y, node_w, piv, ell_ptr, ell_pos, upd_ptr,
                    upd_tgt, upd_src, diag, corner, Er, Ei, tr, ti, True, dr, di, Mg, tm,
@@ -336,14 +339,14 @@ def elimination_kernel(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt
     nE = Kv.shape[1]
     o = corner.size
     T = y.size
-    Er = np.empty((nE, T))
-    Ei = np.empty((nE, T))
-    tr = np.empty(T)
-    ti = np.empty(T)
-    W = np.empty((8, T))
+    Er = np.zeros((nE, T))
+    Ei = np.zeros((nE, T))
+    tr = np.zeros(T)
+    ti = np.zeros(T)
+    W = np.zeros((8, T))
     dr, di, tm, ir, ii, relD, wl, ml = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7]
-    Mg = np.empty((nE, T))
-    relC = np.empty((o, T))
+    Mg = np.zeros((nE, T))
+    relC = np.zeros((o, T))
     for b in range(B):
         _eliminate(Kv[b], Cv[b], Mv[b], y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt,
                    upd_src, diag, corner, Er, Ei, tr, ti, False, dr, di, Mg, tm, ir, ii,
