@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 
 from seatopt.comfort.metrics import COMFORT_SCALE, ComfortEvaluator  # noqa: E402
 from seatopt.comfort.ride import RideResult, running_rms  # noqa: E402
-from seatopt.plots import save_figure  # noqa: E402
+from seatopt.plots import Band, Curve, curves_figure, save_figure, ylabels_of  # noqa: E402
 
 
 def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator, P: np.ndarray, title: str,
@@ -91,25 +91,24 @@ def transmissibility_figure(path: Path, designs: list[tuple[str, object, np.ndar
                             fmin: float = 0.1, fmax: float = 20.0,
                             bands: dict[str, tuple[float, float]] | None = None) -> Path:
     """Every output's transmissibility of several designs on a log frequency axis, with
-    the paper's objective bands shaded (``bands``: output -> (fmin, fmax) [Hz])."""
+    the paper's objective bands shaded (``bands``: output -> (fmin, fmax) [Hz]).
+
+    Drawn by :func:`seatopt.plots.curves_figure` (axis labels from the models' output
+    definitions, each curve's peak in the legend). Every curve after the first is dashed
+    or dotted, so that two designs with the same response in one direction (a comfort
+    optimum that keeps the nominal fore-aft seat) show both lines."""
     bands = {"sth_x": (1.0, 2.0), "sth": (4.0, 8.0)} if bands is None else bands
-    outputs = list(dict.fromkeys(o for _, m, _ in designs for o in m.outputs))
+    models = list({id(m): m for _, m, _ in designs}.values())
+    outputs = list(dict.fromkeys(o for m in models for o in m.outputs))
     f = np.geomspace(fmin, fmax, 2000)
-    fig, axes = plt.subplots(1, len(outputs), figsize=(6 * len(outputs), 4.5), squeeze=False)
-    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.12, top=0.9, wspace=0.15)
-    for ax, out in zip(axes[0], outputs, strict=True):
-        for label, model, P in designs:
-            if out in model.outputs:
-                H = np.abs(model.frf(f, P, outputs=[out]))[0, 0]
-                ax.semilogx(f, H, lw=1.4, label=label)
-        if out in bands:
-            ax.axvspan(*bands[out], color="0.88", zorder=0, label="Table 11 objective band")
-        ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel(f"|{out}|")
-        ax.set_xlim(fmin, fmax)
-        ax.set_ylim(bottom=0)
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    names = ", ".join(dict.fromkeys(m.name for _, m, _ in designs))
-    fig.suptitle(f"{names}: transmissibility on {fmin:g}-{fmax:g} Hz (shaded: the paper's objective bands)")
-    return save_figure(fig, path, dpi=100)
+    curves = []
+    for i, (label, model, P) in enumerate(designs):
+        H = np.abs(model.frf(f, P))[0]
+        curves.append(Curve(label, f, dict(zip(model.outputs, H, strict=True)),
+                            style=f"C{i % 10}{('-', '--', '-.', ':')[i % 4]}"))
+    names = ", ".join(dict.fromkeys(m.name for m in models))
+    curves_figure(path, curves, outputs=outputs, ylabels=ylabels_of(*models),
+                  bands=[Band(o, lo, hi, "Table 11 objective band") for o, (lo, hi) in bands.items()],
+                  title=f"{names}: transmissibility on {fmin:g}-{fmax:g} Hz "
+                        "(shaded: the paper's objective bands)", dpi=100)
+    return Path(path)
