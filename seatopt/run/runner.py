@@ -484,12 +484,6 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1, progress: Callable[[str],
     exps = [j.resolve() for j in jobs]  # validate everything before starting anything
     for e in exps:
         check_writable(e)
-        if e.config.objective.combine == "vector" and not e.config.objective.is_sugar:
-            from seatopt.design.experiment import _err
-
-            raise _err(e.source, e.lines, ("objective", "combine"), "a vector objective has no "
-                       "single optimum for the GA; run it with `seatopt pareto`",
-                       expected="combine: sum")
     return run_resolved(list(zip(jobs, exps, strict=True)), workers=workers, progress=progress,
                         executor=executor, seeds_per_unit=seeds_per_unit, live=live, label=label)
 
@@ -499,6 +493,13 @@ def run_resolved(pairs: Sequence[tuple[Job, Resolved]], *, workers: int = 1,
                  seeds_per_unit: int | None = None, live: bool | None = None,
                  label: str = "experiment") -> list[Resolved]:
     """:func:`run_jobs` for jobs already resolved and checked (each with its Resolved)."""
+    for _, e in pairs:  # every caller (run, table11, sweep): the GA needs one objective
+        if e.config.objective.combine == "vector" and not e.config.objective.is_sugar:
+            from seatopt.design.experiment import _err
+
+            raise _err(e.source, e.lines, ("objective", "combine"), "a vector objective has no "
+                       "single optimum for the GA; run it with `seatopt pareto`",
+                       expected="combine: sum")
     own = executor is None
     if executor is None:
         executor = SerialExecutor() if workers <= 1 else ProcessExecutor(workers)
