@@ -51,8 +51,9 @@ def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
         params = sets
         label = f"{model.name} nominal" if not sets else f"{model.name} with {sets}"
         info = {}
-    return model, model.params(params or None), label, {**info, "parameters": dict(
-        zip(model.param_names, model.params(params or None)[0].tolist(), strict=True))}
+    P = model.params(params or None)
+    return model, P, label, {**info, "parameters": dict(
+        zip(model.param_names, P[0].tolist(), strict=True))}
 
 
 def spec_from(args: argparse.Namespace, model):

@@ -166,6 +166,16 @@ def _monomial_values(m: Monomial, P: np.ndarray, index: dict[str, int]) -> np.nd
     return out
 
 
+def trapezoid_weights(f: np.ndarray) -> np.ndarray:
+    """Trapezoid weights on the grid ``f`` [Hz]: an integral is ``sum(values * w)`` per
+    design row (batch-independent)."""
+    w = np.zeros_like(f)
+    d = np.diff(f)
+    w[:-1] += d / 2
+    w[1:] += d / 2
+    return w
+
+
 class ComfortEvaluator:
     """Comfort metrics of a model under a :class:`ComfortSpec`, for batches of designs.
 
@@ -189,12 +199,7 @@ class ComfortEvaluator:
         self.freq = spec.grid.points(edges)
         self.omega = 2 * np.pi * self.freq
         self.G = np.array([s.acceleration_psd(self.freq) for s in spec.input.values()])  # (U, F)
-        # Trapezoid weights: an integral is sum(values * w) per design row (batch-independent).
-        w = np.zeros_like(self.freq)
-        d = np.diff(self.freq)
-        w[:-1] += d / 2
-        w[1:] += d / 2
-        self.w = w
+        self.w = trapezoid_weights(self.freq)
         self.rows: dict[str, list[tuple[int, Monomial]]] = {}
         self.input_coef: dict[str, dict[int, Monomial]] = {}
         self.W2: dict[str, np.ndarray] = {}

@@ -213,11 +213,12 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *, durati
     names = list(spec.measures)
     n, m = len(model.dofs), len(model.inputs)
     rows, irows = np.zeros((len(names), n)), np.zeros((len(names), m))
+    values = dict(zip(model.param_names, P[0], strict=True))
     for j, name in enumerate(names):
         for i, mono in ev.rows[name]:
-            rows[j, i] += mono.value(dict(zip(model.param_names, P[0], strict=True)))
+            rows[j, i] += mono.value(values)
         for u, mono in ev.input_coef[name].items():
-            irows[j, u] += mono.value(dict(zip(model.param_names, P[0], strict=True)))
+            irows[j, u] += mono.value(values)
     hist: list[InputHistory | None] = [None] * m
     for k, (u, s) in enumerate(spec.input.items()):
         hist[model.inputs.index(u)] = synthesise(s, duration, fs, (seed, k))
@@ -247,9 +248,8 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *, durati
             cols[name], units[name] = aw, "m/s^2"
             row.update(history_metrics(aw, fs))
             if meas.metric == "seat":
-                u = spec.measures[name].input or model.spec.outputs[meas.output].input
-                h = hist[model.inputs.index(u)]
-                ref = _weighted(meas.weighting, h.acc, fs, nw, periodic=True)
+                h = hist[model.inputs.index(ev.inputs[ev.seat_input(name)])]
+                ref = _weighted(meas.weighting, h.acc, fs, nw)
                 cols[f"{name}_frame"], units[f"{name}_frame"] = ref, "m/s^2"
                 row["seat"] = row["a_w"] / math.sqrt(float(np.mean(ref**2)))
         rows_out.append(row)
@@ -258,12 +258,9 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *, durati
     return RideResult(pd.DataFrame(cols), units, pd.DataFrame(rows_out), spectral, info)
 
 
-def _weighted(name: str, a: np.ndarray, fs: float, nw: int, periodic: bool = False) -> np.ndarray:
-    """Weighted history: the filter runs over the warm-up too (periodic continuation)."""
+def _weighted(name: str, a: np.ndarray, fs: float, nw: int) -> np.ndarray:
+    """Weighted history: the filter is warmed up on ``nw`` samples of the history's
+    periodic continuation before t = 0 (an input history is periodic; a simulated output's
+    own warm-up was discarded), then those samples are dropped."""
     N = a.size
-    if periodic:  # an input history: continue it periodically before t = 0
-        a = a[np.arange(-nw, N) % N]
-        return apply_weighting(name, a, fs)[nw:]
-    # a simulated output: its warm-up was discarded, so warm the filter on a periodic copy
-    ext = a[np.arange(-nw, N) % N]
-    return apply_weighting(name, ext, fs)[nw:]
+    return apply_weighting(name, a[np.arange(-nw, N) % N], fs)[nw:]

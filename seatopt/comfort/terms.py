@@ -37,6 +37,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from seatopt.comfort import spectra as sp
+from seatopt.comfort.metrics import trapezoid_weights
 from seatopt.comfort.weighting import WEIGHTINGS
 from seatopt.design.terms import AggregateOptions, register_aggregate
 
@@ -74,18 +75,10 @@ def _points(band, grid, opts: SpectralOptions) -> np.ndarray:
     return opts.freq()
 
 
-def _trapezoid_weights(f: np.ndarray) -> np.ndarray:
-    w = np.zeros_like(f)
-    d = np.diff(f)
-    w[:-1] += d / 2
-    w[1:] += d / 2
-    return w
-
-
 def _weighted_power(freq: np.ndarray, opts: WeightedOptions) -> np.ndarray:
     """``|W|^2 G_a df`` per frequency point: a_w^2 = sum(|H|^2 * this)."""
     W2 = np.abs(WEIGHTINGS[opts.weighting].response(freq)) ** 2
-    return W2 * opts.spectrum.acceleration_psd(freq) * _trapezoid_weights(freq)
+    return W2 * opts.spectrum.acceleration_psd(freq) * trapezoid_weights(freq)
 
 
 def _a_w(values: np.ndarray, freq: np.ndarray, opts: WeightedOptions) -> np.ndarray:
@@ -98,7 +91,7 @@ def _seat(values: np.ndarray, freq: np.ndarray, opts: WeightedOptions) -> np.nda
 
 
 def _travel(values: np.ndarray, freq: np.ndarray, opts: SpectralOptions) -> np.ndarray:
-    g = opts.spectrum.displacement_psd(freq) * _trapezoid_weights(freq)
+    g = opts.spectrum.displacement_psd(freq) * trapezoid_weights(freq)
     return np.sqrt(np.sum(values**2 * g, axis=1))
 
 
