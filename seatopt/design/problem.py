@@ -122,8 +122,7 @@ class Problem:
         lc = self.exp.config.load_cases[case]
         acc = dict(lc.frame_acceleration)
         acc["vertical"] = acc.get("vertical", 0.0) + lc.gravity
-        load = self.model.inertial_load(P, acc)
-        return self.model.static(P, load, outputs)
+        return self.model.static_response(P, acc, outputs)
 
     def _over_occupants(self, name: str, v: np.ndarray) -> np.ndarray:
         if v.shape[1] == 1:

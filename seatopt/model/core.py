@@ -666,10 +666,6 @@ class Model:
             ``{output name: ndarray (B, F_output)}``, dimensionless; equal to
             ``np.abs(frf(f, P, outputs=[name])[:, 0])`` within ``rtol``.
         """
-        unknown = [o for o in bands if o not in self.outputs]
-        if unknown:
-            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
-                             expected=f"one of {', '.join(self.outputs)}")
         return dict(zip(bands, self.band_magnitude_list(list(bands.items()), P, rtol=rtol),
                         strict=True))
 
@@ -702,7 +698,7 @@ class Model:
                 mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
                 mats.R[:, [o]][:, :, dofs], 2 * np.pi * freq_hz,
                 rtol=rtol, magnitude=not rel)
-            out.append(np.abs(H[:, 0] + mats.D[:, o, u][:, None]) if rel else H[:, 0])
+            out.append(np.abs(self._add_input_part(H, mats, [o])[:, 0]) if rel else H[:, 0])
         return out
 
     def static(self, P: np.ndarray | None, load: np.ndarray, outputs: list[str] | None = None
@@ -723,12 +719,22 @@ class Model:
         ndarray, shape (B, len(outputs))
             Static outputs [m, rad]; NaN where K is singular.
         """
-        mats = self.assemble(P)
+        return self._static(self.assemble(P), load, outputs)
+
+    def _static(self, mats: Matrices, load: np.ndarray, outputs: list[str] | None) -> np.ndarray:
         names = self.outputs if outputs is None else list(outputs)
         want = np.array([self.outputs.index(o) for o in names], int)
         f = np.broadcast_to(np.asarray(load, float), mats.K.shape[:2])
         q = response.solve_or_nan(mats.K, f[..., None])[..., 0]
         return np.einsum("bon,bn->bo", mats.R[:, want], q)
+
+    def static_response(self, P: np.ndarray | None, acceleration: dict[str, float],
+                        outputs: list[str] | None = None) -> np.ndarray:
+        """:meth:`static` under the loads of :meth:`inertial_load`, the matrices assembled
+        once: the static outputs [m, rad] of a steady frame acceleration [m/s^2] per
+        direction (gravity as the frame accelerating upward), shape (B, len(outputs))."""
+        mats = self.assemble(P)
+        return self._static(mats, self._inertial_load(mats, acceleration), outputs)
 
     def direction_vectors(self) -> dict[str, np.ndarray]:
         """Per direction (vertical, horizontal), 1 on the translational DOFs along it."""
@@ -744,7 +750,9 @@ class Model:
         ``r`` is the acceleration along each translational DOF (z up, x forward); gravity
         ``g`` downward is the frame accelerating upward at ``g``. Shape (B, n) [N, N*m].
         """
-        mats = self.assemble(P)
+        return self._inertial_load(self.assemble(P), acceleration)
+
+    def _inertial_load(self, mats: Matrices, acceleration: dict[str, float]) -> np.ndarray:
         vec = self.direction_vectors()
         r = sum(a * vec[d] for d, a in acceleration.items()) + np.zeros(len(self.dofs))
         return -np.einsum("bij,j->bi", mats.M, r)

@@ -50,14 +50,6 @@ def sparse_rows_matmul(a, indptr, indices, data, m):
 # Reductions with fast-math flags, so that they vectorise. A NaN would be lost here, but
 # a NaN response is caught on the output itself (``fast_response`` sends it to the fallback).
 @njit(cache=True, fastmath=True)
-def _smallest(a, n):
-    m = a[0]
-    for i in range(n):
-        m = min(m, a[i])
-    return m
-
-
-@njit(cache=True, fastmath=True)
 def _largest(a, n):
     m = a[0]
     for i in range(n):
@@ -138,7 +130,7 @@ def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_sr
 _TEMPLATE = """
 import numpy as np
 from numba import njit
-from seatopt.model.kernels import _eliminate, _largest, _smallest, EPS
+from seatopt.model.kernels import _eliminate, _largest, EPS
 
 
 @njit(cache=True, error_model="numpy")

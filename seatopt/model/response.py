@@ -359,9 +359,6 @@ def modal_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = F
 _COLUMNS = 128
 
 
-# Rows per BLAS call in :func:`rows_matmul`.
-_ROWS = 16
-
 
 def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a @ b`` for real 2-D arrays, with every row's result independent of ``a``'s height.
