@@ -307,3 +307,25 @@ def test_model_changes_say_which_field_moved(run9, tmp_path):
     model = seatopt.load_model("harsha9")
     m4 = float(model.nominal[model.param_index["m4"]])
     assert model_changes(run) == [f"parameters.m4.value: 19.0 -> {m4!r}"]
+
+
+def test_a_design_file_reads_back_what_was_written_even_number_like_text():
+    """A run id of digits and one 'e' is a number to YAML 1.2: the design file quotes it."""
+    from seatopt.config.yamlio import parse_yaml
+    from seatopt.design.export import Design
+
+    d = Design("harsha9", {"k1v": 6413.0}, {"k1v": "N/m"}, {"run_id": "123456e78901", "seed": 0})
+    data, _ = parse_yaml(d.to_yaml())
+    assert data["source"]["run_id"] == "123456e78901"
+    assert data["parameters"]["k1v"] == {"value": 6413, "unit": "N/m"}
+
+
+def test_repr_and_objective_text_of_terms_and_vector_objectives():
+    from seatopt.design.experiment import objective_text
+
+    pareto = seatopt.load_experiment("harsha9_pareto_rms")
+    assert objective_text(pareto.config.objective) == "minimise (RMS(sth_x, 1–2 Hz), RMS(sth, 4–8 Hz))"
+    assert "minimise (" in repr(pareto)
+    paper = seatopt.load_experiment("harsha9_rms_w0.3")
+    assert (objective_text(paper.config.objective)
+            == "y = 0.3*RMS(sth_x, 1–2 Hz) + 0.7*RMS(sth, 4–8 Hz) (Eq. 7)")

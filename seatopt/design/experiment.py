@@ -134,17 +134,19 @@ class Resolved:
 
 
 def objective_text(objective: Any) -> str:
-    """The objective as a formula, ``y = 0.5*RMS(sth_x, 1-2 Hz) + 0.5*RMS(sth, 4-8 Hz) (Eq. 7)``."""
-    agg = getattr(objective, "aggregate", "rms")
-    name = {"rms": "RMS", "max": "max"}.get(agg, agg)
+    """The objective as a formula, ``y = 0.5*RMS(sth_x, 1-2 Hz) + 0.5*RMS(sth, 4-8 Hz) (Eq. 7)``;
+    a vector objective as ``minimise (RMS(sth_x, 1-2 Hz), RMS(sth, 4-8 Hz))``."""
+    names = {"rms": "RMS", "max": "max"}
     terms = []
-    for d in ("horizontal", "vertical"):
-        w = objective.weight(d)
-        if w == 0:
+    for t in objective.term_list().values():  # the paper form's are horizontal, vertical
+        if t.weight == 0 and objective.combine != "vector":
             continue
-        b = objective.bands[d]
-        terms.append(f"{'' if w == 1 else f'{w:g}*'}{name}({b.output}, {b.fmin:g}–{b.fmax:g} Hz)")
-    eq = {"rms": " (Eq. 7)", "max": " (Eq. 8)"}.get(agg, "")
+        where = f", {t.band[0]:g}–{t.band[1]:g} Hz" if t.band is not None else ""
+        text = f"{names.get(t.aggregate, t.aggregate)}({t.output}{where})"
+        terms.append(text if t.weight == 1 or objective.combine == "vector" else f"{t.weight:g}*{text}")
+    if objective.combine == "vector":
+        return "minimise (" + ", ".join(terms) + ")"
+    eq = {"rms": " (Eq. 7)", "max": " (Eq. 8)"}.get(objective.aggregate, "") if objective.is_sugar else ""
     return "y = " + " + ".join(terms) + eq
 
 

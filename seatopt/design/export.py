@@ -25,7 +25,7 @@ import yaml
 
 from seatopt.config import paths
 from seatopt.config.schema import UNITS
-from seatopt.config.yamlio import line_of, load_yaml
+from seatopt.config.yamlio import Dumper, line_of, load_yaml
 from seatopt.errors import ConfigError
 from seatopt.model.core import Model, load_model
 from seatopt.run.store import write_text
@@ -85,7 +85,9 @@ class Design:
             body["description"] = self.description
         if self.source:
             body["source"] = {k: _plain(v) for k, v in self.source.items()}
-        text = yaml.safe_dump(body, sort_keys=False, default_flow_style=None, width=100)
+        # The project's Dumper quotes what YAML 1.2 would read as a number (a run id of
+        # digits and one 'e'), so that the file reads back as written.
+        text = yaml.dump(body, Dumper=Dumper, sort_keys=False, default_flow_style=None, width=100)
         return "\n".join(head) + "\n" + text
 
     def write(self, path: str | Path) -> Path:
