@@ -255,7 +255,7 @@ def test_polish_respects_the_constraints():
     enc = ga.Encoding(LOWER, UPPER, np.ones(5, bool), True)
     start = np.array([[25.0, 10.0, 100.0, 400.0, 4.0]])
     f0, G0 = constrained(start)
-    X, f, used, _ = ga.polish(constrained, enc, start, f0, 2000, cv0=np.maximum(G0, 0).sum(axis=1))
+    X, f, used, _, _ = ga.polish(constrained, enc, start, f0, 2000, cv0=np.maximum(G0, 0).sum(axis=1))
     _, G = constrained(X)
     assert np.all(G <= 0) and f[0] < f0[0] and used <= 2000
     np.testing.assert_array_equal(X[0, :2], [20.0, 12.0])

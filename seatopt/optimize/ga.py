@@ -127,7 +127,8 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
     Returns
     -------
     X, f : the polished designs and values; n_eval : evaluations used per design;
-    n_penalised : per design, how many of its evaluations were not finite.
+    n_penalised : per design, how many of its evaluations were not finite; cv : the
+    designs' total constraint violations (``cv0`` where they did not move).
     An objective returning ``(f, G)`` is compared by Deb's rule from violations ``cv0``.
     """
     X, f = np.array(X0, float), np.array(f0, float)
@@ -157,7 +158,7 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
         steps[~better] /= 2
         steps[~better & ~moved] = 0
         steps[steps * span.min() < 1e-9] = 0
-    return X, f, used, n_pen
+    return X, f, used, n_pen, cv
 
 
 def stop_reason(best: list[float], max_generations: int, stall: int, tol: float) -> str | None:
@@ -430,11 +431,9 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 streams = np.random.SeedSequence([r["seed"], r["restarts"]]).generate_state(opt.islands)
                 r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
             if r["stop"] and opt.polish:
-                X, f, used, pen = polish(objective, enc, r["x"][None, :], np.array([r["f"]]),
-                                         opt.polish, cv0=np.array([r["cv"]]))
-                if r["cv"] > 0 and not np.array_equal(X[0], r["x"]):  # moved: its violation
-                    r["cv"] = float(_split(objective(X), 1)[1][0])
-                r["x"], r["f"], r["n_eval"] = X[0], float(f[0]), r["n_eval"] + used
+                X, f, used, pen, cv = polish(objective, enc, r["x"][None, :], np.array([r["f"]]),
+                                             opt.polish, cv0=np.array([r["cv"]]))
+                r["x"], r["f"], r["cv"], r["n_eval"] = X[0], float(f[0]), float(cv[0]), r["n_eval"] + used
                 r["n_pen"] += int(pen[0])
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
             if r["stop"]:
