@@ -201,14 +201,11 @@ class Problem:
         if self.cfg.is_sugar:
             mags = self.magnitudes(X)
             B = X.shape[0]
-            how = next(iter(self.over_occupants.values()))
+            term = self.term_names[0]  # the paper's terms are aggregated over occupants alike
             for d in DIRECTIONS:
                 for agg in PAPER_AGGREGATES:
                     v = AGGREGATES[agg].evaluate(mags[d], self.bands[d], None).reshape(B, -1)
-                    if v.shape[1] == 1:
-                        out[f"{agg}_{self.outputs[d]}"] = v[:, 0]
-                    else:
-                        out[f"{agg}_{self.outputs[d]}"] = v.mean(axis=1) if how == "mean" else v.max(axis=1)
+                    out[f"{agg}_{self.outputs[d]}"] = self._over_occupants(term, v)
             out.update(self.values(X, self.constraint_names))
         else:
             out.update(self.values(X))
