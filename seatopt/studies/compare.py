@@ -58,11 +58,16 @@ def resolve_item(arg: str) -> Item:
     return Item(f"{model.name} nominal", model, {}, None)
 
 
-def metrics_table(items: list[Item], experiment: Resolved | None = None) -> pd.DataFrame:
-    """One row per item: objective and band metrics (under its experiment) and peaks."""
-    f = CURVE_GRID.points()
+def metrics_table(items: list[Item], experiment: Resolved | None = None,
+                  responses: list | None = None) -> pd.DataFrame:
+    """One row per item, in order: objective and band metrics (under its experiment) and
+    peaks (of ``responses``, each item's response on the stored curves' grid, computed
+    here if not given)."""
+    if responses is None:
+        f = CURVE_GRID.points()
+        responses = [it.model.frequency_response(f, it.params or None) for it in items]
     rows = []
-    for it in items:
+    for it, fr in zip(items, responses, strict=True):
         row: dict[str, Any] = {"item": it.label, "model": it.model.name}
         # The given experiment, else the item's own, else another item's on the same model.
         exp = experiment or it.experiment or next(
@@ -76,7 +81,6 @@ def metrics_table(items: list[Item], experiment: Resolved | None = None) -> pd.D
             row["experiment"] = exp.config.name
             row["objective"] = float(obj.combine(m)[0])
             row.update({k: float(v[0]) for k, v in m.items()})
-        fr = it.model.frequency_response(f, it.params or None)
         for r in fr.peaks().itertuples():
             row[f"peak_{r.output}"] = r.peak
             row[f"peak_{r.output}_hz"] = r.freq_hz
@@ -95,14 +99,14 @@ def compare(args: list[str], *, experiment: str | None = None, figure: str | Pat
         raise ConfigError("compare needs at least one run folder, design file or model")
     items = [resolve_item(a) for a in args]
     exp = load_experiment(experiment) if experiment else None
-    table = metrics_table(items, exp)
+    f = CURVE_GRID.points()
+    responses = [it.model.frequency_response(f, it.params or None) for it in items]
+    table = metrics_table(items, exp, responses)
     if figure is not None:
-        f = CURVE_GRID.points()
         curves = []
-        for it in items:
-            fr = it.model.frequency_response(f, it.params or None)
-            y = table.loc[table["item"] == it.label, "objective"] if "objective" in table else []
-            tag = f", y = {float(y.iloc[0]):.4g}" if len(y) and np.isfinite(y.iloc[0]) else ""
+        for i, (it, fr) in enumerate(zip(items, responses, strict=True)):
+            y = table["objective"].iloc[i] if "objective" in table else np.nan
+            tag = f", y = {float(y):.4g}" if np.isfinite(y) else ""
             curves.append(Curve(it.label + tag, f, {o: fr[o] for o in fr.outputs}))
         models = list({it.model.name: it.model for it in items}.values())
         ylabels = ylabels_of(*models)

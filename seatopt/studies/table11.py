@@ -183,13 +183,12 @@ def _figures(study: Study, s: dict, out: Path) -> list[Path]:
         for i, n in enumerate(fig.experiments):
             exp = s[n]["exp"]
             c = pd.read_parquet(exp.run_dir / "curves.parquet")
-            optima = pd.read_parquet(exp.run_dir / "optima.parquet")
-            best = optima.loc[optima["objective"].idxmin()]
-            obj = Problem(exp)
+            optima, best = s[n]["optima"], s[n]["best"]  # read once, by _summary
             best_c = c[c.is_best & (c.design == "optimum") & (c.seed == best.seed)]
             tag = "" if len(fig.experiments) == 1 else f"{exp.model.name} "
             if len(fig.experiments) == 1:
                 nom = c[c.design == "nominal"]
+                obj = Problem(exp)
                 y0 = float(obj(obj.base[obj.var_index][None, :])[0])
                 curves.append(Curve(f"nominal seat, y = {y0:.4g}", nom.freq_hz.to_numpy(),
                                     {o: nom[o].to_numpy() for o in exp.model.outputs}, "k--"))
