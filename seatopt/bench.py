@@ -258,6 +258,7 @@ def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
         "diff": diff, "points_opt": sum(g.size for g in bands.values()),
         "fallback": stats["fallback"] / max(stats["designs"], 1),
         "point_fallback": stats["point_fallback"] / max(stats["points"], 1),
+        "fixes": stats["point_fixes"] / max(stats["interp_points"], 1),
     }
 
 
@@ -305,13 +306,16 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{b['cpu_baseline']:.2f} s CPU ({b['n_eval_baseline']} evaluations)")
         print(f"bench baseline harsha9_rms_w0.5 cpu_ratio={b['cpu_baseline'] / b['cpu']:.1f} "
               f"objective={b['f']:.4f} baseline_objective={b['f_baseline']:.4f}")
-    print("  fallback: share of block-designs whose interpolation bound exceeded rtol (all grids "
-          "of the warm-up), recomputed by the per-point elimination")
+    print("  fallback: share of block-designs whose error bound exceeded rtol even where their "
+          "points were solved by the elimination (all grids of the warm-up), recomputed by the "
+          "per-point elimination; fixes: share of interpolated points whose bound exceeded rtol, "
+          "solved by the elimination instead")
     for label in [m for m in results if m != "headrest10"] + ["headrest10"]:
         if label in results:
             r = results[label]
             print(f"bench {label} grid{args.points} evals_per_s={r['fast']:.0f} "
-                  f"ratio_vs_reference={r['ratio']:.1f} fallback={r['fallback']:.4f}")
+                  f"ratio_vs_reference={r['ratio']:.1f} fallback={r['fallback']:.4f} "
+                  f"fixes={r['fixes']:.5f}")
     return 0
 
 

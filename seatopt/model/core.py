@@ -284,6 +284,18 @@ class Matrices:
     Cb: np.ndarray  # (B, n, m) force per unit input velocity
     R: np.ndarray  # (B, o, n) output rows (DOF part)
     D: np.ndarray  # (B, o, m) output rows (input part: relative outputs such as z2 - z0)
+    # All of them side by side, one row per design, and a last column of zeros (what the
+    # fast path gathers its stored entries from; see Model._flat_terms)
+    flat: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class _Stack:
+    """Blocks solved together by the fast path (see :meth:`Model._fast_stacks`)."""
+
+    layout: response.EntryLayout
+    idx: np.ndarray  # (3, items, E): per stiffness/damping/mass part, columns of Matrices.flat
+    pos: tuple[np.ndarray, ...]  # per item, its outputs' positions in the request
 
 
 class ParameterRows(np.ndarray):
@@ -451,6 +463,64 @@ class Model:
             groups.setdefault((tuple(np.sort(dofs)), int(self.output_input[o])), []).append(o)
         return [(np.array(k[0]), k[1], np.array(v)) for k, v in groups.items()]
 
+    def _fast_stacks(self, want: tuple[int, ...]) -> list[_Stack]:
+        """How the fast path solves outputs ``want`` (indices): blocks of one size and
+        output count stacked as one batch (half the kernel calls for the two 5-DOF blocks
+        of the seat models), each with the layout of its bordered matrix from the
+        structural patterns (which entries any term can make non-zero), so that one
+        compiled kernel serves every batch. Cached per ``want``."""
+        cache = self.__dict__.setdefault("_stack_cache", {})
+        if want in cache:
+            return cache[want]
+        terms, spans = self._flat_terms
+        struct = {k: t.scatter.any(axis=0).reshape(t.shape) for k, t in self._terms.items()}
+        zero = terms.shape[1] - 1
+        want_a = np.array(want, int)
+        groups: dict[tuple[int, int], list] = {}
+        for dofs, u, outs in self._output_groups:
+            pos = np.flatnonzero(np.isin(want_a, outs))
+            if pos.size:
+                groups.setdefault((dofs.size, pos.size), []).append((dofs, u, pos))
+        stacks = []
+        for (n, o), items in groups.items():
+            # One pattern for every block of n DOFs and every output of theirs (the union:
+            # entries that are zero in one block stay exactly zero), so that one kernel
+            # per (n, o) serves all requests; fewer kernels to compile.
+            pattern = np.zeros((n + o, n + 1), bool)
+            for dofs, u, outs in self._output_groups:
+                if dofs.size == n:
+                    ix = np.ix_(dofs, dofs)
+                    pattern[:n, :n] |= struct["M"][ix] | struct["C"][ix] | struct["K"][ix]
+                    pattern[:n, n] |= struct["Kb"][dofs, u] | struct["Cb"][dofs, u]
+                    pattern[n:, :n] |= struct["R"][np.ix_(outs, dofs)].any(axis=0)
+            layout = response.entry_layout(pattern, n)
+            rows, cols = layout.rows, layout.cols
+            idx = np.full((3, len(items), rows.size), zero, np.int64)
+
+            def at(key, i, j):
+                a, _, shape = spans[key]
+                return a + i * shape[1] + j
+
+            for it, (dofs, u, pos) in enumerate(items):
+                for e, (i, j) in enumerate(zip(rows, cols, strict=True)):
+                    if i < n and j < n:
+                        idx[:, it, e] = [at(k, dofs[i], dofs[j]) for k in ("K", "C", "M")]
+                    elif i < n:
+                        idx[:2, it, e] = at("Kb", dofs[i], u), at("Cb", dofs[i], u)
+                    elif j < n:
+                        idx[0, it, e] = at("R", want_a[pos[i - n]], dofs[j])
+            stacks.append(_Stack(layout, idx, tuple(pos for _, _, pos in items)))
+        cache[want] = stacks
+        return stacks
+
+    @staticmethod
+    def _stack_entries(stack: _Stack, mats: Matrices) -> np.ndarray:
+        """Stored entries (3, B * items, E) of a stack's bordered matrices, design by
+        design (row ``b * items + i``: item ``i`` of design ``b``)."""
+        B = mats.flat.shape[0]
+        return np.stack([mats.flat[:, ix].reshape(B * ix.shape[0], ix.shape[1])
+                         for ix in stack.idx])
+
     # ----------------------------------------------------------------- parameters
     def params(self, params: dict[str, Any] | pd.DataFrame | None = None, *,
                check: bool = True) -> ParameterRows:
@@ -512,7 +582,42 @@ class Model:
         design there gives a non-finite objective, penalised and counted)."""
         with np.errstate(divide="ignore"):
             pext = np.concatenate([P, 1.0 / P, np.ones((P.shape[0], 1))], axis=1)
-        return Matrices(**{k: t.evaluate(pext) for k, t in self._terms.items()})
+        terms, spans = self._flat_terms
+        B = P.shape[0]
+        if len(terms.const):
+            flat = response.monomial_matmul(pext, terms.const, terms.factors, terms.scatter)
+        else:
+            flat = np.zeros((B, terms.shape[1]))
+        # views of the one array (row-strided): no copies
+        return Matrices(**{k: flat[:, a:b].reshape(B, *shape)
+                           for k, (a, b, shape) in spans.items()}, flat=flat)
+
+    @cached_property
+    def _flat_terms(self) -> tuple[_Terms, dict[str, tuple[int, int, tuple[int, int]]]]:
+        """Every matrix's monomials as one :class:`_Terms` (one product per batch instead
+        of one per matrix; each entry sums the same terms in the same order, so the
+        values are bit for bit those of the matrices' own terms), and where each matrix
+        lies in a row: ``{key: (start, stop, shape)}``; a last column stays zero."""
+        spans, start = {}, 0
+        for k, t in self._terms.items():
+            size = t.shape[0] * t.shape[1]
+            spans[k] = (start, start + size, t.shape)
+            start += size
+        one = 2 * len(self.param_names)
+        width = max([t.factors.shape[1] for t in self._terms.values()] + [1])
+        rows = sum(len(t.const) for t in self._terms.values())
+        const = np.zeros(rows)
+        factors = np.full((rows, width), one, int)
+        scatter = np.zeros((rows, start + 1))
+        r = 0
+        for k, t in self._terms.items():
+            a, b, _ = spans[k]
+            m = len(t.const)
+            const[r:r + m] = t.const
+            factors[r:r + m, :t.factors.shape[1]] = t.factors
+            scatter[r:r + m, a:b] = t.scatter
+            r += m
+        return _Terms((1, start + 1), const, factors, scatter), spans
 
     # ----------------------------------------------------------------- API validation
     def checked_rows(self, P: Any = None, *, physical: bool = True) -> np.ndarray:
@@ -616,23 +721,18 @@ class Model:
             return self._add_input_part(H, mats, want)
         if method != "fast":
             raise ValueError(f"method must be 'fast' or 'direct', not {method!r}")
-        # Blocks of one size (and output count) go through the fast path stacked as one
-        # batch: half the numpy calls for the two 5-DOF blocks of the seat models.
-        stacks: dict[tuple[int, int], list] = {}
-        for dofs, u, outs in self._output_groups:
-            pos = np.flatnonzero(np.isin(want, outs))
-            if pos.size:
-                stacks.setdefault((dofs.size, pos.size), []).append((dofs, u, pos))
-        for items in stacks.values():
-            parts = []
-            for dofs, u, pos in items:
-                ix = np.ix_(np.arange(B), dofs, dofs)
-                parts.append((mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u],
-                              mats.Cb[:, dofs, u], mats.R[:, want[pos]][:, :, dofs]))
-            args = [np.concatenate(a) if len(items) > 1 else a[0] for a in zip(*parts, strict=True)]
-            Hs, _ = response.fast_response(*args, omega, rtol=rtol)
-            for i, (_, _, pos) in enumerate(items):
-                H[:, pos] = Hs[i * B:(i + 1) * B]
+        stacks = self._fast_stacks(tuple(int(w) for w in want))
+        for stack in stacks:
+            Hs, _ = response.fast_entries(self._stack_entries(stack, mats), stack.layout,
+                                          omega, rtol=rtol)
+            if len(stacks) == 1 and np.array_equal(np.concatenate(stack.pos),
+                                                   np.arange(want.size)):
+                # design-major rows: the stack's result is the response, as it is
+                H = Hs.reshape(B, want.size, omega.size)
+                break
+            B_items = Hs.reshape(B, len(stack.pos), stack.layout.o, omega.size)
+            for i, pos in enumerate(stack.pos):
+                H[:, pos] = B_items[:, i]
         return self._add_input_part(H, mats, want)
 
     def _add_input_part(self, H: np.ndarray, mats: Matrices, want: np.ndarray) -> np.ndarray:
@@ -687,17 +787,13 @@ class Model:
         # The optimiser's path: shapes checked, a non-physical design gives a non-finite
         # value (penalised and counted), not an error.
         mats = self._assemble(self.checked_rows(P, physical=False))
-        B = mats.M.shape[0]
         out = []
         for name, freq_hz in pairs:
             o = self.outputs.index(name)
-            dofs, u, _ = next(g for g in self._output_groups if o in g[2])
-            ix = np.ix_(np.arange(B), dofs, dofs)
             rel = bool(self.relative[o])
-            H, _ = response.fast_response(
-                mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
-                mats.R[:, [o]][:, :, dofs], 2 * np.pi * freq_hz,
-                rtol=rtol, magnitude=not rel)
+            (stack,) = self._fast_stacks((o,))
+            H, _ = response.fast_entries(self._stack_entries(stack, mats), stack.layout,
+                                         2 * np.pi * freq_hz, rtol=rtol, magnitude=not rel)
             out.append(np.abs(self._add_input_part(H, mats, [o])[:, 0]) if rel else H[:, 0])
         return out
 

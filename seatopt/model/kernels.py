@@ -47,6 +47,25 @@ def sparse_rows_matmul(a, indptr, indices, data, m):
     return out
 
 
+@njit(cache=True, error_model="numpy")
+def monomial_rows_matmul(pext, const, factors, indptr, indices, data, m):
+    """``(const * prod(pext[:, factors], axis=-1)) @ b``, ``b`` in CSR form with ``m``
+    columns: each monomial multiplied left to right, as ``numpy.prod`` does, and each
+    row of the result summed in a fixed order, whatever the batch's height."""
+    n, k = pext.shape[0], const.size
+    width = factors.shape[1]
+    out = np.zeros((n, m))
+    for i in range(n):
+        for t in range(k):
+            v = pext[i, factors[t, 0]]
+            for f in range(1, width):
+                v *= pext[i, factors[t, f]]
+            v = const[t] * v
+            for q in range(indptr[t], indptr[t + 1]):
+                out[i, indices[q]] += v * data[q]
+    return out
+
+
 # Reductions with fast-math flags, so that they vectorise. A NaN would be lost here, but
 # a NaN response is caught on the output itself (``fast_response`` sends it to the fallback).
 @njit(cache=True, fastmath=True)
@@ -122,53 +141,68 @@ def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_sr
             relC[j, t] = Mg[c, t] / np.sqrt(Er[c, t] * Er[c, t] + Ei[c, t] * Ei[c, t])
 
 
-# The Chebyshev kernel is generated per (nodes J, outputs o, magnitude or complex): the
-# Horner recurrences of all 2 + 2 o polynomials are unrolled, so every value stays in a
-# register and the loop over frequencies is the innermost, vectorised one (an
-# array-at-a-time recurrence was 2-4x slower). Sources are written to a cache folder so
-# that numba's on-disk cache applies across processes.
+# The Chebyshev kernel is generated per elimination schedule and per (nodes J, outputs o,
+# magnitude or complex): the elimination of a design at all nodes is straight-line code
+# on scalars (every entry in a register, the loop over nodes the vectorised one; 2.5x
+# the generic :func:`_eliminate`, which keeps its entries in memory), and the Horner
+# recurrences of all 2 + 2 o polynomials are unrolled the same way (an array-at-a-time
+# recurrence was 2-4x slower). Multiply-adds may be fused (fastmath "contract" only: no
+# reassociation, so a result is the same whatever the batch; 15% faster): results are
+# bit for bit the same on one kind of CPU, and may differ in the last bits between CPUs
+# with and without FMA, as numpy's own SIMD functions already do. Sources are written to
+# a cache folder so that numba's on-disk cache applies across processes.
 _TEMPLATE = """
 import numpy as np
 from numba import njit
 from seatopt.model.kernels import _eliminate, _largest, EPS
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm, lebesgue,
-           piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner, out_re, out_im,
-           bound):
+           rtol, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner, out_re, bound,
+           fixed):
     B = Kv.shape[0]
-    nE = Kv.shape[1]
-    o = corner.size
+    o = {O}
     S = seg_nodes.size - 1
     Tn = node_y.size
     J = {J}
     npoly = 2 + 2 * o
     # Work arrays start at zero, never as np.empty: an entry read before it is written
-    # (in the error bound) made results depend on what the heap held before, i.e. on what
-    # the process had computed earlier (found comparing a sweep run twice).
-    Er = np.zeros((nE, Tn))
-    Ei = np.zeros((nE, Tn))
-    tr = np.zeros(Tn)
-    ti = np.zeros(Tn)
-    W = np.zeros((8, Tn))
-    dr, di, tm, ir, ii, relD, wl, ml = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7]
-    Mg = np.zeros((nE, Tn))
+    # made results depend on what the heap held before, i.e. on what the process had
+    # computed earlier (found comparing a sweep run twice).
+    dr = np.zeros(Tn)
+    di = np.zeros(Tn)
+    relD = np.zeros(Tn)
+    cr = np.zeros((o, Tn))
+    ci = np.zeros((o, Tn))
     relC = np.zeros((o, Tn))
     vals = np.zeros((npoly, J))
-    coef = np.zeros((npoly, J))
-    acoef = np.zeros((npoly, J))
-    err = np.zeros(npoly)
     nmax = np.zeros(o)
     maxp = 0
     for s in range(S):
         maxp = max(maxp, seg_pts[s + 1] - seg_pts[s])
-    d2a = np.zeros(maxp)
     n2a = np.zeros((o, maxp))
+    # one point of the generic elimination, for the points whose bound exceeds rtol
+    nE = Kv.shape[1]
+    E1r = np.zeros((nE, 1))
+    E1i = np.zeros((nE, 1))
+    G1 = np.zeros((nE, 1))
+    W1 = np.zeros((12, 1))
+    C1 = np.zeros((o, 1))
+    y1 = np.zeros(1)
+    w1 = np.zeros(1)
     for b in range(B):
-        _eliminate(Kv[b], Cv[b], Mv[b], node_y, node_w, piv, ell_ptr, ell_pos, upd_ptr,
-                   upd_tgt, upd_src, diag, corner, Er, Ei, tr, ti, True, dr, di, Mg, tm,
-                   ir, ii, relD, relC, wl, ml)
+        Kb, Cb, Mb = Kv[b], Cv[b], Mv[b]
+{NODE_LOADS}
+        for t in range(Tn):
+            yt = node_y[t]
+            wt = node_w[t]
+{NODE_ELIM}
+            dr[t] = Dr
+            di[t] = Di
+            relD[t] = rD
+{NODE_STORE}
+        fixed[b] = 0
         for j in range(o):
             bound[b, j] = 0.0
         for s in range(S):
@@ -180,7 +214,7 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
                 dm = max(dm, dr[t] * dr[t] + di[t] * di[t])
                 wmin = min(wmin, node_w[t])
             sc = 1.0 / np.sqrt(dm)  # scale-free: the largest |D| of the sub-band is 1
-            errD = 0.0
+            errD = 0.0  # squared, as nmax, until the end of the loop
             for j in range(o):
                 nmax[j] = 0.0
             for q in range(J):
@@ -188,29 +222,19 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
                 Dr, Di = dr[t] * sc, di[t] * sc
                 vals[0, q] = Dr
                 vals[1, q] = Di / node_w[t]
-                errD = max(errD, relD[t] * np.sqrt(Dr * Dr + Di * Di))
+                errD = max(errD, relD[t] * relD[t] * (Dr * Dr + Di * Di))
                 for j in range(o):  # N = H D = -corner * D
-                    cr, ci = -Er[corner[j], t], -Ei[corner[j], t]
-                    nr, ni = cr * Dr - ci * Di, cr * Di + ci * Dr
+                    c_r, c_i = -cr[j, t], -ci[j, t]
+                    nr, ni = c_r * Dr - c_i * Di, c_r * Di + c_i * Dr
                     vals[2 + 2 * j, q] = nr
                     vals[3 + 2 * j, q] = ni / node_w[t]
-                    nmax[j] = max(nmax[j], (relD[t] + relC[j, t]) * np.sqrt(nr * nr + ni * ni))
+                    rn = relD[t] + relC[j, t]
+                    nmax[j] = max(nmax[j], rn * rn * (nr * nr + ni * ni))
+            errD = np.sqrt(errD)
+            for j in range(o):
+                nmax[j] = np.sqrt(nmax[j])
             node_err = 4.0 * EPS * lebesgue
-            for p in range(npoly):
-                for i in range(J):
-                    acc = 0.0
-                    rnd = 0.0
-                    for q in range(J):
-                        acc += Vm[i, q] * vals[p, q]
-                        rnd += abs(Vm[i, q] * vals[p, q])
-                    coef[p, i] = acc
-                    # |x|^k weights of the running error: Horner's rounding and the
-                    # rounding of the coefficient itself
-                    acoef[p, i] = {HORNER} * abs(acc) + {J} * EPS * rnd
-                scale = errD if p < 2 else nmax[(p - 2) // 2]
-                # node values off by 4 eps (their running error estimate), times the
-                # Lebesgue constant anywhere in the sub-band
-                err[p] = node_err * scale / (wmin if p % 2 else 1.0)
+{COEF}
             p0 = seg_pts[s]
             P = seg_pts[s + 1] - p0
             d0 = seg_dst[s]
@@ -221,8 +245,26 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
             for i in range(P):
                 x = xv[i]
                 w_ = wv[i]
-                ax = abs(x)
 {EVAL}
+            # A point whose bound exceeds rtol (next to a lightly damped resonance, where
+            # |D| is far below its largest value in the sub-band) is solved exactly by
+            # the elimination; only if that bound too exceeds rtol does the design leave.
+            worst = 0.0
+            for j in range(o):
+                worst = max(worst, _largest(n2a[j], P))
+            if not np.sqrt(worst) + 8.0 * EPS <= rtol:
+                for i in range(P):
+                    e = 0.0
+                    for j in range(o):
+                        e = max(e, n2a[j, i])
+                    if not np.sqrt(e) + 8.0 * EPS <= rtol:
+                        fixed[b] += 1
+                        w1[0] = wv[i]
+                        y1[0] = wv[i] * wv[i]
+                        _eliminate(Kb, Cb, Mb, y1, w1, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt,
+                                   upd_src, diag, corner, E1r, E1i, W1[0], W1[1], False, W1[2],
+                                   W1[3], G1, W1[4], W1[5], W1[6], W1[7], C1, W1[8], W1[9])
+{FIX}
             for j in range(o):
                 e = np.sqrt(_largest(n2a[j], P)) + 8.0 * EPS
                 if not e <= bound[b, j]:  # NaN propagates as a failed bound
@@ -230,27 +272,89 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm,
 """
 
 
-def _source(J: int, o: int, magnitude: bool) -> str:
+def _elimination_code(schedule, nE: int, indent: str) -> tuple[list[str], list[str]]:
+    """Straight-line code of the sparse elimination with its running error estimate.
+
+    The same arithmetic and error model as :func:`_eliminate`, on scalars ``r<e>, i<e>``
+    (entry ``e``) and ``g<e>`` (its error weight). Returns (loads of the design's
+    entries, the elimination given ``yt, wt``), the latter leaving ``Dr, Di`` (``det Z``),
+    ``rD`` (its relative error in units of eps), and the corners in ``r<c>, i<c>``.
+    """
+    piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src = (np.asarray(a) for a in schedule[:6])
+    loads = [f"k{e}, c{e}, m{e} = Kv[{e}], Cv[{e}], Mv[{e}]" for e in range(nE)]
+    loads += [f"ak{e}, ac{e}, am{e} = abs(k{e}), abs(c{e}), abs(m{e})" for e in range(nE)]
+    L = []
+    for e in range(nE):
+        L.append(f"r{e} = k{e} - yt * m{e}")
+        L.append(f"i{e} = wt * c{e}")
+        L.append(f"g{e} = ak{e} + yt * am{e} + wt * ac{e}")
+    L.append("Dr = 1.0")
+    L.append("Di = 0.0")
+    L.append("rD = 0.0")
+    for k in range(piv.size):
+        p = int(piv[k])
+        L.append(f"Dr, Di = Dr * r{p} - Di * i{p}, Dr * i{p} + Di * r{p}")
+        L.append(f"s_ = 1.0 / (r{p} * r{p} + i{p} * i{p})")
+        L.append("sq = np.sqrt(s_)")
+        L.append(f"pr = r{p} * s_")
+        L.append(f"pi = -i{p} * s_")
+        L.append(f"tm = g{p} * sq")  # relative error of the pivot
+        L.append("rD += tm")
+        srcs = sorted({int(upd_src[u]) for q in range(ell_ptr[k], ell_ptr[k + 1])
+                       for u in range(upd_ptr[q], upd_ptr[q + 1])})
+        for s_ in srcs:  # pivot-row entries: not updated during this step
+            L.append(f"a{s_} = np.sqrt(r{s_} * r{s_} + i{s_} * i{s_})")
+        for q in range(ell_ptr[k], ell_ptr[k + 1]):
+            lp = int(ell_pos[q])
+            # ell = E[i, k] / pivot; |d ell| <= g_e / |p| + |ell| g_p / |p|
+            L.append(f"lr = r{lp} * pr - i{lp} * pi")
+            L.append(f"li = r{lp} * pi + i{lp} * pr")
+            L.append("ml = np.sqrt(lr * lr + li * li)")
+            L.append(f"wl = g{lp} * sq + ml * tm")
+            for u in range(upd_ptr[q], upd_ptr[q + 1]):
+                g, s_ = int(upd_tgt[u]), int(upd_src[u])
+                L.append(f"g{g} += ml * g{s_} + wl * a{s_}")
+                L.append(f"r{g}, i{g} = r{g} - (lr * r{s_} - li * i{s_}), "
+                         f"i{g} - (lr * i{s_} + li * r{s_})")
+    return [indent + x for x in loads], [indent + x for x in L]
+
+
+def _source(J: int, o: int, magnitude: bool, schedule, nE: int) -> str:
+    """Source of the Chebyshev kernel for a schedule (see :func:`chebyshev_kernel`)."""
+    corner = [int(c) for c in np.asarray(schedule[7])]
     load, ev = [], []
+    # Node values to monomial coefficients in x (Vm, the inverse Vandermonde matrix of
+    # the Chebyshev points, a constant of J) as straight-line code with literal weights.
+    xq = np.cos(np.pi * (np.arange(J) + 0.5) / J)
+    Vm = np.linalg.inv(np.vander(xq, J, increasing=True))
+    coef = []
     for p in range(2 + 2 * o):
-        for pre, get in (("c", "coef[{p}, {k}]"), ("a", "acoef[{p}, {k}]")):
-            load.append("            " + ", ".join(f"{pre}{p}_{k}" for k in range(J))
-                        + ("," if J == 1 else "") + " = "
-                        + ", ".join(get.format(p=p, k=k) for k in range(J)))
-        load.append(f"            g{p} = err[{p}]")
-        expr, aexpr = f"c{p}_{J - 1}", f"a{p}_{J - 1}"
+        coef.append("            " + ", ".join(f"u{q}" for q in range(J)) + ("," if J == 1 else "")
+                    + " = " + ", ".join(f"vals[{p}, {q}]" for q in range(J)))
+        for k in range(J):
+            terms = " + ".join(f"{Vm[k, q]!r} * u{q}" for q in range(J))
+            aterms = " + ".join(f"{abs(Vm[k, q])!r} * abs(u{q})" for q in range(J))
+            coef.append(f"            c{p}_{k} = {terms}")
+            # |x|^k weights of the running error: Horner's rounding and the rounding
+            # of the coefficient itself
+            coef.append(f"            a{p}_{k} = {2.0 * J * EPS!r} * abs(c{p}_{k}) + "
+                        f"{J * EPS!r} * ({aterms})")
+        scale = "errD" if p < 2 else f"nmax[{(p - 2) // 2}]"
+        # node values off by 4 eps (their running error estimate), times the Lebesgue
+        # constant anywhere in the sub-band
+        coef.append(f"            g{p} = node_err * {scale}" + (" / wmin" if p % 2 else ""))
+        expr = f"c{p}_{J - 1}"
         for k in range(J - 2, -1, -1):
             expr = f"({expr}) * x + c{p}_{k}"
-            aexpr = f"({aexpr}) * ax + a{p}_{k}"
         ev.append(f"                v{p} = {expr}")
-        # running error bound: Horner's and the coefficients' rounding, the nodes' error
-        ev.append(f"                e{p} = {aexpr} + g{p}")
+        # error bound: Horner's and the coefficients' rounding at |x| <= 1 (the sum of
+        # the weights, a constant of the sub-band), plus the nodes' error
+        load.append(f"            e{p} = " + " + ".join(f"a{p}_{k}" for k in range(J)) + f" + g{p}")
     ev.append("                eD = e0 + e1 * w_")
     views = []
     for j in range(o):
         views.append(f"            re{j} = out_re[b, {j}, d0:d0 + P]")
         views.append(f"            nn{j} = n2a[{j}]")
-
     ev.append("                dI = v1 * w_")
     ev.append("                d2 = v0 * v0 + dI * dI")
     for j in range(o):
@@ -266,12 +370,32 @@ def _source(J: int, o: int, magnitude: bool) -> str:
         else:
             ev.append(f"                re{j}[i] = complex((v{a} * v0 + nI * dI) * inv, "
                       f"(nI * v0 - v{a} * dI) * inv)")
+    node_loads, node_elim = _elimination_code(schedule, nE, "            ")
+    node_loads = ["        " + x.strip().replace("Kv[", "Kb[").replace("Cv[", "Cb[")
+                  .replace("Mv[", "Mb[") for x in node_loads]
+    store, fix = [], []
+    for j, c in enumerate(corner):
+        store.append(f"            cr[{j}, t] = r{c}")
+        store.append(f"            ci[{j}, t] = i{c}")
+        store.append(f"            relC[{j}, t] = g{c} / np.sqrt(r{c} * r{c} + i{c} * i{c})")
+        cr_, ci_ = f"E1r[{c}, 0]", f"E1i[{c}, 0]"
+        value = (f"np.sqrt({cr_} * {cr_} + {ci_} * {ci_})" if magnitude
+                 else f"complex(-{cr_}, -{ci_})")
+        fix.append(f"                        out_re[b, {j}, d0 + i] = {value}")
+        # the per-point elimination's estimate, as in elimination_kernel
+        fix.append(f"                        e{j} = 4.0 * EPS * C1[{j}, 0]")
+        fix.append(f"                        n2a[{j}, i] = e{j} * e{j}")
     out = _TEMPLATE.replace("{HORNER}", repr(2.0 * J * EPS)).replace("{J}", str(J))
-    return out.replace("{LOAD}", "\n".join(load)).replace("{VIEWS}", "\n".join(views)).replace(
-        "{EVAL}", "\n".join(ev))
+    for key, text in (("{O}", str(o)),
+                      ("{NODE_LOADS}", "\n".join(node_loads)),
+                      ("{NODE_ELIM}", "\n".join(node_elim)), ("{NODE_STORE}", "\n".join(store)),
+                      ("{FIX}", "\n".join(fix)), ("{LOAD}", "\n".join(load)), ("{COEF}", "\n".join(coef)),
+                      ("{VIEWS}", "\n".join(views)), ("{EVAL}", "\n".join(ev))):
+        out = out.replace(key, text)
+    return out
 
 
-_KERNELS: dict[tuple[int, int, bool], object] = {}
+_KERNELS: dict[tuple, object] = {}
 
 
 def _cache_dir() -> Path:
@@ -282,23 +406,25 @@ def _cache_dir() -> Path:
     return Path(base) / f"kernels-numba{numba.__version__}"
 
 
-def chebyshev_kernel(J: int, o: int, magnitude: bool):
-    """The compiled Chebyshev kernel for ``J`` nodes per sub-band and ``o`` outputs.
+def chebyshev_kernel(J: int, o: int, magnitude: bool, schedule, nE: int):
+    """The compiled Chebyshev kernel for one elimination schedule, ``J`` nodes per
+    sub-band and ``o`` outputs (compiled once per process, cached on disk).
 
     Arguments of the returned function: the stored entries ``Kv, Cv, Mv`` (B, E); the
     nodes ``node_y, node_w`` (``y = w^2`` [rad^2/s^2], ``w`` [rad/s]); offsets
     ``seg_nodes, seg_pts``, and where each sub-band's points go in the output
     (``seg_dst``); per point ``xs`` (the mapped coordinate in [-1, 1]) and ``wpt``
     [rad/s]; ``Vm`` (node values to monomial coefficients in ``x``); the nodes' Lebesgue
-    constant; the elimination schedule; outputs
-    ``out_re, out_im`` (B, o, P), points in sub-band order (``out_re`` complex, unless
-    magnitude; ``out_im`` unused); ``bound`` (B, o), the first-order bound on the
-    relative error (maximum over the points).
+    constant; ``rtol``; outputs ``out_re`` (B, o, P), points in sub-band order (complex,
+    unless magnitude); ``bound`` (B, o), the first-order estimate of the relative error
+    (maximum over the points); ``fixed`` (B,), points solved by the elimination because
+    their interpolation bound exceeded ``rtol``.
     """
-    key = (int(J), int(o), bool(magnitude))
+    key = (int(J), int(o), bool(magnitude), int(nE),
+           b"".join(np.asarray(a, np.int64).tobytes() + b"|" for a in schedule))
     if key not in _KERNELS:
-        src = _source(*key)
-        tag = hashlib.sha256(src.encode()).hexdigest()[:12]
+        src = _source(int(J), int(o), bool(magnitude), schedule, int(nE))
+        tag = hashlib.sha256(src.encode()).hexdigest()[:16]
         name = f"cheb_J{J}_o{o}_{'mag' if magnitude else 'cplx'}_{tag}"
         try:
             folder = _cache_dir()

@@ -360,6 +360,32 @@ _COLUMNS = 128
 
 
 
+def _csr(b: np.ndarray) -> tuple:
+    """``b`` (2-D) in CSR form ``(b, indptr, indices, data)``, cached by identity."""
+    key = (b.__array_interface__["data"][0], b.shape, b.strides)
+    csr = _CSR.get(key)
+    if csr is None or csr[0] is not b:
+        rows, cols = np.nonzero(b)
+        indptr = np.searchsorted(rows, np.arange(b.shape[0] + 1)).astype(np.int64)
+        csr = (b, indptr, cols.astype(np.int64), np.ascontiguousarray(b[rows, cols], float))
+        if len(_CSR) >= 64:
+            _CSR.pop(next(iter(_CSR)))
+        _CSR[key] = csr
+    return csr
+
+
+def monomial_matmul(pext: np.ndarray, const: np.ndarray, factors: np.ndarray,
+                    b: np.ndarray) -> np.ndarray:
+    """``(const * pext[:, factors].prod(axis=-1)) @ b`` in one compiled pass, bit for
+    bit the two-step numpy form (see :func:`rows_matmul`)."""
+    from seatopt.model import kernels
+
+    csr = _csr(b)
+    return kernels.monomial_rows_matmul(np.ascontiguousarray(pext, float), const,
+                                        np.ascontiguousarray(factors, np.int64), csr[1],
+                                        csr[2], csr[3], b.shape[1])
+
+
 def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a @ b`` for real 2-D arrays, with every row's result independent of ``a``'s height.
 
@@ -372,15 +398,7 @@ def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     from seatopt.model import kernels
 
-    key = (b.__array_interface__["data"][0], b.shape, b.strides)
-    csr = _CSR.get(key)
-    if csr is None or csr[0] is not b:
-        rows, cols = np.nonzero(b)
-        indptr = np.searchsorted(rows, np.arange(b.shape[0] + 1)).astype(np.int64)
-        csr = (b, indptr, cols.astype(np.int64), np.ascontiguousarray(b[rows, cols], float))
-        if len(_CSR) >= 64:
-            _CSR.pop(next(iter(_CSR)))
-        _CSR[key] = csr
+    csr = _csr(b)
     return kernels.sparse_rows_matmul(np.ascontiguousarray(a, float), csr[1], csr[2], csr[3],
                                       b.shape[1])
 
@@ -665,13 +683,19 @@ def barycentric_response(M, C, K, fk, fc, r, omega, plan: BarycentricPlan | None
 
 # --------------------------------------------------------------------------- Chebyshev
 
-# Sub-bands of the Chebyshev path: at most _RATIO times as high as they start and at most
-# _WIDTH wide [rad/s]. The rounding of the interpolated D and N grows with their dynamic
-# range over a sub-band (poles below it, a lightly damped one inside it), and the error
-# bound with it; measured in BENCHMARKS.md.
-_RATIO = 1.5
-_WIDTH = 2 * np.pi * 1.0
-_MIN_WIDTH = 2 * np.pi * 0.25
+# Sub-bands of the Chebyshev path: at most _RATIO times as high as they start, at least
+# _MIN_WIDTH and at most _WIDTH wide [rad/s], and on a dense grid at most _POINTS grid
+# spacings wide. The rounding of the interpolated D and N grows with their dynamic range
+# over a sub-band (poles below it, a lightly damped one inside it), and with it the number
+# of points next to a resonance whose bound exceeds rtol and that the elimination solves
+# instead; the nodes (J eliminations per sub-band) cost about as much as 35 interpolated
+# points. The balance, measured on GA populations and random designs (BENCHMARKS.md):
+# 4 Hz sub-bands on the 0.05 Hz grid of `seatopt bench`, 2 Hz on the optimiser's 0.0025 Hz
+# grid (4 Hz there: 12% of points solved twice; 1 Hz: 7% slower).
+_RATIO = 2.0
+_WIDTH = 2 * np.pi * 4.0
+_MIN_WIDTH = 2 * np.pi * 0.5
+_POINTS = 800
 # Blocks with more DOFs than this are solved at every point by the sparse elimination:
 # a polynomial of degree 2n has too large a dynamic range over any useful sub-band.
 _MAX_INTERP_DOFS = 12
@@ -680,7 +704,8 @@ _CPLANS: dict[tuple, ChebyshevPlan] = {}
 # Designs (per block) that went through the fast path, and how many of them fell back
 # to the modal form because the bound exceeded rtol: reported by ``seatopt bench`` and
 # in run.json (:func:`fallback_stats`).
-_STATS = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0}
+_STATS = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0, "interp_points": 0,
+          "point_fixes": 0}
 
 
 def fallback_stats(reset: bool = False) -> dict[str, int]:
@@ -732,12 +757,19 @@ def chebyshev_plan(omega, n: int, interpolate: bool = True) -> ChebyshevPlan:
     if fin.size and interpolate:
         wabs = np.abs(omega[fin])
         lo, hi = float(wabs.min()), float(wabs.max())
+        steps = np.diff(np.unique(wabs))
+        width = _WIDTH
+        if steps.size:
+            width = min(_WIDTH, max(_MIN_WIDTH, _POINTS * float(np.median(steps))))
         edges = [lo]
         while edges[-1] < hi:
             e = edges[-1]
-            edges.append(min(hi, max(e * _RATIO, e + _MIN_WIDTH), e + _WIDTH))
+            edges.append(min(hi, max(e * _RATIO, e + _MIN_WIDTH), e + width))
         edges = np.array(edges if len(edges) > 1 else [lo, hi])
         which = np.clip(np.searchsorted(edges[1:-1], wabs, side="right"), 0, len(edges) - 2)
+        # a last sub-band too short for its nodes joins the one before
+        if len(edges) > 2 and np.count_nonzero(which == len(edges) - 2) <= J:
+            which[which == len(edges) - 2] = len(edges) - 3
         for i in range(len(edges) - 1):
             idx = fin[which == i]
             if idx.size <= J or np.ptp(omega[idx] ** 2) <= 1e-9 * max(omega[idx].max() ** 2, 1.0):
@@ -810,7 +842,8 @@ def _schedule(pattern: np.ndarray, n: int) -> tuple:
 
 
 def _entries(M, C, K, fk, fc, r):
-    """Stored entries of the bordered matrix per design and the elimination schedule."""
+    """Stored entries of the bordered matrix per design and the elimination schedule
+    (the pattern: entries non-zero in any design of the batch)."""
     B, n, _ = M.shape
     o = r.shape[1]
     X = np.zeros((n + o, n + 1, B, 3))
@@ -819,10 +852,45 @@ def _entries(M, C, K, fk, fc, r):
     X[:n, n, :, 0], X[:n, n, :, 1] = fk.T, fc.T
     X[n:, :n, :, 0] = r.transpose(1, 2, 0)
     pattern = np.any(X != 0, axis=(2, 3))
+    layout = entry_layout(pattern, n)
+    vals = np.ascontiguousarray(X[layout.rows, layout.cols].transpose(2, 1, 0))  # (3, B, E)
+    return vals, layout
+
+
+@dataclass(frozen=True)
+class EntryLayout:
+    """The stored entries of a bordered ``(n + o, n + 1)`` pattern ``[[Z, f], [r, 0]]``
+    and their elimination schedule (:func:`_schedule`)."""
+
+    n: int
+    o: int
+    rows: np.ndarray  # (E,) row of each stored entry
+    cols: np.ndarray  # (E,) column of each stored entry
+    sched: tuple  # piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner
+
+    def dense(self, vals: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``M, C, K, fk, fc, r`` of designs given by their entries ``vals`` (3, B, E)
+        (for the rare fallbacks to the direct solve)."""
+        n, o, B = self.n, self.o, vals.shape[1]
+        X = np.zeros((3, B, n + o, n + 1))
+        X[:, :, self.rows, self.cols] = vals
+        K, C, M = X[0, :, :n, :n], X[1, :, :n, :n], X[2, :, :n, :n]
+        return (np.ascontiguousarray(M), np.ascontiguousarray(C), np.ascontiguousarray(K),
+                X[0, :, :n, n].copy(), X[1, :, :n, n].copy(), X[0, :, n:, :n].copy())
+
+
+_LAYOUTS: dict[bytes, EntryLayout] = {}
+
+
+def entry_layout(pattern: np.ndarray, n: int) -> EntryLayout:
+    """The :class:`EntryLayout` of a bordered pattern (its corners always stored); cached."""
+    pattern = np.array(pattern, bool)
     pattern[n:, n] = True  # the corner is always stored (zero if no path to the output)
-    sched = _schedule(pattern, n)
-    vals = np.ascontiguousarray(X[sched[0], sched[1]].transpose(2, 1, 0))  # (3, B, E)
-    return vals, sched[2:]
+    key = pattern.tobytes() + bytes(pattern.shape) + bytes([n])
+    if key not in _LAYOUTS:
+        sched = _schedule(pattern, n)
+        _LAYOUTS[key] = EntryLayout(int(n), pattern.shape[0] - n, sched[0], sched[1], sched[2:])
+    return _LAYOUTS[key]
 
 
 def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = False,
@@ -834,7 +902,8 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
     M, C, K, fk, fc, r, omega
         As in :func:`direct_response`.
     rtol : float
-        Points of the per-point elimination above it go to the direct solve.
+        Points whose interpolation bound exceeds it are solved by the per-point
+        elimination; points of the per-point elimination above it go to the direct solve.
     magnitude : bool
         Return ``|H|``.
     interpolate : bool, optional
@@ -846,29 +915,52 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
     H : ndarray, shape (B, o, F)
         Complex, or ``|H|`` if ``magnitude``.
     bound : ndarray, shape (B, o)
-        First-order bound on the relative error of the interpolated points (maximum over
-        them): Clenshaw's and the coefficients' rounding ``4 (n + 2) eps sum |c_k|``, plus
-        node values off by ``16 eps kappa`` times the Lebesgue constant, over ``|D|`` and
-        ``|N|`` at their smallest in the sub-band. Points of the per-point elimination
-        are exact here (their own condition check sends them to the direct solve).
+        First-order estimate of the relative error (maximum over the points): for an
+        interpolated point, Horner's and the coefficients' rounding plus node values off
+        by their running error estimate times the Lebesgue constant, over ``|D|`` and
+        ``|N|`` at the point; for a point solved by the elimination, its running error
+        estimate. Points of the per-point elimination are exact here (their own check
+        sends them to the direct solve).
+    """
+    vals, layout = _entries(M, C, K, fk, fc, r)
+    return entries_response(vals, layout, omega, rtol, magnitude=magnitude,
+                            interpolate=interpolate)
+
+
+def entries_response(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude: bool = False,
+                     interpolate: bool | None = None):
+    """:func:`chebyshev_response` of designs given by their stored entries.
+
+    Parameters
+    ----------
+    vals : ndarray, shape (3, B, E)
+        Per design, the stiffness, damping and mass parts of each stored entry of
+        ``layout`` (SI units; the force and output entries in the stiffness and damping
+        parts).
+    layout : EntryLayout
+    omega, rtol, magnitude, interpolate
+        As in :func:`chebyshev_response`.
     """
     from seatopt.model import kernels
 
     omega = np.asarray(omega, float).ravel()
-    B, n, _ = M.shape
-    o = r.shape[1]
+    n, o, B = layout.n, layout.o, vals.shape[1]
+    sched = layout.sched
     interpolate = n <= _MAX_INTERP_DOFS if interpolate is None else interpolate
     plan = chebyshev_plan(omega, n, interpolate)
-    vals, sched = _entries(M, C, K, fk, fc, r)
     H = np.empty((B, o, omega.size), float if magnitude else complex)
     bound = np.zeros((B, o))
+    dense = None
     with np.errstate(all="ignore"):
         if plan.pts.size:
             out = H if plan.contiguous else np.empty((B, o, plan.pts.size), H.dtype)
-            kern = kernels.chebyshev_kernel(n + 1, o, magnitude)
+            kern = kernels.chebyshev_kernel(n + 1, o, magnitude, sched, vals.shape[2])
+            fixed = np.zeros(B, np.int64)
             kern(vals[0], vals[1], vals[2], plan.node_y, plan.node_w, plan.seg_nodes,
                  plan.seg_pts, plan.seg_dst, plan.xs, plan.wpt, plan.Vm,
-                 plan.lebesgue, *sched, out, out, bound)
+                 plan.lebesgue, float(rtol), *sched, out, bound, fixed)
+            _STATS["interp_points"] += B * plan.pts.size
+            _STATS["point_fixes"] += int(fixed.sum())
             if not plan.contiguous:
                 H[:, :, plan.pts] = out
         if plan.elim.size:
@@ -887,6 +979,7 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
             _STATS["points"] += bpt.size
             _STATS["point_fallback"] += ib.size
             if ib.size:
+                M, C, K, fk, fc, r = dense = layout.dense(vals)
                 jf = plan.elim[jp]
                 wq = omega[jf][:, None, None]
                 Z = K[ib] - wq**2 * M[ib] + 1j * wq * C[ib]
@@ -896,41 +989,53 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
     if plan.pts.size and not magnitude and omega[plan.pts].min() < 0:
         neg = plan.pts[omega[plan.pts] < 0]
         H[:, :, neg] = H[:, :, neg].conj()
-    if plan.direct.size:
-        Hd = direct_response(M, C, K, fk, fc, r, omega[plan.direct])
-        H[:, :, plan.direct] = np.abs(Hd) if magnitude else Hd
     static = np.flatnonzero(omega == 0)
-    if static.size:
-        # At w = 0 a design with a free body (a singular K) has no response: the sparse
-        # elimination skips the zero force there and would report 0. The direct solve
-        # says NaN, as the reference does, so that it is refused or penalised, never stored.
-        Hd = direct_response(M, C, K, fk, fc, r, omega[static])
-        H[:, :, static] = np.abs(Hd) if magnitude else Hd
+    for idx in (plan.direct, static):
+        # Not finite: the direct solve, as the reference treats it. At w = 0 a design with
+        # a free body (a singular K) has no response: the sparse elimination skips the
+        # zero force there and would report 0; the direct solve says NaN, as the
+        # reference does, so that it is refused or penalised, never stored.
+        if idx.size:
+            dense = layout.dense(vals) if dense is None else dense
+            Hd = direct_response(*dense, omega[idx])
+            H[:, :, idx] = np.abs(Hd) if magnitude else Hd
     bound[~np.isfinite(bound)] = np.inf
     return H, bound
 
 
 def fast_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = False):
-    """The fast path: compiled Chebyshev interpolation, falling back per design to the
-    per-point sparse elimination where its error bound exceeds ``rtol`` (and from there,
-    per point, to the direct solve).
+    """The fast path: compiled Chebyshev interpolation, points whose error bound exceeds
+    ``rtol`` solved by the per-point sparse elimination, and designs whose elimination
+    bound still exceeds it (or that are not finite) by the per-point elimination
+    throughout (and from there, per point, by the direct solve).
 
     Parameters and return value as in :func:`direct_response` (``|H|`` if ``magnitude``);
     also returns the number of designs that left the interpolation.
     """
-    omega = np.asarray(omega, float).ravel()
     if M.shape[0] == 0:  # an empty batch (e.g. no new designs this generation)
-        return np.zeros((0, r.shape[1], omega.size), float if magnitude else complex), 0
-    H, bound = chebyshev_response(M, C, K, fk, fc, r, omega, rtol, magnitude=magnitude)
-    bad = ~np.all(bound <= rtol, axis=1) | ~np.all(np.isfinite(H), axis=(1, 2))
-    _STATS["designs"] += M.shape[0]
+        return np.zeros((0, r.shape[1], np.size(omega)), float if magnitude else complex), 0
+    vals, layout = _entries(M, C, K, fk, fc, r)
+    return fast_entries(vals, layout, omega, rtol, magnitude=magnitude)
+
+
+def fast_entries(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude: bool = False):
+    """:func:`fast_response` of designs given by their stored entries (see
+    :func:`entries_response`)."""
+    omega = np.asarray(omega, float).ravel()
+    B = vals.shape[1]
+    if B == 0:
+        return np.zeros((0, layout.o, omega.size), float if magnitude else complex), 0
+    H, bound = entries_response(vals, layout, omega, rtol, magnitude=magnitude)
+    bad = ~np.all(bound <= rtol, axis=1) | ~np.isfinite(H.reshape(B, -1).sum(axis=1))
+    _STATS["designs"] += B
     _STATS["fallback"] += int(bad.sum())
     if bad.any():
-        H[bad], _ = chebyshev_response(M[bad], C[bad], K[bad], fk[bad], fc[bad], r[bad], omega,
-                                       rtol, magnitude=magnitude, interpolate=False)
+        sub = np.ascontiguousarray(vals[:, bad])
+        H[bad], _ = entries_response(sub, layout, omega, rtol, magnitude=magnitude,
+                                     interpolate=False)
         still = ~np.all(np.isfinite(H[bad]), axis=(1, 2))
         if still.any():  # not finite after the elimination: the modal form decides
             ib = np.flatnonzero(bad)[still]
-            H[ib], _ = modal_response(M[ib], C[ib], K[ib], fk[ib], fc[ib], r[ib], omega,
-                                      rtol, magnitude=magnitude)
+            dense = layout.dense(np.ascontiguousarray(vals[:, ib]))
+            H[ib], _ = modal_response(*dense, omega, rtol, magnitude=magnitude)
     return H, int(bad.sum())

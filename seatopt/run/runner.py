@@ -282,17 +282,23 @@ def _evaluator_stats(run_dir: Path) -> dict[str, Any]:
     """Sum of the evaluator counts the seed runs left (see :func:`run_seeds`)."""
     import json
 
-    tot = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0}
+    tot = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0, "interp_points": 0,
+           "point_fixes": 0}
     for f in sorted((run_dir / "seeds").glob("evaluator-*.json")):
         data = json.loads(f.read_text())
         for k in tot:
             tot[k] += int(data.get(k, 0))
     return {"block_designs": tot["designs"], "fallback_designs": tot["fallback"],
             "fallback_share": tot["fallback"] / tot["designs"] if tot["designs"] else None,
+            "interpolated_points": tot["interp_points"],
+            "points_solved_by_elimination": tot["point_fixes"],
             "direct_points": tot["point_fallback"],
-            "note": "block-designs of the fast evaluator whose interpolation error bound "
-                    "exceeded rtol and were recomputed by the per-point elimination; "
-                    "direct_points: points of that elimination sent on to LAPACK"}
+            "note": "fallback_designs: block-designs of the fast evaluator whose error bound "
+                    "exceeded rtol even after their worst points were solved by the "
+                    "elimination, recomputed by the per-point elimination throughout; "
+                    "points_solved_by_elimination: interpolated points whose bound exceeded "
+                    "rtol, solved exactly instead; direct_points: points of the per-point "
+                    "elimination sent on to LAPACK"}
 
 
 def assemble(exp: Resolved, started: str | None = None, overrides: dict[str, Any] | None = None) -> Path:
