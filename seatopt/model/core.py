@@ -660,7 +660,12 @@ class Model:
     def check_matrices(self, mats: Matrices) -> None:
         """Refuse matrices that overflowed (non-finite) or a mass matrix that is not
         positive definite, naming the first design concerned."""
-        for key in ("M", "C", "K", "Kb", "Cb", "R"):
+        keys = ("M", "C", "K", "Kb", "Cb", "R")
+        flat = mats.flat
+        if flat is not None and all(getattr(mats, k).base is flat for k in keys) \
+                and np.isfinite(flat).all():
+            keys = ()  # all are views of one finite array: nothing to name
+        for key in keys:
             finite = np.isfinite(getattr(mats, key)).all(axis=(1, 2))
             if not finite.all():
                 b = int(np.flatnonzero(~finite)[0])

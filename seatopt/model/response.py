@@ -1,31 +1,37 @@
 """Frequency response of ``M q'' + C q' + K q = Kb u + Cb u'`` (paper Eq. 1–2).
 
-Pure, vectorised numpy functions over a leading batch axis of designs. Units: matrices
-in SI (kg, N*s/m, N/m and their rotational counterparts), angular frequency in rad/s.
+Pure, vectorised numpy functions over a leading batch axis of designs, and compiled
+(numba) kernels in :mod:`seatopt.model.kernels`. Units: matrices in SI (kg, N*s/m, N/m
+and their rotational counterparts), angular frequency in rad/s.
 
-Three evaluators compute the same thing:
+Evaluators of the same thing:
 
 * :func:`direct_response`, the reference: a batched complex ``numpy.linalg.solve`` of the
   full system at every frequency (Eq. 2).
-* :func:`fast_response`, the fast path (:func:`barycentric_response`): ``H = N / D`` is
-  a rational function of ``s = jw`` with ``deg N < deg D = 2n``, so it is fixed exactly by
-  its values at ``2n + 1`` nodes. Per design, solve the system at a few complex nodes
-  next to the frequency grid (one bordered elimination each, for ``D = det Z`` and
-  ``N = H D``), then evaluate the barycentric formula
-  ``H(s) = sum_j a_j / (s - t_j) / sum_j b_j / (s - t_j)`` at every frequency. The nodes
-  do not depend on the design, so the two sums for all designs are one matrix product
-  with a precomputed kernel: BLAS does the per-frequency work. No eigen-decomposition.
-* :func:`modal_response`, its fallback: one real eigen-decomposition of the first-order
-  (state-space) form per design (:func:`modal_form`), then the pole–residue sum
-  evaluated in real arithmetic, one pair of poles (conjugate, or two real) at a time
-  (:func:`evaluate_modal`): ``H(jw) = sum_k (a_k jw + b_k) / (d_k - w^2 + j c_k w)``.
+* :func:`fast_response` / :func:`fast_entries`, the fast path (:func:`entries_response`):
+  per block, ``Re D(jw)`` and ``Im D(jw) / w`` (``D = det Z``) and the same parts of
+  ``N = H D`` are real polynomials in ``y = w^2`` of degree at most ``n``; ``n + 1``
+  exact values at Chebyshev nodes of each sub-band (one sparse elimination of the
+  bordered matrix ``[[Z, f], [r, 0]]`` per node, generated as straight-line code for the
+  block's structural pattern) fix them, and Horner's rule evaluates them at every
+  frequency. A first-order error estimate (a running error analysis of the elimination,
+  the Lebesgue constant of the nodes, the rounding of the coefficients and of Horner's
+  rule) goes with every point: a point where it exceeds ``rtol`` (next to a lightly
+  damped resonance) is solved by the elimination instead; a design whose estimate still
+  exceeds ``rtol`` is solved by the per-point elimination throughout, and points of that
+  elimination with a large estimate by the direct solve. Blocks of more than
+  ``_MAX_INTERP_DOFS`` DOFs use the per-point elimination everywhere.
+* :func:`modal_response`: one real eigen-decomposition of the first-order form per design
+  (:func:`modal_form`), the pole–residue sum evaluated in real arithmetic
+  (:func:`evaluate_modal`); the last resort for designs the elimination cannot solve.
+* :func:`barycentric_response`: the previous fast path (barycentric interpolation from
+  complex nodes), kept as an independent reference for the tests.
 
-The fast evaluators carry a first-order bound on their relative rounding error; where it
-exceeds the requested accuracy, the design falls back from the barycentric form to the
-modal one, and single points of the modal one to the direct solve. Every design's result
-is bit for bit the same whatever other designs share its batch (the GA's reproducibility
-depends on it): all work is elementwise or per matrix, and the BLAS products go through
-:func:`rows_matmul`, whose calls have a fixed shape.
+Every design's result is bit for bit the same whatever other designs share its batch
+(the GA's reproducibility depends on it): all work is per design in compiled loops, the
+bordered pattern comes from the model's structure (:meth:`seatopt.model.core.Model._fast_stacks`),
+and the assembly's scatter products go through compiled sparse loops
+(:func:`rows_matmul`, :func:`monomial_matmul`), not BLAS.
 """
 
 from __future__ import annotations
@@ -1026,7 +1032,12 @@ def fast_entries(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude: boo
     if B == 0:
         return np.zeros((0, layout.o, omega.size), float if magnitude else complex), 0
     H, bound = entries_response(vals, layout, omega, rtol, magnitude=magnitude)
-    bad = ~np.all(bound <= rtol, axis=1) | ~np.isfinite(H.reshape(B, -1).sum(axis=1))
+    bad = ~np.all(bound <= rtol, axis=1)
+    plan = chebyshev_plan(omega, layout.n, layout.n <= _MAX_INTERP_DOFS)
+    if plan.pts.size < omega.size:
+        # Points outside the interpolation carry no bound here. (An interpolated point
+        # that is not finite has a NaN or infinite bound: it is caught above.)
+        bad |= ~np.isfinite(H.reshape(B, -1).sum(axis=1))
     _STATS["designs"] += B
     _STATS["fallback"] += int(bad.sum())
     if bad.any():
