@@ -696,11 +696,13 @@ class Model:
         method : {"fast", "direct"}
             ``"direct"``: the reference, a complex solve of the full system at every
             frequency. ``"fast"``: only the decoupled blocks the outputs need, each by
-            barycentric interpolation from exact node values
-            (:func:`seatopt.model.response.fast_response`), falling back to the pole–residue
-            form and then to the direct solve wherever the error bound exceeds ``rtol``.
+            exact polynomial interpolation from node values of a compiled sparse
+            elimination (:func:`seatopt.model.response.fast_entries`); points where the
+            error estimate exceeds ``rtol`` are solved by the elimination, and from
+            there by the direct solve.
         rtol : float
-            Relative accuracy the fast path guarantees, to first order, at every point.
+            Relative accuracy the fast path aims at, to first order (an estimate from a
+            running error analysis, not a rigorous bound), at every point.
 
         Returns
         -------
