@@ -158,7 +158,7 @@ from seatopt.model.kernels import _eliminate, _largest, EPS
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, Vm, lebesgue,
+def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, lebesgue,
            rtol, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner, out_re, bound,
            fixed):
     B = Kv.shape[0]
@@ -385,7 +385,7 @@ def _source(J: int, o: int, magnitude: bool, schedule, nE: int) -> str:
         # the per-point elimination's estimate, as in elimination_kernel
         fix.append(f"                        e{j} = 4.0 * EPS * C1[{j}, 0]")
         fix.append(f"                        n2a[{j}, i] = e{j} * e{j}")
-    out = _TEMPLATE.replace("{HORNER}", repr(2.0 * J * EPS)).replace("{J}", str(J))
+    out = _TEMPLATE.replace("{J}", str(J))
     for key, text in (("{O}", str(o)),
                       ("{NODE_LOADS}", "\n".join(node_loads)),
                       ("{NODE_ELIM}", "\n".join(node_elim)), ("{NODE_STORE}", "\n".join(store)),
@@ -414,11 +414,12 @@ def chebyshev_kernel(J: int, o: int, magnitude: bool, schedule, nE: int):
     nodes ``node_y, node_w`` (``y = w^2`` [rad^2/s^2], ``w`` [rad/s]); offsets
     ``seg_nodes, seg_pts``, and where each sub-band's points go in the output
     (``seg_dst``); per point ``xs`` (the mapped coordinate in [-1, 1]) and ``wpt``
-    [rad/s]; ``Vm`` (node values to monomial coefficients in ``x``); the nodes' Lebesgue
-    constant; ``rtol``; outputs ``out_re`` (B, o, P), points in sub-band order (complex,
-    unless magnitude); ``bound`` (B, o), the first-order estimate of the relative error
-    (maximum over the points); ``fixed`` (B,), points solved by the elimination because
-    their interpolation bound exceeded ``rtol``.
+    [rad/s]; the nodes' Lebesgue constant; ``rtol``; the elimination schedule (for the
+    points solved by the generic :func:`_eliminate`); outputs ``out_re`` (B, o, P),
+    points in sub-band order (complex, unless magnitude); ``bound`` (B, o), the
+    first-order estimate of the relative error (maximum over the points); ``fixed``
+    (B,), points solved by the elimination because their interpolation estimate
+    exceeded ``rtol``.
     """
     key = (int(J), int(o), bool(magnitude), int(nE),
            b"".join(np.asarray(a, np.int64).tobytes() + b"|" for a in schedule))

@@ -963,7 +963,7 @@ def entries_response(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude:
             kern = kernels.chebyshev_kernel(n + 1, o, magnitude, sched, vals.shape[2])
             fixed = np.zeros(B, np.int64)
             kern(vals[0], vals[1], vals[2], plan.node_y, plan.node_w, plan.seg_nodes,
-                 plan.seg_pts, plan.seg_dst, plan.xs, plan.wpt, plan.Vm,
+                 plan.seg_pts, plan.seg_dst, plan.xs, plan.wpt,
                  plan.lebesgue, float(rtol), *sched, out, bound, fixed)
             _STATS["interp_points"] += B * plan.pts.size
             _STATS["point_fixes"] += int(fixed.sum())
