@@ -2,9 +2,10 @@
 
 For every cell of the study (Table 11 and the Eq. 8 cells), runs the GA for 20 seeds
 (100..119 by default, none of the 5 that ``make table11`` uses) with the cell's own
-settings plus any ``--set`` overrides, and compares each seed's result with the best
-known value (``configs/studies/best_known.yaml``, or a lower value found here). Budget:
-every seed's evaluations are counted (GA and any local search) and reported.
+settings plus any ``--set`` overrides (through :func:`seatopt.design.separable.run`, as
+``seatopt run`` does), and compares each seed's result with the best known value
+(``configs/studies/best_known.yaml``, or a lower value found here). Budget: every seed's
+evaluations are counted (GA, local search, a decomposed run's final check) and reported.
 
 Usage::
 
@@ -22,7 +23,7 @@ import yaml
 
 from seatopt.design.experiment import load_experiment
 from seatopt.design.problem import Problem
-from seatopt.optimize.ga import run_ga
+from seatopt.design.separable import run
 from seatopt.studies.table11 import load_study
 
 BEST = Path(__file__).resolve().parent.parent / "configs" / "studies" / "best_known.yaml"
@@ -35,7 +36,7 @@ def _value(text: str):
 def cell_success(name: str, seeds: list[int], overrides: dict) -> dict:
     exp = load_experiment(name, overrides={**overrides, "optimizer.seeds": seeds})
     t = time.process_time()
-    res = run_ga(Problem(exp), exp.lower, exp.upper, exp.integer, exp.config.optimizer)
+    res = run(Problem(exp), exp.config.optimizer)
     cpu = time.process_time() - t
     best = yaml.safe_load(BEST.read_text())[name]["value"]
     f = np.array([r.f for r in res])
@@ -55,11 +56,14 @@ def main(argv: list[str] | None = None) -> None:
     overrides = {k: _value(v) for k, v in (s.split("=", 1) for s in a.set)}
     cells = a.cells or load_study("table11")[0].experiments()
     print(f"seeds {lo}..{hi - 1}, overrides {overrides}")
+    total = 0.0
     for name in cells:
         r = cell_success(name, list(range(lo, hi)), overrides)
+        total += r["cpu"]
         print(f"{name:22s} success {r['success']:4.0%}  median {r['median']:.4f}  worst "
               f"{r['worst']:.4f}  best {r['best']:.4f}  evals/seed <= {r['max_evals']}  "
               f"{r['cpu']:.0f} s CPU", flush=True)
+    print(f"total {total:.0f} s CPU")
 
 
 if __name__ == "__main__":

@@ -721,6 +721,16 @@ class Optimizer(Strict):
     polish: int = Field(
         default=0, ge=0, description="evaluations of a final integer compass search from each "
         "seed's best design (0: none); it refines the GA's answer, mostly for max objectives")
+    polish_method: Literal["compass", "orthogonal"] = Field(
+        default="compass", description="the final local search: 'compass' moves one variable "
+        "at a time (halving the step, stopping when it no longer moves); 'orthogonal' moves "
+        "along random orthonormal bases, restarting its step until the polish budget is spent "
+        "(finds descent at the kinks of a max objective)")
+    decompose: bool = Field(
+        default=False, description="when the objective is a sum of terms over disjoint groups "
+        "of variables (derived from the model's structure), optimise each group as its own "
+        "problem with its share of the budget, then evaluate the combined design; variables "
+        "no term depends on stay at their nominal value within bounds. Off: one joint GA")
     restart_on_stall: bool = Field(
         default=False, description="on a stall, start a fresh population (keeping the best found "
         "so far as the result) until max_generations is used up, instead of stopping")

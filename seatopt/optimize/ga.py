@@ -161,6 +161,65 @@ def polish(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, X0: np.
     return X, f, used, n_pen, cv
 
 
+# The orthogonal pattern search's first step, as a share of each variable's encoded span
+# (its value after a reset too); a step below STEP_FLOOR of the span counts as converged.
+ORTHO_STEP = 0.05
+STEP_FLOOR = 1e-7
+
+
+def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, x0: np.ndarray,
+                      f0: float, budget: int, rng: np.random.Generator, cv0: float = 0.0
+                      ) -> tuple[np.ndarray, float, int, int, float]:
+    """Integer pattern search along random orthonormal bases, from one design.
+
+    Each iteration draws a random orthonormal basis ``Q`` of the encoded space and
+    evaluates the ``2 n`` designs ``u +- step * span * q_j`` (snapped to integers) in one
+    call. It moves to the best of them if it beats the current design (Deb's rule, see
+    :func:`constraint_better`) and doubles the step, else halves it. Random directions
+    find descent where the compass directions of :func:`polish` all fail: at a kink of a
+    max objective (two band peaks of equal height) the descent cone rarely contains a
+    coordinate axis. When the step no longer reaches a new integer, or falls below
+    ``STEP_FLOOR`` of the span, it restarts at ``ORTHO_STEP`` from the best design; it
+    stops when the next iteration would exceed ``budget`` evaluations.
+
+    Parameters
+    ----------
+    objective : callable
+        ``(B, n) designs -> (B,)`` or ``(f, G)``, as for :func:`run_ga`.
+    enc : Encoding
+    x0 : ndarray, shape (n,)
+        The start design (integers within bounds); ``f0``, ``cv0`` its value and violation.
+    budget : int
+        The most evaluations to spend.
+    rng : numpy.random.Generator
+        The source of the bases (seed it from the run's seed alone).
+
+    Returns
+    -------
+    x, f : the best design and its value; n_eval : evaluations used; n_penalised : how many
+    of them were not finite; cv : the best design's total violation.
+    """
+    x, f, cv = np.array(x0, float), float(f0), float(cv0)
+    n = x.size
+    span = enc.xu - enc.xl
+    step, used, n_pen = ORTHO_STEP, 0, 0
+    while used + 2 * n <= budget:
+        Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+        cand = enc.decode(enc.encode(x)[None, :] + step * span * np.concatenate([Q, -Q]))
+        fc, cvc = _split(objective(cand), 2 * n)
+        used += 2 * n
+        n_pen += int((fc == PENALTY).sum())
+        j = int(constraint_order(fc, cvc)[0])
+        if constraint_better(fc[j], cvc[j], f, cv):
+            x, f, cv = cand[j], float(fc[j]), float(cvc[j])
+            step = min(2 * step, 1.0)
+            continue
+        step /= 2
+        if step < STEP_FLOOR or not np.any(cand != x[None, :]):
+            step = ORTHO_STEP
+    return x, f, used, n_pen, cv
+
+
 def stop_reason(best: list[float], max_generations: int, stall: int, tol: float) -> str | None:
     """Why a run with per-generation best values ``best`` stops now, or None.
 
@@ -335,6 +394,10 @@ def _unique_new(cand: np.ndarray, existing: np.ndarray) -> np.ndarray:
     return cand[new]
 
 
+# Second word of the orthogonal search's seed sequence: its stream is the seed's own, apart
+# from the GA's (SeedSequence(seed)) and its restarts' (SeedSequence([seed, k]), k >= 1).
+POLISH_STREAM = 2**32 - 1
+
 ENGINES = {"vectorized": _VectorIsland, "pymoo": _PymooIsland}
 
 
@@ -430,7 +493,14 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 r["local"], r["stop"] = [], None
                 streams = np.random.SeedSequence([r["seed"], r["restarts"]]).generate_state(opt.islands)
                 r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
-            if r["stop"] and opt.polish:
+            if r["stop"] and opt.polish and opt.polish_method == "orthogonal":
+                rng = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM]))
+                x, f, used, pen, cv = orthogonal_search(objective, enc, r["x"], r["f"], opt.polish,
+                                                        rng, r["cv"])
+                r["x"], r["f"], r["cv"], r["n_eval"] = x, f, cv, r["n_eval"] + used
+                r["n_pen"] += pen
+                r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
+            elif r["stop"] and opt.polish:
                 X, f, used, pen, cv = polish(objective, enc, r["x"][None, :], np.array([r["f"]]),
                                              opt.polish, cv0=np.array([r["cv"]]))
                 r["x"], r["f"], r["cv"], r["n_eval"] = X[0], float(f[0]), float(cv[0]), r["n_eval"] + used

@@ -33,11 +33,12 @@ from threadpoolctl import threadpool_limits
 
 from seatopt.config import limits
 from seatopt.config.schema import UNITS, Experiment, Grid, validate
+from seatopt.design import separable
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
 from seatopt.model import response
-from seatopt.optimize.ga import SeedResult, run_ga
+from seatopt.optimize.ga import SeedResult
 from seatopt.run import provenance
 from seatopt.run.executors import Executor, ProcessExecutor, SerialExecutor
 from seatopt.run.lock import locked
@@ -268,8 +269,7 @@ def run_seeds(job: Job, progress: Callable[[str], None] | None = None,
     # result must not depend on how (or beside what) it was run.
     response.fallback_stats(reset=True)
     with threadpool_limits(limits=1):
-        run_ga(obj, exp.lower, exp.upper, exp.integer, exp.config.optimizer, todo,
-               on_seed_done=saved, on_generation=generation)
+        separable.run(obj, exp.config.optimizer, todo, on_seed_done=saved, on_generation=generation)
     # How often the fast evaluator fell back (summed into run.json by assemble)
     write_json(exp.run_dir / "seeds" / f"evaluator-{min(todo):04d}.json",
                {"seeds": todo, **response.fallback_stats(reset=True)})
