@@ -19,4 +19,10 @@ optimizer:
   algorithm: nsga2
   population: 200
   max_generations: 300
+  # NSGA-II keeps the operators' usual distributions (the base's eta 3, decompose and
+  # polish were measured for the GA's weighted sums only; NSGA-II ignores the last two)
+  eta_crossover: 15
+  eta_mutation: 20
+  decompose: false
+  polish: 0
   seeds: [0, 1]

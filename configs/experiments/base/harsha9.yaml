@@ -25,16 +25,25 @@ objective:
   # optimum and stored as grid_rel_change in optima.parquet).
   grid: {fmin: 0.5, fmax: 20.0, df: 0.0025}
 # The paper's budget (Table 6: population 50 x 300 generations = 15000 evaluations per
-# seed), shaped as 100 x 150: at the same budget the wider population ends within 1% of
-# the best known value for far more seeds on the headrest cells (measured; see the
-# README). For the paper's exact shape set population: 50 and max_generations: 300.
+# seed), spent as measured most reliable over 20 seeds (README, "Reliability of one
+# seed"): each separable group of variables optimised on its own (decompose), a GA of
+# population 100 x 100 generations with wide SBX/PM distributions (eta 3), then an
+# orthogonal pattern search of 5000 evaluations; 15000 evaluations per seed in all. For
+# the paper's GA: --set optimizer.decompose=false --set optimizer.population=50
+# --set optimizer.max_generations=300 --set optimizer.polish=0
+# --set optimizer.eta_crossover=15 --set optimizer.eta_mutation=20
 optimizer:
   population: 100
-  max_generations: 150
+  max_generations: 100
   stall_generations: 50
   function_tolerance: 1.0e-6
   crossover_fraction: 0.8
   elite_count: 3
   migration_fraction: 0.2
   encoding: log
+  eta_crossover: 3
+  eta_mutation: 3
+  decompose: true
+  polish: 5000
+  polish_method: orthogonal
   seeds: [0, 1, 2, 3, 4]
