@@ -42,24 +42,30 @@ from seatopt.design.problem import Problem
 from seatopt.model.core import Model
 from seatopt.optimize.ga import PENALTY, SeedResult, _split, run_ga
 
-# Matrices whose rows are DOFs: an entry in a row of an output's blocks can change it.
-_DOF_ROW_MATRICES = ("M", "C", "K", "Kb", "Cb")
-# Matrices whose rows are outputs: an entry in an output's own row can change it.
-_OUTPUT_ROW_MATRICES = ("R", "D")
+# Per domain, the compiled matrices a response is computed from: those whose rows are
+# DOFs (an entry in a row of an output's blocks can change it) and those whose rows are
+# outputs (an entry in the output's own row can). A frequency response solves
+# (K - w^2 M + i w C) q = (Kb + i w Cb) u and adds D u; a static one solves K q = -M r
+# (the frame's inputs are zero), so damping and the input matrices play no part.
+_MATRICES = {"frequency": (("M", "C", "K", "Kb", "Cb"), ("R", "D")),
+             "static": (("M", "K"), ("R",))}
 
 
-def output_parameters(model: Model) -> dict[str, np.ndarray]:
+def output_parameters(model: Model, domain: str = "frequency") -> dict[str, np.ndarray]:
     """Which model parameters each output's response can depend on.
 
     An output reads some DOFs (its row of R) and perhaps an input (D); the DOFs it needs
-    are the uncoupled blocks (:attr:`Model.blocks`) holding them. Its response (frequency
-    or static) is determined by the entries of M, C, K, Kb and Cb in those blocks' rows
-    and by its own rows of R and D, so it depends on at most the parameters appearing in
-    any monomial of those entries. A superset is safe: it can only merge groups.
+    are the uncoupled blocks (:attr:`Model.blocks`) holding them. Its response is
+    determined by the entries, in those blocks' rows, of the matrices the ``domain``'s
+    solve uses and by its own rows of R (and D), so it depends on at most the parameters
+    appearing in any monomial of those entries. A superset is safe: it can only merge
+    groups.
 
     Parameters
     ----------
     model : Model
+    domain : {"frequency", "static"}
+        The response the output is read from (see :data:`_MATRICES`).
 
     Returns
     -------
@@ -68,6 +74,7 @@ def output_parameters(model: Model) -> dict[str, np.ndarray]:
     """
     n_par, n_dof = len(model.param_names), len(model.dofs)
     terms = model._terms  # compiled monomials: factors index the extended parameter row
+    dof_keys, out_keys = _MATRICES[domain]
 
     def params_per_row(key: str) -> np.ndarray:
         t = terms[key]
@@ -82,18 +89,18 @@ def output_parameters(model: Model) -> dict[str, np.ndarray]:
         return out
 
     dof_rows = np.zeros((n_dof, n_par), bool)
-    for key in _DOF_ROW_MATRICES:
+    for key in dof_keys:
         dof_rows |= params_per_row(key)
     out_rows = np.zeros((len(model.outputs), n_par), bool)
-    for key in _OUTPUT_ROW_MATRICES:
+    for key in out_keys:
         out_rows |= params_per_row(key)
     R_pattern = terms["R"].scatter.any(axis=0).reshape(len(model.outputs), n_dof)
     result = {}
     for o, name in enumerate(model.outputs):
-        dofs = [b for b in model.blocks if R_pattern[o, b].any()]
         need = out_rows[o].copy()
-        for b in dofs:
-            need |= dof_rows[b].any(axis=0)
+        for b in model.blocks:
+            if R_pattern[o, b].any():
+                need |= dof_rows[b].any(axis=0)
         result[name] = need
     return result
 
@@ -110,8 +117,8 @@ def term_variables(problem: Problem) -> dict[str, np.ndarray]:
     dict
         ``{term or constraint name: bool (n_var,)}``, in the order of ``problem.exp.names``.
     """
-    deps = output_parameters(problem.model)
-    return {n: deps[t.output][problem.var_index]
+    deps = {d: output_parameters(problem.model, d) for d in _MATRICES}
+    return {n: deps[t.domain][t.output][problem.var_index]
             for n, t in {**problem.terms, **problem.constraints}.items()}
 
 
@@ -253,6 +260,42 @@ def budget_split(opt: Optimizer, sizes: list[int]) -> list[tuple[int, int]]:
     return out
 
 
+def plan(problem: Problem, opt: Optimizer) -> tuple[Decomposition, list[tuple[int, int]]] | None:
+    """The groups and their ``(max_generations, polish)`` when :func:`run` decomposes
+    ``problem`` under ``opt``; None when it runs the joint GA (``decompose`` off, a vector
+    objective, nothing to separate, or a budget share below one generation)."""
+    if not opt.decompose or problem.vector:
+        return None
+    parts = decompose(problem)
+    if not parts.separable:
+        return None
+    try:
+        return parts, budget_split(opt, [g.variables.size for g in parts.groups])
+    except ValueError:
+        return None
+
+
+def describe(problem: Problem, opt: Optimizer) -> dict | None:
+    """What :func:`run` does with ``problem`` beyond the joint GA, for a run's record: per
+    group its variables, terms, constraints, generations and polish; the idle variables
+    and the values they are held at. None for a joint run."""
+    planned = plan(problem, opt)
+    if planned is None:
+        return None
+    parts, split = planned
+    names = problem.exp.names
+    fixed = fixed_design(problem)
+    return {
+        "groups": [{"variables": [names[i] for i in g.variables], "terms": list(g.terms),
+                    "constraints": list(g.constraints), "max_generations": gens, "polish": pol}
+                   for g, (gens, pol) in zip(parts.groups, split, strict=True)],
+        "idle": {names[i]: float(fixed[i]) for i in parts.idle},
+        "idle_rule": "no active term or constraint depends on these: held at the nominal "
+                     "value, rounded to an integer and clipped to the bounds",
+        "constant": list(parts.constant),
+    }
+
+
 def run(problem: Problem, opt: Optimizer, seeds: list[int] | None = None, *,
         on_generation: Callable[[int, int], None] | None = None,
         on_seed_done: Callable[[SeedResult], None] | None = None) -> list[SeedResult]:
@@ -281,16 +324,11 @@ def run(problem: Problem, opt: Optimizer, seeds: list[int] | None = None, *,
     """
     exp = problem.exp
     seeds = list(opt.seeds if seeds is None else seeds)
-    parts = decompose(problem) if opt.decompose and not problem.vector else None
-    split = None
-    if parts is not None and parts.separable:
-        try:
-            split = budget_split(opt, [g.variables.size for g in parts.groups])
-        except ValueError:
-            split = None
-    if split is None:
+    planned = plan(problem, opt)
+    if planned is None:
         return run_ga(problem, exp.lower, exp.upper, exp.integer, opt, seeds,
                       on_generation=on_generation, on_seed_done=on_seed_done)
+    parts, split = planned
     t0 = time.perf_counter()
     fixed = fixed_design(problem)
     X = np.tile(fixed, (len(seeds), 1))

@@ -330,6 +330,8 @@ def assemble(exp: Resolved, started: str | None = None, overrides: dict[str, Any
         "seeds": seeds,
         "summary": {"best": float(y.min()), "median": float(np.median(y)), "worst": float(y.max())},
         "evaluator": _evaluator_stats(d),
+        # the groups optimised apart and the idle variables' values (None: one joint GA)
+        "decomposition": separable.describe(Problem(exp), exp.config.optimizer),
         "started": started, "finished": provenance.now(),
         **provenance.record(),
     })

@@ -1,0 +1,302 @@
+"""Separable problems (seatopt.design.separable) and the orthogonal polish.
+
+* The decomposition is derived from the model's structure and is right: a term never
+  changes when a variable outside its group moves, and does when its own move; the
+  study's cells split into the vertical and horizontal groups (or one group and idle
+  variables); a term or constraint reading both blocks couples them and the joint GA runs.
+* A decomposed run counts every evaluation (sub-problems and the final check), stays
+  within the joint budget, gives a seed the same numbers alone or beside others, and
+  finds the brute-force optimum of a small problem.
+* The orthogonal pattern search descends at a kink where the compass search is stuck,
+  and keeps to its budget.
+"""
+
+from __future__ import annotations
+
+import itertools
+import warnings
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from seatopt.config.schema import Optimizer
+from seatopt.design import separable
+from seatopt.design.experiment import load_experiment
+from seatopt.design.problem import Problem
+from seatopt.optimize.ga import Encoding, orthogonal_search, polish, run_ga
+
+SMALL = {"population": 12, "max_generations": 6, "stall_generations": 50, "polish": 48,
+         "polish_method": "orthogonal", "decompose": True}
+
+SMALL_PROBLEM = {
+    "name": "separable_small", "model": {"name": "harsha9"},
+    "variables": {"k1v": {"lower": 6020, "upper": 6027}, "c2v": {"lower": 290, "upper": 297},
+                  "k1h": {"lower": 1, "upper": 8}, "k2h": {"lower": 1050, "upper": 1057}},
+    "objective": {"w1": 0.5, "w2": 0.5, "aggregate": "max",
+                  "grid": {"fmin": 0.5, "fmax": 20.0, "df": 0.0025}},
+    "optimizer": {"population": 16, "max_generations": 12, "polish": 120,
+                  "polish_method": "orthogonal", "decompose": True, "eta_crossover": 3,
+                  "eta_mutation": 3, "seeds": [0, 1, 2]},
+}
+
+
+def problem(name: str, **overrides) -> Problem:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a nominal value outside its bounds is fine here
+        return Problem(load_experiment(name, overrides=overrides))
+
+
+def names(p: Problem, idx) -> set[str]:
+    return {p.exp.names[i] for i in idx}
+
+
+def random_designs(p: Problem, n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    e = p.exp
+    return np.round(np.exp(rng.uniform(np.log(e.lower), np.log(e.upper), (n, p.n_var))))
+
+
+# --------------------------------------------------------------------------- the decomposition
+
+@pytest.mark.parametrize("cell", ["harsha9_rms_w0.5", "headrest10_max_w0.5", "harsha9_rms_w0.5_seat"])
+def test_a_term_moves_with_its_own_variables_and_with_no_other(cell):
+    p = problem(cell)
+    deps = separable.term_variables(p)
+    X = random_designs(p, 3, 0)
+    base = p.values(X)
+    for j in range(p.n_var):
+        Y = X.copy()
+        Y[:, j] = np.where(Y[:, j] == p.exp.upper[j], p.exp.lower[j], p.exp.upper[j])
+        moved = p.values(Y)
+        for name, mask in deps.items():
+            if not mask[j]:
+                np.testing.assert_array_equal(moved[name], base[name], err_msg=f"{name} / {p.exp.names[j]}")
+            else:
+                assert np.any(moved[name] != base[name]), f"{name} ignores {p.exp.names[j]}"
+
+
+def test_the_study_cells_split_into_their_vertical_and_horizontal_groups():
+    p = problem("headrest10_rms_w0.5")
+    d = separable.decompose(p)
+    vertical = {n for n in p.exp.names if n.endswith("v")}
+    horizontal = set(p.exp.names) - vertical
+    assert [names(p, g.variables) for g in d.groups] == [horizontal, vertical]
+    assert [g.terms for g in d.groups] == [("rms_sth_x",), ("rms_sth",)]
+    assert d.idle.size == 0 and d.separable
+
+
+def test_a_zero_weight_term_leaves_its_variables_idle_at_nominal_within_bounds():
+    p = problem("harsha9_max_w0")
+    d = separable.decompose(p)
+    assert len(d.groups) == 1 and d.groups[0].terms == ("max_sth",)
+    assert names(p, d.idle) == {n for n in p.exp.names if n.endswith("h")} and d.separable
+    x = separable.fixed_design(p)
+    e = p.exp
+    assert np.all(x >= e.lower) and np.all(x <= e.upper) and np.array_equal(x, np.round(x))
+    nominal = p.base[p.var_index]
+    inside = (nominal >= e.lower) & (nominal <= e.upper)
+    np.testing.assert_array_equal(x[inside], np.round(nominal[inside]))
+
+
+def test_each_constraint_goes_with_the_group_its_output_reads():
+    p = problem("harsha9_rms_w0.5_seat")
+    d = separable.decompose(p)
+    assert [(g.terms, g.constraints) for g in d.groups] == [(("rms_sth_x",), ("torso_braking",)),
+                                                          (("rms_sth",), ("sag",))]
+
+
+MIX = {"response": {"z5": 1, "x4": 1}, "input": "z0"}  # reads both blocks
+TERMS = {"a": {"output": "sth", "band": [4.0, 8.0], "aggregate": "rms"},
+         "b": {"output": "sth_x", "band": [1.0, 2.0], "aggregate": "rms"}}
+
+
+def small(**changes) -> Problem:
+    """The small problem of the brute-force test, with top-level sections replaced."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Problem(load_experiment({**SMALL_PROBLEM, **changes}))
+
+
+def test_separate_terms_of_the_terms_form_are_decomposed_too():
+    p = small(objective={"terms": TERMS})
+    assert [names(p, g.variables) for g in separable.decompose(p).groups] == [{"k1v", "c2v"},
+                                                                            {"k1h", "k2h"}]
+
+
+@pytest.mark.parametrize("coupling", [
+    {"objective": {"terms": TERMS}, "constraints": {
+        "c": {"output": "mix", "band": [4.0, 8.0], "aggregate": "max", "max": 5.0}}},
+    {"objective": {"terms": {**TERMS, "m": {"output": "mix", "band": [1.0, 2.0], "aggregate": "rms"}}}},
+], ids=["constraint", "term"])
+def test_a_constraint_or_term_reading_both_blocks_couples_them_and_the_joint_ga_runs(coupling):
+    p = small(outputs={"mix": MIX}, **coupling)
+    d = separable.decompose(p)
+    assert len(d.groups) == 1 and d.groups[0].variables.size == p.n_var and not d.separable
+    o = Optimizer(**SMALL)
+    joint = run_ga(p, p.exp.lower, p.exp.upper, p.exp.integer, o, [3])
+    (via,) = separable.run(p, o, [3])
+    np.testing.assert_array_equal(via.x, joint[0].x)
+    assert via.f == joint[0].f and via.n_eval == joint[0].n_eval and "+" not in via.stop
+
+
+def test_worst_case_occupants_aggregate_inside_each_term_and_keep_the_sum_separable():
+    p = problem("harsha9_rms_w0.5_seat_occupants", **{"occupants.aggregate": "worst"})
+    d = separable.decompose(p)
+    assert len(d.groups) == 2
+    a, b = random_designs(p, 2, 1)
+    v = d.groups[1].variables
+    ab, ba = a.copy(), b.copy()
+    ab[v], ba[v] = b[v], a[v]  # swap the vertical groups
+    f, G = p(np.stack([a, b, ab, ba]))
+    # f(a) + f(b) = f(a_h, b_v) + f(b_h, a_v): no cross terms between the groups
+    assert f[0] + f[1] == pytest.approx(f[2] + f[3], rel=1e-12)
+    assert f[2] != pytest.approx(f[0], rel=1e-6)  # the swap did change each design
+    # each constraint follows its own group's variables only
+    sag, torso = (p.constraint_names.index(n) for n in ("sag", "torso_braking"))
+    np.testing.assert_array_equal(G[2, torso], G[0, torso])  # horizontal: a's
+    np.testing.assert_array_equal(G[2, sag], G[1, sag])  # vertical: b's
+
+
+# --------------------------------------------------------------------------- budgets
+
+def test_the_budget_split_fits_the_joint_budget_with_the_final_check():
+    for o in (Optimizer(population=100, max_generations=100, polish=5000),
+              Optimizer(population=100, max_generations=150), Optimizer(population=7, max_generations=13,
+                                                                         polish=31)):
+        for sizes in ([6, 6], [8], [3, 5, 4]):
+            split = separable.budget_split(o, sizes)
+            used = sum(g * o.population + pol for g, pol in split) + 1
+            assert used <= o.population * o.max_generations + o.polish
+            assert all(g >= 1 for g, _ in split) and (o.polish or all(pol == 0 for _, pol in split))
+    with pytest.raises(ValueError, match="less than one generation"):
+        separable.budget_split(Optimizer(population=100, max_generations=1), [6, 6])
+
+
+def test_a_decomposed_run_counts_every_evaluation_within_the_joint_budget(monkeypatch):
+    p = problem("harsha9_max_w0.5")
+    counted = []
+    values = Problem.values
+
+    def counting(self, X, names=None):
+        counted.append(len(X))
+        return values(self, X, names)
+
+    monkeypatch.setattr(Problem, "values", counting)
+    o = Optimizer(**SMALL)
+    res = separable.run(p, o, [0, 1, 2])
+    assert sum(counted) == sum(r.n_eval for r in res)
+    for r in res:
+        assert r.n_eval <= o.population * o.max_generations + o.polish
+        assert "+" in r.stop and r.history[-1][1] == r.f
+        v = values(p, r.x[None], ["max_sth_x", "max_sth"])
+        assert r.f == 0.5 * v["max_sth_x"][0] + 0.5 * v["max_sth"][0]  # the full problem's value
+
+
+def test_the_run_record_says_which_variables_were_idle_and_at_what_value():
+    p = problem("harsha9_max_w0")
+    o = p.exp.config.optimizer
+    rec = separable.describe(p, o)
+    x = separable.fixed_design(p)
+    assert [g["terms"] for g in rec["groups"]] == [["max_sth"]]
+    assert rec["idle"] == {n: x[i] for i, n in enumerate(p.exp.names) if n.endswith("h")}
+    assert separable.describe(p, o.model_copy(update={"decompose": False})) is None
+
+
+def test_orthogonal_polish_gives_a_seed_the_same_result_alone_or_in_lockstep():
+    from test_optimize import INTEGER, LOWER, UPPER, log_quadratic
+
+    o = Optimizer(population=10, max_generations=8, polish=60, polish_method="orthogonal")
+    (alone,) = run_ga(log_quadratic, LOWER, UPPER, INTEGER, o, [3])
+    beside = run_ga(log_quadratic, LOWER, UPPER, INTEGER, o, [1, 3, 5])[1]
+    np.testing.assert_array_equal(alone.x, beside.x)
+    assert (alone.f, alone.n_eval) == (beside.f, beside.n_eval) and alone.n_eval > 80
+
+
+def test_a_tiny_budget_falls_back_to_the_joint_ga():
+    p = problem("harsha9_rms_w0.5")
+    o = Optimizer(**{**SMALL, "max_generations": 1, "polish": 0})
+    (r,) = separable.run(p, o, [2])
+    assert r.n_eval <= o.population and "+" not in r.stop
+
+
+# --------------------------------------------------------------------------- determinism
+
+def test_a_decomposed_seed_gives_the_same_numbers_alone_or_beside_others():
+    p = problem("headrest10_max_w0.5")
+    o = Optimizer(**SMALL)
+    (alone,) = separable.run(p, o, [5])
+    together = separable.run(p, o, [4, 5, 6])
+    beside = together[1]
+    assert beside.seed == 5
+    np.testing.assert_array_equal(alone.x, beside.x)
+    assert (alone.f, alone.n_eval, alone.n_gen, alone.stop) == (beside.f, beside.n_eval, beside.n_gen,
+                                                                beside.stop)
+    np.testing.assert_array_equal(np.array(alone.history), np.array(beside.history))
+    assert not np.array_equal(together[0].x, beside.x)
+
+
+# --------------------------------------------------------------------------- optimum
+
+def test_the_decomposed_ga_finds_the_brute_force_optimum_of_a_small_problem():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        exp = load_experiment(SMALL_PROBLEM)
+    p = Problem(exp)
+    grid = np.array(list(itertools.product(*[np.arange(lo, hi + 1) for lo, hi in
+                                             zip(exp.lower, exp.upper, strict=True)])), float)
+    f = p(grid)
+    best = grid[np.argmin(f)]
+    assert np.sum(f == f.min()) == 1  # a unique optimum: "found" means x == best
+    o = exp.config.optimizer
+    for r in separable.run(p, o):
+        np.testing.assert_array_equal(r.x, best)
+        assert r.f == pytest.approx(f.min(), rel=1e-14)
+        assert r.n_eval <= o.population * o.max_generations + o.polish < len(grid)
+
+
+# --------------------------------------------------------------------------- orthogonal search
+
+LOWER = np.array([1.0, 1.0])
+UPPER = np.array([100000.0, 100000.0])
+
+
+def kink(X: np.ndarray) -> np.ndarray:
+    """``|u1 - u2| + 0.1 (u1 + u2)`` in ``u = ln x``: on the diagonal every coordinate move
+    goes up, yet the diagonal itself goes down to the lower corner."""
+    U = np.log(X)
+    return np.abs(U[:, 0] - U[:, 1]) + 0.1 * (U[:, 0] + U[:, 1])
+
+
+def test_the_orthogonal_search_descends_a_kink_where_the_compass_search_is_stuck():
+    enc = Encoding(LOWER, UPPER, np.ones(2, bool), True)
+    x0 = np.array([3000.0, 3000.0])
+    f0 = kink(x0[None])[0]
+    _, fc, _, _, _ = polish(kink, enc, x0[None], np.array([f0]), 2000)
+    assert fc[0] == f0  # no coordinate move improves
+    x, f, used, pen, cv = orthogonal_search(kink, enc, x0, f0, 2000, np.random.default_rng(0))
+    assert f < 0.2 * f0 and used <= 2000 and pen == 0 and cv == 0
+    assert np.all(x >= LOWER) and np.all(x <= UPPER) and np.array_equal(x, np.round(x))
+
+
+def test_the_orthogonal_search_spends_its_budget_and_repeats_itself_for_one_seed():
+    enc = Encoding(LOWER, UPPER, np.ones(2, bool), True)
+    x0 = np.array([3000.0, 3000.0])
+    calls = []
+
+    def counted(X):
+        calls.append(len(X))
+        return kink(X)
+
+    a = orthogonal_search(counted, enc, x0, kink(x0[None])[0], 101, np.random.default_rng(4))
+    b = orthogonal_search(kink, enc, x0, kink(x0[None])[0], 101, np.random.default_rng(4))
+    assert a[2] == sum(calls) == 100  # whole iterations of 2 n = 4 designs, within 101
+    np.testing.assert_array_equal(a[0], b[0])
+    assert a[1] == b[1]
+
+
+def test_new_optimizer_options_are_validated():
+    with pytest.raises(ValidationError, match="polish_method"):
+        Optimizer(polish_method="nelder-mead")
+    with pytest.raises(ValidationError, match="decompose"):
+        Optimizer(decompose="sometimes")
