@@ -22,8 +22,10 @@ from seatopt.run.runner import Job, run_jobs
 
 SEEDS = (0, 1, 2, 3, 4)
 # Seeds stop on stall at different generations (18, 35 and 60 for seeds 4, 1 and 0, 2, 3).
+# The GA alone: a decomposed run finishes its seeds together, after its last group, so a
+# kill leaves no partial run to resume (separable.run).
 EXTRA = {"optimizer.max_generations": 60, "optimizer.stall_generations": 4,
-         "optimizer.function_tolerance": 1e-2}
+         "optimizer.function_tolerance": 1e-2, "optimizer.polish": 0, "optimizer.decompose": False}
 
 
 def overrides(out: Path) -> dict:

@@ -128,9 +128,11 @@ def test_cell_weights_aggregate_and_model_match_the_name(name):
 def test_cells_share_the_papers_ga_bands_and_grid(name):
     c = load_experiment(name).config
     o = c.optimizer  # Table 6
-    # The paper's budget of 50 x 300 evaluations per seed, shaped 100 x 150 (README).
-    assert o.population * o.max_generations == 50 * 300
-    assert (o.population, o.max_generations, o.stall_generations) == (100, 150, 50)
+    # The paper's budget of 50 x 300 evaluations per seed, spent as a 100 x 100 GA and a
+    # 5000-evaluation polish, per separable group (README, "Reliability of one seed").
+    assert o.population * o.max_generations + o.polish == 50 * 300
+    assert (o.population, o.max_generations, o.stall_generations, o.polish) == (100, 100, 50, 5000)
+    assert (o.decompose, o.polish_method, o.eta_crossover, o.eta_mutation) == (True, "orthogonal", 3, 3)
     assert (o.function_tolerance, o.crossover_fraction, o.elite_count, o.migration_fraction) == (
         1e-6, 0.8, 3, 0.2)
     assert o.seeds == [0, 1, 2, 3, 4]
@@ -194,7 +196,7 @@ def test_extends_from_a_user_file_merges_recursively_and_the_extending_file_wins
     assert exp.config.objective.grid.df == 0.01 and exp.config.objective.grid.fmax == 20.0
     assert exp.band_index["horizontal"].size == 101
     assert exp.config.optimizer.seeds == [9] and exp.config.optimizer.population == 20
-    assert exp.config.optimizer.max_generations == 150
+    assert exp.config.optimizer.max_generations == ref.config.optimizer.max_generations
 
 
 def test_an_extends_cycle_is_a_located_error(tmp_path):
@@ -216,7 +218,11 @@ CHANGES_NUMBERS = {
     "band": {"objective.bands.vertical.fmax": 7.5},
     "model parameter": {"model.parameters.k21": 2400},
     "population": {"optimizer.population": 40},
-    "max_generations": {"optimizer.max_generations": 100},
+    "max_generations": {"optimizer.max_generations": 120},
+    "polish": {"optimizer.polish": 4000},
+    "polish_method": {"optimizer.polish_method": "compass"},
+    "decompose": {"optimizer.decompose": False},
+    "eta": {"optimizer.eta_crossover": 15},
     "tolerance": {"optimizer.function_tolerance": 1e-8},
     "encoding": {"optimizer.encoding": "linear"},
     "engine": {"optimizer.engine": "pymoo"},

@@ -22,7 +22,8 @@ from seatopt.optimize.ga import run_ga
 from seatopt.run.runner import Job, run_jobs
 
 BASES = Path(seatopt.__file__).resolve().parent.parent / "configs" / "experiments" / "base"
-TINY = {"optimizer.population": 12, "optimizer.max_generations": 25}
+TINY = {"optimizer.population": 12, "optimizer.max_generations": 25,
+         "optimizer.polish": 0, "optimizer.decompose": False}
 
 
 
@@ -93,7 +94,7 @@ def write_cells(folder: Path, output: Path) -> list[str]:
     for base, (name, objective) in zip(("harsha9", "headrest10"), cells.items(), strict=True):
         p = folder / f"{name}.yaml"
         p.write_text(f"extends: {BASES / base}.yaml\nname: {name}\noutput: {output}\nobjective: {objective}\n"
-                     "optimizer: {population: 12, max_generations: 15, seeds: [0, 1]}\n")
+                     "optimizer: {population: 12, max_generations: 15, polish: 0, seeds: [0, 1]}\n")
         paths.append(str(p))
     return paths
 
@@ -117,7 +118,7 @@ import numpy as np
 import seatopt
 from threadpoolctl import threadpool_limits
 from seatopt.design import Problem
-from seatopt.optimize.ga import run_ga
+from seatopt.design.separable import run
 
 if sys.argv[1] == "after-other-work":  # fill the heap with another model's evaluations first
     other = seatopt.load_experiment("harsha9_rms_w0.5")
@@ -126,10 +127,12 @@ if sys.argv[1] == "after-other-work":  # fill the heap with another model's eval
     X = np.exp(lo + (hi - lo) * rng.random((3000, lo.size)))
     Problem(other)(np.clip(np.round(X), other.lower, other.upper))
 exp = seatopt.load_experiment("headrest10_rms_w0.5", overrides={
-    "objective.w1": 0.1, "objective.w2": 0.9, "optimizer.max_generations": 20})
+    "objective.w1": 0.1, "objective.w2": 0.9, "optimizer.max_generations": 20,
+    "optimizer.polish": 400})  # as `seatopt run`: per group, then the orthogonal polish
 with threadpool_limits(limits=1):
-    rs = run_ga(Problem(exp), exp.lower, exp.upper, exp.integer, exp.config.optimizer, [0, 1, 2])
-sys.stdout.buffer.write(pickle.dumps([(r.x.tobytes(), float(r.f), r.history) for r in rs]))
+    rs = run(Problem(exp), exp.config.optimizer, [0, 1, 2])
+sys.stdout.buffer.write(pickle.dumps([(r.x.tobytes(), float(r.f), np.array(r.history).tobytes())
+                                      for r in rs]))
 """
 
 

@@ -78,7 +78,8 @@ def test_extreme_designs_are_statically_stable(experiment):
 
 def test_a_short_ga_within_the_bounds_penalises_nothing(experiment):
     exp = experiment
-    opt = exp.config.optimizer.model_copy(update={"population": 12, "max_generations": 8, "seeds": [0]})
+    opt = exp.config.optimizer.model_copy(update={"population": 12, "max_generations": 8, "seeds": [0],
+                                                     "polish": 0})
     (r,) = run_ga(Problem(exp), exp.lower, exp.upper, exp.integer, opt)
     assert r.n_penalised == 0
     assert np.isfinite(r.f) and r.f < PENALTY

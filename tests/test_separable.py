@@ -14,9 +14,11 @@
 from __future__ import annotations
 
 import itertools
+import json
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 from pydantic import ValidationError
 
@@ -218,6 +220,26 @@ def test_a_tiny_budget_falls_back_to_the_joint_ga():
     o = Optimizer(**{**SMALL, "max_generations": 1, "polish": 0})
     (r,) = separable.run(p, o, [2])
     assert r.n_eval <= o.population and "+" not in r.stop
+
+
+def test_a_decomposed_run_through_the_runner_stores_the_combined_design_and_its_record(tmp_path):
+    from seatopt.run.runner import Job, run_jobs
+
+    over = {"output": str(tmp_path), "optimizer.population": 12, "optimizer.max_generations": 8,
+            "optimizer.polish": 60, "objective.grid.df": 0.02}
+    (exp,) = run_jobs([Job("headrest10_max_w0", over, (0, 1))], workers=1, progress=None)
+    optima = pd.read_parquet(exp.run_dir / "optima.parquet")
+    p = Problem(exp)
+    X = optima[exp.names].to_numpy(float)
+    np.testing.assert_array_equal(optima["objective"].to_numpy(), p(X))
+    assert (optima["n_eval"] <= 12 * 8 + 60).all() and (optima["n_gen"] <= 8).all()
+    rec = json.loads((exp.run_dir / "run.json").read_text())["decomposition"]
+    assert rec == json.loads(json.dumps(separable.describe(p, exp.config.optimizer)))
+    idle = [exp.names.index(n) for n in rec["idle"]]
+    np.testing.assert_array_equal(X[:, idle], np.tile(separable.fixed_design(p)[idle], (2, 1)))
+    h = pd.read_parquet(exp.run_dir / "history.parquet")
+    for seed, g in h.groupby("seed"):
+        assert g["best"].iloc[-1] == optima.set_index("seed").loc[seed, "objective"]
 
 
 # --------------------------------------------------------------------------- determinism

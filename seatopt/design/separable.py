@@ -311,7 +311,9 @@ def run(problem: Problem, opt: Optimizer, seeds: list[int] | None = None, *,
         Default ``opt.seeds``.
     on_generation, on_seed_done : callable, optional
         As for :func:`~seatopt.optimize.ga.run_ga`; with groups, the generation count runs
-        on through the groups and each seed is done after the final check.
+        on through the groups (at most ``max_generations`` in all), every seed counts as
+        running until the final check, and then all are done (a killed decomposed run
+        has no finished seed to resume from).
 
     Returns
     -------
@@ -339,8 +341,8 @@ def run(problem: Problem, opt: Optimizer, seeds: list[int] | None = None, *,
         v = group.variables
 
         def progress(running: int, gen: int, offset: int = offset) -> None:
-            if on_generation:
-                on_generation(running, offset + gen)
+            if on_generation:  # no seed is done before the last group: all still run
+                on_generation(len(seeds), offset + gen)
 
         res = run_ga(GroupObjective(problem, group, fixed), exp.lower[v], exp.upper[v],
                      exp.integer[v], sub, seeds, on_generation=progress)
