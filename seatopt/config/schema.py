@@ -719,8 +719,8 @@ class Optimizer(Strict):
     migration_interval: int = Field(default=20, ge=1)
     islands: int = Field(default=1, ge=1)
     polish: int = Field(
-        default=0, ge=0, description="evaluations of a final integer compass search from each "
-        "seed's best design (0: none); it refines the GA's answer, mostly for max objectives")
+        default=0, ge=0, description="evaluations of a final integer local search (polish_method) "
+        "from each seed's best design (0: none); it refines the GA's answer, mostly for max objectives")
     polish_method: Literal["compass", "orthogonal"] = Field(
         default="compass", description="the final local search: 'compass' moves one variable "
         "at a time (halving the step, stopping when it no longer moves); 'orthogonal' moves "
