@@ -215,6 +215,17 @@ def test_orthogonal_polish_gives_a_seed_the_same_result_alone_or_in_lockstep():
     assert (alone.f, alone.n_eval) == (beside.f, beside.n_eval) and alone.n_eval > 80
 
 
+def test_the_orthogonal_polish_keeps_reporting_progress():
+    from test_optimize import INTEGER, LOWER, UPPER, log_quadratic
+
+    calls = []
+    o = Optimizer(population=10, max_generations=5, stall_generations=50, polish=100,
+                  polish_method="orthogonal")
+    (r,) = run_ga(log_quadratic, LOWER, UPPER, INTEGER, o, [0], on_generation=lambda *a: calls.append(a))
+    # one call per generation, and one per polish iteration (2 n = 10 designs each)
+    assert len(calls) == 5 + (r.n_eval - 50) // 10 and (r.n_eval - 50) // 10 >= 5
+
+
 def test_a_tiny_budget_falls_back_to_the_joint_ga():
     p = problem("harsha9_rms_w0.5")
     o = Optimizer(**{**SMALL, "max_generations": 1, "polish": 0})

@@ -168,7 +168,8 @@ STEP_FLOOR = 1e-7
 
 
 def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, x0: np.ndarray,
-                      f0: float, budget: int, rng: np.random.Generator, cv0: float = 0.0
+                      f0: float, budget: int, rng: np.random.Generator, cv0: float = 0.0,
+                      on_iteration: Callable[[], None] | None = None
                       ) -> tuple[np.ndarray, float, int, int, float]:
     """Integer pattern search along random orthonormal bases, from one design.
 
@@ -193,6 +194,9 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
         The most evaluations to spend.
     rng : numpy.random.Generator
         The source of the bases (seed it from the run's seed alone).
+    on_iteration : callable, optional
+        Called after every iteration (a long polish keeps reporting progress, and a pool
+        worker whose parent died finds out there).
 
     Returns
     -------
@@ -209,6 +213,8 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
         fc, cvc = _split(objective(cand), 2 * n)
         used += 2 * n
         n_pen += int((fc == PENALTY).sum())
+        if on_iteration:
+            on_iteration()
         j = int(constraint_order(fc, cvc)[0])
         if constraint_better(fc[j], cvc[j], f, cv):
             x, f, cv = cand[j], float(fc[j]), float(cvc[j])
@@ -495,8 +501,13 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
             if r["stop"] and opt.polish and opt.polish_method == "orthogonal":
                 rng = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM]))
+
+                def tick(gen: int = gen) -> None:
+                    if on_generation:  # progress (and a parent-death check) during the polish
+                        on_generation(sum(q["stop"] is None for q in runs), gen)
+
                 x, f, used, pen, cv = orthogonal_search(objective, enc, r["x"], r["f"], opt.polish,
-                                                        rng, r["cv"])
+                                                        rng, r["cv"], on_iteration=tick)
                 r["x"], r["f"], r["cv"], r["n_eval"] = x, f, cv, r["n_eval"] + used
                 r["n_pen"] += pen
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
