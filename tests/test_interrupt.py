@@ -32,9 +32,10 @@ BASE9 = Path(seatopt.__file__).resolve().parent.parent / "configs" / "experiment
 SEEDS = (0, 1, 2, 3)
 FINAL = ("optima.parquet", "history.parquet", "curves.parquet", "run.json")
 # Small GA budgets whose seeds stop at different generations (46, 60, 91 and 92 with these
-# settings), so a run spends a while with some seeds finished and others not.
+# settings), so a run spends a while with some seeds finished and others not. The GA alone:
+# a decomposed run (the cells' default) finishes all its seeds together, at its end.
 OPTIMIZER = ("optimizer:\n  population: 16\n  max_generations: 200\n  stall_generations: 5\n"
-             "  function_tolerance: 1.0e-3\n  seeds: [{seeds}]\n")
+             "  function_tolerance: 1.0e-3\n  polish: 0\n  decompose: false\n  seeds: [{seeds}]\n")
 CELLS = {  # name -> objective: different cells of a multi-cell job (the first two by default)
     "cell_a": "objective: {w1: 0.5, w2: 0.5}\n",
     "cell_b": "objective: {w1: 0.3, w2: 0.7}\n",
