@@ -132,8 +132,9 @@ def _timed(fn) -> tuple[float, float]:
 def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     """One full GA run of the study: population 50, 300 generations (no stall stop).
 
-    Runs the ``<model>_rms_w0.5`` cell's objective and bounds for one seed with
-    ``stall_generations`` set beyond the budget, timing the objective calls apart.
+    Runs the ``<model>_rms_w0.5`` cell's objective and bounds for one seed, the GA alone
+    (no polish, no decomposition), with ``stall_generations`` set beyond the budget,
+    timing the objective calls apart.
 
     Returns
     -------
@@ -149,7 +150,8 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     if name not in available("experiments"):
         return None
     exp = load_experiment(name, overrides={"optimizer.seeds": [0], "optimizer.stall_generations": 1000,
-                                           "optimizer.population": 50, "optimizer.max_generations": 300})
+                                           "optimizer.population": 50, "optimizer.max_generations": 300,
+                                           "optimizer.polish": 0, "optimizer.decompose": False})
     obj = Problem(exp)
     spent = [0.0]
 
@@ -180,21 +182,23 @@ def baseline_comparison(name: str = "harsha9_rms_w0.5", evals: int = 15000, seed
                         ) -> dict[str, float]:
     """One seed of seatopt against one seed of the afternoon baseline, same budget, CPU time.
 
-    seatopt: the cell's own GA settings (``run_ga`` and :class:`~seatopt.design.problem.Problem`)
-    with ``population * max_generations`` capped at ``evals``; the baseline:
+    seatopt: the cell's own settings, as ``seatopt run`` runs them
+    (:func:`seatopt.design.separable.run`: per group of variables, GA and polish), with the
+    budget ``population * max_generations + polish`` capped at ``evals``; the baseline:
     ``benchmarks/baseline.py`` (pymoo's GA, integer operators, ``numpy.linalg.solve`` per
     design on the same band points). Both are timed in this process.
     """
+    from seatopt.design import separable
     from seatopt.design.experiment import load_experiment
     from seatopt.design.problem import Problem
-    from seatopt.optimize.ga import run_ga
 
-    exp0 = load_experiment(name)
-    pop = exp0.config.optimizer.population
+    opt0 = load_experiment(name).config.optimizer
+    overrides: dict = {"optimizer.seeds": [seed]}
+    if opt0.population * opt0.max_generations + opt0.polish > evals:
+        overrides["optimizer.max_generations"] = max(1, (evals - opt0.polish) // opt0.population)
     c0 = time.process_time()
-    exp = load_experiment(name, overrides={"optimizer.seeds": [seed],
-                                           "optimizer.max_generations": max(1, evals // pop)})
-    (res,) = run_ga(Problem(exp), exp.lower, exp.upper, exp.integer, exp.config.optimizer)
+    exp = load_experiment(name, overrides=overrides)
+    (res,) = separable.run(Problem(exp), exp.config.optimizer)
     ours = time.process_time() - c0
     f_base, theirs, n_base = _load_baseline().run_baseline(name, evals, seed)
     return {"cpu": ours, "cpu_baseline": theirs, "f": res.f, "f_baseline": f_base,
