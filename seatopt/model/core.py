@@ -518,8 +518,10 @@ class Model:
         """Stored entries (3, B * items, E) of a stack's bordered matrices, design by
         design (row ``b * items + i``: item ``i`` of design ``b``)."""
         B = mats.flat.shape[0]
-        return np.stack([mats.flat[:, ix].reshape(B * ix.shape[0], ix.shape[1])
-                         for ix in stack.idx])
+        out = np.empty((3, B * stack.idx.shape[1], stack.idx.shape[2]))  # C order, always
+        for c, ix in enumerate(stack.idx):
+            out[c] = mats.flat[:, ix].reshape(B * ix.shape[0], ix.shape[1])
+        return out
 
     # ----------------------------------------------------------------- parameters
     def params(self, params: dict[str, Any] | pd.DataFrame | None = None, *,

@@ -146,18 +146,19 @@ def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_sr
 # on scalars (every entry in a register, the loop over nodes the vectorised one; 2.5x
 # the generic :func:`_eliminate`, which keeps its entries in memory), and the Horner
 # recurrences of all 2 + 2 o polynomials are unrolled the same way (an array-at-a-time
-# recurrence was 2-4x slower). Multiply-adds may be fused (fastmath "contract" only: no
-# reassociation, so a result is the same whatever the batch; 15% faster): results are
-# bit for bit the same on one kind of CPU, and may differ in the last bits between CPUs
-# with and without FMA, as numpy's own SIMD functions already do. Sources are written to
-# a cache folder so that numba's on-disk cache applies across processes.
+# recurrence was 2-4x slower). No fast-math flags, not even fused multiply-adds ("contract"
+# was 15% faster): with them, the compiled code for C- and F-ordered inputs rounded
+# differently, so a design's last bits depended on the size of its batch (found in a fresh
+# clone, tests/test_attack_api.py). IEEE arithmetic as written gives the same bits whatever
+# the vectorisation. Sources are written to a cache folder so that numba's on-disk cache
+# applies across processes.
 _TEMPLATE = """
 import numpy as np
 from numba import njit
 from seatopt.model.kernels import _eliminate, _largest, EPS
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, lebesgue,
            rtol, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner, out_re, bound,
            fixed):

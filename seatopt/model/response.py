@@ -952,6 +952,8 @@ def entries_response(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude:
     omega = np.asarray(omega, float).ravel()
     n, o, B = layout.n, layout.o, vals.shape[1]
     sched = layout.sched
+    # C order, always: one compiled specialisation, whatever the caller's layout
+    vals = np.ascontiguousarray(vals, float)
     interpolate = n <= _MAX_INTERP_DOFS if interpolate is None else interpolate
     plan = chebyshev_plan(omega, n, interpolate)
     H = np.empty((B, o, omega.size), float if magnitude else complex)
@@ -1032,12 +1034,9 @@ def fast_entries(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude: boo
     if B == 0:
         return np.zeros((0, layout.o, omega.size), float if magnitude else complex), 0
     H, bound = entries_response(vals, layout, omega, rtol, magnitude=magnitude)
-    bad = ~np.all(bound <= rtol, axis=1)
-    plan = chebyshev_plan(omega, layout.n, layout.n <= _MAX_INTERP_DOFS)
-    if plan.pts.size < omega.size:
-        # Points outside the interpolation carry no bound here. (An interpolated point
-        # that is not finite has a NaN or infinite bound: it is caught above.)
-        bad |= ~np.isfinite(H.reshape(B, -1).sum(axis=1))
+    # (the kernel's maximum of the estimates is a fast-math reduction that may drop a
+    # NaN: the response itself is checked too)
+    bad = ~np.all(bound <= rtol, axis=1) | ~np.isfinite(H.reshape(B, -1).sum(axis=1))
     _STATS["designs"] += B
     _STATS["fallback"] += int(bad.sum())
     if bad.any():
