@@ -148,3 +148,27 @@ def test_generated_elimination_matches_extended_precision_within_its_estimate(na
                 assert abs(complex(Dr, Di) - D) <= 4 * np.finfo(float).eps * rD * abs(D) + 1e-300
                 for (cr, ci), ref in zip(corners, cor, strict=True):
                     assert abs(complex(cr, ci) - ref) <= 1e-10 * abs(ref)
+
+
+@pytest.mark.parametrize("outputs", [None, ["sth_x", "sth"], ["sth", "sth"], ["sth_x"]])
+def test_any_choice_and_order_of_outputs_matches_the_direct_solve(outputs):
+    """Outputs reordered, repeated or alone go through the stacks' copy path (or a stack of
+    two outputs of one block); an unsorted grid with repeated points and 0 Hz too."""
+    model = load_model("headrest10")
+    rng = np.random.default_rng(2)
+    P = model.nominal[None, :] * np.exp(rng.uniform(np.log(0.3), np.log(3), (7, model.nominal.size)))
+    f = np.r_[np.linspace(20, 0.5, 53), 3.3, 3.3, 0.0]
+    with np.errstate(all="ignore"):
+        fast = model.frf(f, P, outputs=outputs)
+        ref = model.frf(f, P, outputs=outputs, method="direct")
+    names = model.outputs if outputs is None else outputs
+    assert fast.shape == (7, len(names), f.size)
+    ok = np.isfinite(ref)
+    assert np.array_equal(np.isfinite(fast), ok)
+    assert np.max(np.abs(fast[ok] - ref[ok]) / np.abs(ref[ok])) < TOL
+    for j, name in enumerate(names):  # each column is that output, wherever it is asked
+        alone = model.frf(f, P, outputs=[name])[:, 0]
+        if len(set(names)) == len(names):  # the same kernel: the same bits
+            assert np.array_equal(fast[:, j], alone, equal_nan=True)
+        else:  # a stack of two outputs of one block is another kernel
+            assert np.allclose(fast[:, j], alone, rtol=TOL, atol=0, equal_nan=True)
