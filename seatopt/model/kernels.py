@@ -273,16 +273,27 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, leb
 """
 
 
-def _elimination_code(schedule, nE: int, indent: str) -> tuple[list[str], list[str]]:
+def chebyshev_points(J: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``J`` Chebyshev points of the first kind in [-1, 1] (the sub-bands' nodes in
+    the mapped variable) and the inverse of their Vandermonde matrix (node values to
+    monomial coefficients)."""
+    xq = np.cos(np.pi * (np.arange(J) + 0.5) / J)
+    return xq, np.linalg.inv(np.vander(xq, J, increasing=True))
+
+
+def _elimination_code(schedule, nE: int, indent: str, arrays: tuple[str, str, str] = ("Kv", "Cv", "Mv")
+                      ) -> tuple[list[str], list[str]]:
     """Straight-line code of the sparse elimination with its running error estimate.
 
     The same arithmetic and error model as :func:`_eliminate`, on scalars ``r<e>, i<e>``
     (entry ``e``) and ``g<e>`` (its error weight). Returns (loads of the design's
-    entries, the elimination given ``yt, wt``), the latter leaving ``Dr, Di`` (``det Z``),
+    entries from the arrays named ``arrays``, the elimination given ``yt, wt``), the
+    latter leaving ``Dr, Di`` (``det Z``),
     ``rD`` (its relative error in units of eps), and the corners in ``r<c>, i<c>``.
     """
     piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src = (np.asarray(a) for a in schedule[:6])
-    loads = [f"k{e}, c{e}, m{e} = Kv[{e}], Cv[{e}], Mv[{e}]" for e in range(nE)]
+    kv, cv, mv = arrays
+    loads = [f"k{e}, c{e}, m{e} = {kv}[{e}], {cv}[{e}], {mv}[{e}]" for e in range(nE)]
     loads += [f"ak{e}, ac{e}, am{e} = abs(k{e}), abs(c{e}), abs(m{e})" for e in range(nE)]
     L = []
     for e in range(nE):
@@ -326,8 +337,7 @@ def _source(J: int, o: int, magnitude: bool, schedule, nE: int) -> str:
     load, ev = [], []
     # Node values to monomial coefficients in x (Vm, the inverse Vandermonde matrix of
     # the Chebyshev points, a constant of J) as straight-line code with literal weights.
-    xq = np.cos(np.pi * (np.arange(J) + 0.5) / J)
-    Vm = np.linalg.inv(np.vander(xq, J, increasing=True))
+    _, Vm = chebyshev_points(J)
     coef = []
     for p in range(2 + 2 * o):
         coef.append("            " + ", ".join(f"u{q}" for q in range(J)) + ("," if J == 1 else "")
@@ -371,9 +381,8 @@ def _source(J: int, o: int, magnitude: bool, schedule, nE: int) -> str:
         else:
             ev.append(f"                re{j}[i] = complex((v{a} * v0 + nI * dI) * inv, "
                       f"(nI * v0 - v{a} * dI) * inv)")
-    node_loads, node_elim = _elimination_code(schedule, nE, "            ")
-    node_loads = ["        " + x.strip().replace("Kv[", "Kb[").replace("Cv[", "Cb[")
-                  .replace("Mv[", "Mb[") for x in node_loads]
+    node_loads, _ = _elimination_code(schedule, nE, "        ", ("Kb", "Cb", "Mb"))
+    _, node_elim = _elimination_code(schedule, nE, "            ")
     store, fix = [], []
     for j, c in enumerate(corner):
         store.append(f"            cr[{j}, t] = r{c}")

@@ -737,7 +737,6 @@ class ChebyshevPlan:
     contiguous: bool  # every sub-band's points are consecutive grid points, in order
     xs: np.ndarray  # (P,) mapped coordinate in [-1, 1]
     wpt: np.ndarray  # (P,) [rad/s]
-    Vm: np.ndarray  # (J, J) node values to monomial coefficients in x
     lebesgue: float
     elim: np.ndarray  # grid indices solved by the per-point elimination
     direct: np.ndarray  # grid indices solved by LAPACK (not finite)
@@ -784,8 +783,9 @@ def chebyshev_plan(omega, n: int, interpolate: bool = True) -> ChebyshevPlan:
                 segs.append(idx)
     elif fin.size:
         elim.append(fin)
-    xq = np.cos(np.pi * (np.arange(J) + 0.5) / J)  # Chebyshev points of the first kind
-    Vm = np.linalg.inv(np.vander(xq, J, increasing=True))
+    from seatopt.model.kernels import chebyshev_points
+
+    xq, _ = chebyshev_points(J)  # the kernel's coefficients are generated for these points
     ny, nw, sn, sp, pts, xs, wpt = [], [], [0], [0], [], [], []
     for idx in segs:
         y = omega[idx] ** 2
@@ -805,7 +805,7 @@ def chebyshev_plan(omega, n: int, interpolate: bool = True) -> ChebyshevPlan:
     plan = ChebyshevPlan(
         cat(ny), cat(nw), np.array(sn, np.int64), np.array(sp, np.int64),
         cat(pts).astype(np.int64), dst, bool(contiguous),
-        cat(xs), cat(wpt), Vm,
+        cat(xs), cat(wpt),
         float(1 + 2 / np.pi * np.log(J + 1)), np.sort(cat(elim)).astype(np.int64), direct)
     if len(_CPLANS) >= 32:
         _CPLANS.pop(next(iter(_CPLANS)))

@@ -282,8 +282,7 @@ def _evaluator_stats(run_dir: Path) -> dict[str, Any]:
     """Sum of the evaluator counts the seed runs left (see :func:`run_seeds`)."""
     import json
 
-    tot = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0, "interp_points": 0,
-           "point_fixes": 0}
+    tot = dict.fromkeys(response.fallback_stats(), 0)  # the evaluator's own counters
     for f in sorted((run_dir / "seeds").glob("evaluator-*.json")):
         data = json.loads(f.read_text())
         for k in tot:
