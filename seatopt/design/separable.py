@@ -94,7 +94,7 @@ def output_parameters(model: Model, domain: str = "frequency") -> dict[str, np.n
     out_rows = np.zeros((len(model.outputs), n_par), bool)
     for key in out_keys:
         out_rows |= params_per_row(key)
-    R_pattern = terms["R"].scatter.any(axis=0).reshape(len(model.outputs), n_dof)
+    R_pattern = model.structure["R"]
     result = {}
     for o, name in enumerate(model.outputs):
         need = out_rows[o].copy()

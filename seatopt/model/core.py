@@ -422,8 +422,13 @@ class Model:
         self._terms = {k: _compile_terms(v, shapes[k], self.param_index) for k, v in mats.items()}
         self.output_input = np.array([inp[out.input] for out in spec.outputs.values()])
         # Outputs whose response names their own input (its part is a constant per design).
-        D_pattern = self._terms["D"].scatter.any(axis=0).reshape(o, m)
-        self.relative = D_pattern[np.arange(o), self.output_input]
+        self.relative = self.structure["D"][np.arange(o), self.output_input]
+
+    @cached_property
+    def structure(self) -> dict[str, np.ndarray]:
+        """Per matrix (M, C, K, Kb, Cb, R, D), which entries any term can make non-zero,
+        whatever the parameter values: boolean arrays of the matrices' shapes."""
+        return {k: t.scatter.any(axis=0).reshape(t.shape) for k, t in self._terms.items()}
 
     def _check_mass_matrix(self) -> None:
         M = self._assemble(self.nominal[None, :]).M[0]
@@ -449,14 +454,14 @@ class Model:
         n = len(self.dofs)
         pattern = np.zeros((n, n), bool)
         for key in ("M", "C", "K"):
-            pattern |= self._terms[key].scatter.any(axis=0).reshape(n, n)
+            pattern |= self.structure[key]
         count, labels = connected_components(pattern | pattern.T, directed=False)
         return [np.flatnonzero(labels == c) for c in range(count)]
 
     @cached_property
     def _output_groups(self) -> list[tuple[np.ndarray, int, np.ndarray]]:
         """(DOF indices, input index, output indices) solved together by the fast path."""
-        R_pattern = self._terms["R"].scatter.any(axis=0).reshape(len(self.outputs), -1)
+        R_pattern = self.structure["R"]
         groups: dict[tuple, list[int]] = {}
         for o in range(len(self.outputs)):
             dofs = np.concatenate([b for b in self.blocks if R_pattern[o, b].any()])
@@ -473,7 +478,7 @@ class Model:
         if want in cache:
             return cache[want]
         terms, spans = self._flat_terms
-        struct = {k: t.scatter.any(axis=0).reshape(t.shape) for k, t in self._terms.items()}
+        struct = self.structure
         zero = terms.shape[1] - 1
         want_a = np.array(want, int)
         groups: dict[tuple[int, int], list] = {}
