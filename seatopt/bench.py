@@ -263,6 +263,7 @@ def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
         "fallback": stats["fallback"] / max(stats["designs"], 1),
         "point_fallback": stats["point_fallback"] / max(stats["points"], 1),
         "fixes": stats["point_fixes"] / max(stats["interp_points"], 1),
+        "dd": stats["point_dd"] / max(stats["interp_points"] + stats["points"], 1),
     }
 
 
@@ -313,13 +314,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     print("  fallback: share of block-designs whose error bound exceeded rtol even where their "
           "points were solved by the elimination (all grids of the warm-up), recomputed by the "
           "per-point elimination; fixes: share of interpolated points whose bound exceeded rtol, "
-          "solved by the elimination instead")
+          "solved by the elimination instead; dd: share of all points whose elimination bound "
+          "exceeded rtol too, solved again in double-double arithmetic")
     for label in [m for m in results if m != "headrest10"] + ["headrest10"]:
         if label in results:
             r = results[label]
             print(f"bench {label} grid{args.points} evals_per_s={r['fast']:.0f} "
                   f"ratio_vs_reference={r['ratio']:.1f} fallback={r['fallback']:.4f} "
-                  f"fixes={r['fixes']:.5f}")
+                  f"fixes={r['fixes']:.5f} dd={r['dd']:.6f}")
     return 0
 
 

@@ -5,10 +5,13 @@ Two kernels, both one design at a time (a design's result cannot depend on its b
 * :func:`chebyshev_kernel`: per design, exact values of ``D = det Z`` and ``N = H D`` at
   Chebyshev nodes of each sub-band (one sparse elimination per node, all nodes of a
   design vectorised together), their real even/odd parts interpolated as polynomials in
-  ``y = w^2`` (Chebyshev coefficients), then Clenshaw's recurrence at every frequency.
+  ``y = w^2`` (monomial coefficients in the sub-band's mapped variable), then Horner's
+  rule at every frequency; a point whose error estimate exceeds ``rtol`` is solved by the
+  elimination, and, if that estimate exceeds it too, in double-double arithmetic
+  (:func:`_eliminate_dd`).
 * :func:`elimination_kernel`: the same sparse elimination at every frequency (no
   interpolation): for large blocks, where a polynomial of high degree has too large a
-  dynamic range over any useful sub-band.
+  dynamic range over any useful sub-band; points over ``rtol`` again in double-double.
 
 Both eliminate without pivoting on the structurally non-zero entries of the bordered
 matrix ``[[Z, f], [r, 0]]`` (``Z = K - w^2 M + j w C``, ``f = fk + j w fc``), with the
@@ -141,6 +144,137 @@ def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_sr
             relC[j, t] = Mg[c, t] / np.sqrt(Er[c, t] * Er[c, t] + Ei[c, t] * Ei[c, t])
 
 
+# Double-double arithmetic (a value is an unevaluated sum hi + lo, |lo| <= ulp(hi) / 2,
+# about 106 bits), for the few points whose double-precision elimination estimate
+# exceeds rtol. Error-free transformations (Knuth's TwoSum, Dekker's split and product),
+# valid because these kernels run IEEE arithmetic as written (no fast-math, no fused
+# multiply-add). Addition is the accurate ("IEEE") form of the QD library (Hida, Li and
+# Bailey 2001): relative error <= 3 u^2 even under cancellation (Joldes, Muller and Popescu
+# 2017, u = 2^-53); product <= 5 u^2 (of the two double-doubles), quotient <= 10 u^2.
+_SPLIT = 134217729.0  # 2^27 + 1
+
+
+@njit(cache=True)
+def _two_sum(a, b):
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+@njit(cache=True)
+def _fast_two_sum(a, b):  # |a| >= |b|
+    s = a + b
+    return s, b - (s - a)
+
+
+@njit(cache=True)
+def _two_prod(a, b):
+    p = a * b
+    t = _SPLIT * a
+    ah = t - (t - a)
+    al = a - ah
+    t = _SPLIT * b
+    bh = t - (t - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@njit(cache=True)
+def _dd_add(ah, al, bh, bl):
+    s1, s2 = _two_sum(ah, bh)
+    t1, t2 = _two_sum(al, bl)
+    s2 += t1
+    s1, s2 = _fast_two_sum(s1, s2)
+    s2 += t2
+    return _fast_two_sum(s1, s2)
+
+
+@njit(cache=True)
+def _dd_mul(ah, al, bh, bl):
+    p1, p2 = _two_prod(ah, bh)
+    p2 += ah * bl + al * bh
+    return _fast_two_sum(p1, p2)
+
+
+@njit(cache=True)
+def _dd_div(ah, al, bh, bl):
+    q1 = ah / bh
+    ph, pl = _dd_mul(bh, bl, q1, 0.0)
+    rh, rl = _dd_add(ah, al, -ph, -pl)
+    q2 = rh / bh
+    ph, pl = _dd_mul(bh, bl, q2, 0.0)
+    rh, rl = _dd_add(rh, rl, -ph, -pl)
+    q3 = rh / bh
+    q1, q2 = _fast_two_sum(q1, q2)
+    return _dd_add(q1, q2, q3, 0.0)
+
+
+# Unit of a double-double operation's relative error in the running error analysis: the
+# double elimination's estimate is ``4 EPS`` times its running relative error ``relC``
+# (one unit EPS = 2u per operation); 32 u^2 per operation here covers the quotient's
+# 10 u^2 three times over.
+DD_EPS = 8.0 * EPS * EPS
+
+
+@njit(cache=True, error_model="numpy")
+def _eliminate_dd(Kb, Cb, Mb, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, corner,
+                  Rh, Rl, Ih, Il, Mg, Hr, Hi, relC):
+    """One point ``w`` [rad/s] of the sparse elimination in double-double arithmetic.
+
+    The same schedule and running error analysis as :func:`_eliminate` (the magnitudes
+    ``Mg`` in double, from the leading parts), on entries ``(Rh + Rl) + j (Ih + Il)``
+    (work arrays (E,)); ``y = w^2`` and ``K - y M``, ``w C`` are formed exactly. Leaves
+    ``H`` of output ``j`` rounded to double in ``Hr[j], Hi[j]`` and its running relative
+    error, in units of :data:`DD_EPS`, in ``relC[j]``.
+    """
+    yh, yl = _two_prod(w, w)
+    for e in range(Kb.size):
+        k, c, m = Kb[e], Cb[e], Mb[e]
+        ph, pl = _dd_mul(yh, yl, m, 0.0)
+        Rh[e], Rl[e] = _dd_add(k, 0.0, -ph, -pl)
+        Ih[e], Il[e] = _two_prod(w, c)
+        Mg[e] = abs(k) + yh * abs(m) + w * abs(c)
+    for k in range(piv.size):
+        p = piv[k]
+        prh, prl, pih, pil = Rh[p], Rl[p], Ih[p], Il[p]
+        ah, al = _dd_mul(prh, prl, prh, prl)
+        bh, bl = _dd_mul(pih, pil, pih, pil)
+        mh, ml_ = _dd_add(ah, al, bh, bl)
+        sh, sl = _dd_div(1.0, 0.0, mh, ml_)
+        irh, irl = _dd_mul(prh, prl, sh, sl)  # 1 / pivot = conj(pivot) / |pivot|^2
+        iih, iil = _dd_mul(-pih, -pil, sh, sl)
+        tm = Mg[p] / np.sqrt(mh)  # relative error of the pivot
+        for q in range(ell_ptr[k], ell_ptr[k + 1]):
+            lp = ell_pos[q]
+            erh, erl, eih, eil = Rh[lp], Rl[lp], Ih[lp], Il[lp]
+            ah, al = _dd_mul(erh, erl, irh, irl)
+            bh, bl = _dd_mul(eih, eil, iih, iil)
+            lrh, lrl = _dd_add(ah, al, -bh, -bl)  # ell = E[i, k] / pivot
+            ah, al = _dd_mul(erh, erl, iih, iil)
+            bh, bl = _dd_mul(eih, eil, irh, irl)
+            lih, lil = _dd_add(ah, al, bh, bl)
+            mag_l = np.sqrt(lrh * lrh + lih * lih)
+            mag_e = np.sqrt(erh * erh + eih * eih)
+            wl = mag_l * (Mg[lp] / mag_e + tm) if mag_e > 0 else 0.0
+            for u in range(upd_ptr[q], upd_ptr[q + 1]):
+                g, s_ = upd_tgt[u], upd_src[u]
+                srh, srl, sih, sil = Rh[s_], Rl[s_], Ih[s_], Il[s_]
+                Mg[g] += mag_l * Mg[s_] + wl * np.sqrt(srh * srh + sih * sih)
+                ah, al = _dd_mul(lrh, lrl, srh, srl)  # E[i, j] -= ell * E[k, j]
+                bh, bl = _dd_mul(lih, lil, sih, sil)
+                ah, al = _dd_add(ah, al, -bh, -bl)
+                Rh[g], Rl[g] = _dd_add(Rh[g], Rl[g], -ah, -al)
+                ah, al = _dd_mul(lrh, lrl, sih, sil)
+                bh, bl = _dd_mul(lih, lil, srh, srl)
+                ah, al = _dd_add(ah, al, bh, bl)
+                Ih[g], Il[g] = _dd_add(Ih[g], Il[g], -ah, -al)
+    for j in range(corner.size):
+        c = corner[j]
+        Hr[j] = -(Rh[c] + Rl[c])
+        Hi[j] = -(Ih[c] + Il[c])
+        relC[j] = Mg[c] / np.sqrt(Rh[c] * Rh[c] + Ih[c] * Ih[c])
+
+
 # The Chebyshev kernel is generated per elimination schedule and per (nodes J, outputs o,
 # magnitude or complex): the elimination of a design at all nodes is straight-line code
 # on scalars (every entry in a register, the loop over nodes the vectorised one; 2.5x
@@ -155,7 +289,7 @@ def _eliminate(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_sr
 _TEMPLATE = """
 import numpy as np
 from numba import njit
-from seatopt.model.kernels import _eliminate, _largest, EPS
+from seatopt.model.kernels import _eliminate, _eliminate_dd, _largest, DD_EPS, EPS
 
 
 @njit(cache=True, error_model="numpy")
@@ -192,6 +326,8 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, leb
     C1 = np.zeros((o, 1))
     y1 = np.zeros(1)
     w1 = np.zeros(1)
+    D1 = np.zeros((5, nE))
+    Hd = np.zeros((3, o))
     for b in range(B):
         Kb, Cb, Mb = Kv[b], Cv[b], Mv[b]
 {NODE_LOADS}
@@ -203,7 +339,8 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, leb
             di[t] = Di
             relD[t] = rD
 {NODE_STORE}
-        fixed[b] = 0
+        fixed[b, 0] = 0
+        fixed[b, 1] = 0
         for j in range(o):
             bound[b, j] = 0.0
         for s in range(S):
@@ -259,13 +396,25 @@ def kernel(Kv, Cv, Mv, node_y, node_w, seg_nodes, seg_pts, seg_dst, xs, wpt, leb
                     for j in range(o):
                         e = max(e, n2a[j, i])
                     if not np.sqrt(e) + 8.0 * EPS <= rtol:
-                        fixed[b] += 1
+                        fixed[b, 0] += 1
                         w1[0] = wv[i]
                         y1[0] = wv[i] * wv[i]
                         _eliminate(Kb, Cb, Mb, y1, w1, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt,
                                    upd_src, diag, corner, E1r, E1i, W1[0], W1[1], False, W1[2],
                                    W1[3], G1, W1[4], W1[5], W1[6], W1[7], C1, W1[8], W1[9])
 {FIX}
+                        # and if the elimination's own estimate exceeds rtol too (its
+                        # first-order bound is 15-1500x the true error there), the point
+                        # is solved again in double-double arithmetic
+                        e = 0.0
+                        for j in range(o):
+                            e = max(e, n2a[j, i])
+                        if not np.sqrt(e) + 8.0 * EPS <= rtol:
+                            fixed[b, 1] += 1
+                            _eliminate_dd(Kb, Cb, Mb, wv[i], piv, ell_ptr, ell_pos, upd_ptr,
+                                          upd_tgt, upd_src, corner, D1[0], D1[1], D1[2], D1[3],
+                                          D1[4], Hd[0], Hd[1], Hd[2])
+{FIXDD}
             for j in range(o):
                 e = np.sqrt(_largest(n2a[j], P)) + 8.0 * EPS
                 if not e <= bound[b, j]:  # NaN propagates as a failed bound
@@ -383,7 +532,7 @@ def _source(J: int, o: int, magnitude: bool, schedule, nE: int) -> str:
                       f"(nI * v0 - v{a} * dI) * inv)")
     node_loads, _ = _elimination_code(schedule, nE, "        ", ("Kb", "Cb", "Mb"))
     _, node_elim = _elimination_code(schedule, nE, "            ")
-    store, fix = [], []
+    store, fix, fixdd = [], [], []
     for j, c in enumerate(corner):
         store.append(f"            cr[{j}, t] = r{c}")
         store.append(f"            ci[{j}, t] = i{c}")
@@ -395,11 +544,17 @@ def _source(J: int, o: int, magnitude: bool, schedule, nE: int) -> str:
         # the per-point elimination's estimate, as in elimination_kernel
         fix.append(f"                        e{j} = 4.0 * EPS * C1[{j}, 0]")
         fix.append(f"                        n2a[{j}, i] = e{j} * e{j}")
+        value = (f"np.sqrt(Hd[0, {j}] * Hd[0, {j}] + Hd[1, {j}] * Hd[1, {j}])" if magnitude
+                 else f"complex(Hd[0, {j}], Hd[1, {j}])")
+        fixdd.append(f"                            out_re[b, {j}, d0 + i] = {value}")
+        fixdd.append(f"                            e{j} = 4.0 * DD_EPS * Hd[2, {j}]")
+        fixdd.append(f"                            n2a[{j}, i] = e{j} * e{j}")
     out = _TEMPLATE.replace("{J}", str(J))
     for key, text in (("{O}", str(o)),
                       ("{NODE_LOADS}", "\n".join(node_loads)),
                       ("{NODE_ELIM}", "\n".join(node_elim)), ("{NODE_STORE}", "\n".join(store)),
-                      ("{FIX}", "\n".join(fix)), ("{LOAD}", "\n".join(load)), ("{COEF}", "\n".join(coef)),
+                      ("{FIX}", "\n".join(fix)), ("{FIXDD}", "\n".join(fixdd)),
+                      ("{LOAD}", "\n".join(load)), ("{COEF}", "\n".join(coef)),
                       ("{VIEWS}", "\n".join(views)), ("{EVAL}", "\n".join(ev))):
         out = out.replace(key, text)
     return out
@@ -460,10 +615,12 @@ def chebyshev_kernel(J: int, o: int, magnitude: bool, schedule, nE: int):
 
 @njit(cache=True, error_model="numpy")
 def elimination_kernel(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src,
-                       diag, corner, magnitude, out_re, out_im, bound_pt):
+                       diag, corner, magnitude, rtol, out_re, out_im, bound_pt, dd):
     """Response of every design at the points ``(y = w^2, w)``, one sparse elimination
     per point, into ``out_re, out_im`` (B, o, T) (``|H|`` in ``out_re`` if ``magnitude``);
-    ``bound_pt`` (B, T) gets the running error estimate of ``H`` per point."""
+    ``bound_pt`` (B, T) gets the running error estimate of ``H`` per point. A point whose
+    estimate exceeds ``rtol`` is solved again in double-double arithmetic
+    (:func:`_eliminate_dd`), with that elimination's estimate; ``dd`` (B,) counts them."""
     B = Kv.shape[0]
     nE = Kv.shape[1]
     o = corner.size
@@ -476,15 +633,12 @@ def elimination_kernel(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt
     dr, di, tm, ir, ii, relD, wl, ml = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7]
     Mg = np.zeros((nE, T))
     relC = np.zeros((o, T))
+    D1 = np.zeros((5, nE))
+    Hd = np.zeros((3, o))
     for b in range(B):
         _eliminate(Kv[b], Cv[b], Mv[b], y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt,
                    upd_src, diag, corner, Er, Ei, tr, ti, False, dr, di, Mg, tm, ir, ii,
                    relD, relC, wl, ml)
-        for t in range(T):
-            e = 0.0
-            for j in range(o):
-                e = max(e, relC[j, t])
-            bound_pt[b, t] = 4.0 * EPS * e + 8.0 * EPS
         for j in range(o):
             c = corner[j]
             for t in range(T):
@@ -493,3 +647,23 @@ def elimination_kernel(Kv, Cv, Mv, y, w, piv, ell_ptr, ell_pos, upd_ptr, upd_tgt
                 else:
                     out_re[b, j, t] = -Er[c, t]
                     out_im[b, j, t] = -Ei[c, t]
+        dd[b] = 0
+        for t in range(T):
+            e = 0.0
+            for j in range(o):
+                e = max(e, relC[j, t])
+            bound_pt[b, t] = 4.0 * EPS * e + 8.0 * EPS
+            if not bound_pt[b, t] <= rtol:
+                dd[b] += 1
+                _eliminate_dd(Kv[b], Cv[b], Mv[b], w[t], piv, ell_ptr, ell_pos, upd_ptr,
+                              upd_tgt, upd_src, corner, D1[0], D1[1], D1[2], D1[3], D1[4],
+                              Hd[0], Hd[1], Hd[2])
+                e = 0.0
+                for j in range(o):
+                    e = max(e, Hd[2, j])
+                    if magnitude:
+                        out_re[b, j, t] = np.sqrt(Hd[0, j] ** 2 + Hd[1, j] ** 2)
+                    else:
+                        out_re[b, j, t] = Hd[0, j]
+                        out_im[b, j, t] = Hd[1, j]
+                bound_pt[b, t] = 4.0 * DD_EPS * e + 8.0 * EPS

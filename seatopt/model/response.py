@@ -17,10 +17,14 @@ Evaluators of the same thing:
   frequency. A first-order error estimate (a running error analysis of the elimination,
   the Lebesgue constant of the nodes, the rounding of the coefficients and of Horner's
   rule) goes with every point: a point where it exceeds ``rtol`` (next to a lightly
-  damped resonance) is solved by the elimination instead; a design whose estimate still
-  exceeds ``rtol`` is solved by the per-point elimination throughout, and points of that
-  elimination with a large estimate by the direct solve. Blocks of more than
-  ``_MAX_INTERP_DOFS`` DOFs use the per-point elimination everywhere.
+  damped resonance) is solved by the elimination instead, and a point where the
+  elimination's own estimate exceeds ``rtol`` too (a worst-case bound, 15-1500x its true
+  error there) is solved again by the same elimination in double-double arithmetic
+  (about 106 bits, :func:`seatopt.model.kernels._eliminate_dd`), whose estimate is some
+  10^14 times smaller. A design whose response is still not finite, or whose estimate
+  still exceeds ``rtol``, is solved by the per-point elimination throughout, and points of
+  that elimination whose double-double estimate exceeds ``rtol`` by the direct solve.
+  Blocks of more than ``_MAX_INTERP_DOFS`` DOFs use the per-point elimination everywhere.
 * :func:`modal_response`: one real eigen-decomposition of the first-order form per design
   (:func:`modal_form`), the pole–residue sum evaluated in real arithmetic
   (:func:`evaluate_modal`); the last resort for designs the elimination cannot solve.
@@ -707,16 +711,18 @@ _POINTS = 800
 _MAX_INTERP_DOFS = 12
 _CPLANS: dict[tuple, ChebyshevPlan] = {}
 
-# Designs (per block) that went through the fast path, and how many of them fell back
-# to the modal form because the bound exceeded rtol: reported by ``seatopt bench`` and
-# in run.json (:func:`fallback_stats`).
+# Counters of the fast path (what each tier solved, :func:`fallback_stats`): reported by
+# ``seatopt bench`` and in run.json.
 _STATS = {"designs": 0, "fallback": 0, "points": 0, "point_fallback": 0, "interp_points": 0,
-          "point_fixes": 0}
+          "point_fixes": 0, "point_dd": 0}
 
 
 def fallback_stats(reset: bool = False) -> dict[str, int]:
-    """Counts since the last reset: block-designs evaluated, of them sent to the modal
-    fallback, points solved by the per-point elimination, of them sent to LAPACK."""
+    """Counts since the last reset: block-designs evaluated (``designs``), of them
+    recomputed by the per-point elimination throughout (``fallback``); the points of that
+    elimination (``points``), of them sent to LAPACK (``point_fallback``); interpolated
+    points (``interp_points``), of them solved by the elimination (``point_fixes``); and
+    points of either solved in double-double arithmetic (``point_dd``)."""
     out = dict(_STATS)
     if reset:
         for k in _STATS:
@@ -909,7 +915,8 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
         As in :func:`direct_response`.
     rtol : float
         Points whose interpolation bound exceeds it are solved by the per-point
-        elimination; points of the per-point elimination above it go to the direct solve.
+        elimination; points of the per-point elimination above it are solved again in
+        double-double arithmetic, and points above it even then go to the direct solve.
     magnitude : bool
         Return ``|H|``.
     interpolate : bool, optional
@@ -924,9 +931,10 @@ def chebyshev_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool
         First-order estimate of the relative error (maximum over the points): for an
         interpolated point, Horner's and the coefficients' rounding plus node values off
         by their running error estimate times the Lebesgue constant, over ``|D|`` and
-        ``|N|`` at the point; for a point solved by the elimination, its running error
-        estimate. Points of the per-point elimination are exact here (their own check
-        sends them to the direct solve).
+        ``|N|`` at the point; for a point solved by the elimination (in double or in
+        double-double arithmetic), that elimination's running error estimate. Points of
+        the per-point elimination (``interpolate`` false) are exact here (their own check
+        sends them on to the direct solve).
     """
     vals, layout = _entries(M, C, K, fk, fc, r)
     return entries_response(vals, layout, omega, rtol, magnitude=magnitude,
@@ -963,12 +971,13 @@ def entries_response(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude:
         if plan.pts.size:
             out = H if plan.contiguous else np.empty((B, o, plan.pts.size), H.dtype)
             kern = kernels.chebyshev_kernel(n + 1, o, magnitude, sched, vals.shape[2])
-            fixed = np.zeros(B, np.int64)
+            fixed = np.zeros((B, 2), np.int64)
             kern(vals[0], vals[1], vals[2], plan.node_y, plan.node_w, plan.seg_nodes,
                  plan.seg_pts, plan.seg_dst, plan.xs, plan.wpt,
                  plan.lebesgue, float(rtol), *sched, out, bound, fixed)
             _STATS["interp_points"] += B * plan.pts.size
-            _STATS["point_fixes"] += int(fixed.sum())
+            _STATS["point_fixes"] += int(fixed[:, 0].sum())
+            _STATS["point_dd"] += int(fixed[:, 1].sum())
             if not plan.contiguous:
                 H[:, :, plan.pts] = out
         if plan.elim.size:
@@ -976,8 +985,10 @@ def entries_response(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude:
             bpt = np.empty((B, w.size))
             Hr = np.empty((B, o, w.size))
             Hi = np.empty((B, o, w.size)) if not magnitude else Hr
+            dd = np.zeros(B, np.int64)
             kernels.elimination_kernel(vals[0], vals[1], vals[2], w * w, w, *sched,
-                                       magnitude, Hr, Hi, bpt)
+                                       magnitude, float(rtol), Hr, Hi, bpt, dd)
+            _STATS["point_dd"] += int(dd.sum())
             if magnitude:
                 H[:, :, plan.elim] = Hr
             else:
@@ -1013,9 +1024,10 @@ def entries_response(vals, layout: EntryLayout, omega, rtol=1e-10, *, magnitude:
 
 def fast_response(M, C, K, fk, fc, r, omega, rtol=1e-10, *, magnitude: bool = False):
     """The fast path: compiled Chebyshev interpolation, points whose error bound exceeds
-    ``rtol`` solved by the per-point sparse elimination, and designs whose elimination
-    bound still exceeds it (or that are not finite) by the per-point elimination
-    throughout (and from there, per point, by the direct solve).
+    ``rtol`` solved by the per-point sparse elimination (in double-double arithmetic
+    where its own bound exceeds ``rtol``), and designs whose bound still exceeds it (or
+    that are not finite) by the per-point elimination throughout (and from there, per
+    point, by the direct solve).
 
     Parameters and return value as in :func:`direct_response` (``|H|`` if ``magnitude``);
     also returns the number of designs that left the interpolation.

@@ -291,13 +291,17 @@ def _evaluator_stats(run_dir: Path) -> dict[str, Any]:
             "fallback_share": tot["fallback"] / tot["designs"] if tot["designs"] else None,
             "interpolated_points": tot["interp_points"],
             "points_solved_by_elimination": tot["point_fixes"],
+            "points_solved_in_double_double": tot["point_dd"],
             "direct_points": tot["point_fallback"],
             "note": "fallback_designs: block-designs of the fast evaluator whose error bound "
                     "exceeded rtol even after their worst points were solved by the "
-                    "elimination, recomputed by the per-point elimination throughout; "
+                    "elimination and in double-double arithmetic, or whose response was not "
+                    "finite, recomputed by the per-point elimination throughout; "
                     "points_solved_by_elimination: interpolated points whose bound exceeded "
-                    "rtol, solved exactly instead; direct_points: points of the per-point "
-                    "elimination sent on to LAPACK"}
+                    "rtol, solved exactly instead; points_solved_in_double_double: points "
+                    "whose elimination bound exceeded rtol too, solved again in double-double "
+                    "arithmetic; direct_points: points whose double-double bound still "
+                    "exceeded rtol, sent on to LAPACK"}
 
 
 def assemble(exp: Resolved, started: str | None = None, overrides: dict[str, Any] | None = None) -> Path:
