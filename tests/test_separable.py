@@ -333,3 +333,80 @@ def test_new_optimizer_options_are_validated():
         Optimizer(polish_method="nelder-mead")
     with pytest.raises(ValidationError, match="decompose"):
         Optimizer(decompose="sometimes")
+
+
+# --------------------------------------------------------------------------- hand-off
+
+def test_the_orthogonal_search_with_patience_stops_once_it_no_longer_improves():
+    enc = Encoding(LOWER, UPPER, np.ones(2, bool), True)
+    x0 = np.array([3000.0, 3000.0])
+
+    def flat(X):
+        return np.ones(len(X))
+
+    *_, used, _, _ = orthogonal_search(flat, enc, x0, 1.0, 1000, np.random.default_rng(0), patience=10)
+    assert used == 12  # whole iterations of 4 designs until 10 have not improved
+    full = orthogonal_search(kink, enc, x0, kink(x0[None])[0], 400, np.random.default_rng(1))
+    kept = orthogonal_search(kink, enc, x0, kink(x0[None])[0], 400, np.random.default_rng(1),
+                             patience=400)
+    assert full[2] == kept[2] == 400 and full[1] == kept[1]  # never idle that long: the same run
+
+
+def test_the_hand_off_budgets_never_exceed_the_joint_budget():
+    for o in (Optimizer(population=100, max_generations=100, polish=5000, handoff_patience=500),
+              Optimizer(population=7, max_generations=13, polish=31, handoff_patience=5),
+              Optimizer(population=10, max_generations=20, polish=0, handoff_patience=5)):
+        total = o.population * o.max_generations + o.polish - 1
+        for sizes in ([6, 6], [8, 8], [3, 5, 4]):
+            split = separable.budget_split(o, sizes)
+            assert separable.handoff_budget(o, sizes, 0, total) == split[0]
+            for spent in itertools.product(*[(0.0, 0.5, 1.0)] * (len(sizes) - 1)):
+                left = total
+                for k in range(len(sizes)):
+                    gens, pol = separable.handoff_budget(o, sizes, k, left)
+                    assert gens >= split[k][0] and gens * o.population + pol <= left
+                    # a group spends between one generation and all of its budget
+                    use = gens * o.population + pol
+                    if k < len(sizes) - 1:
+                        use = max(o.population, int(use * spent[k]))
+                    left -= use
+                assert left >= 0
+
+
+def test_a_converged_group_hands_its_unspent_budget_to_the_group_after_it(monkeypatch):
+    p = problem("harsha9_max_w0.5")
+    o = Optimizer(**{**SMALL, "handoff_patience": 12})
+    calls = []
+
+    def recording(*args, **kwargs):
+        res = run_ga(*args, **kwargs)
+        calls.append((kwargs["budgets"], kwargs["patience"], res))
+        return res
+
+    monkeypatch.setattr(separable, "run_ga", recording)
+    out = separable.run(p, o, [0, 1, 2, 3])
+    (b0, pat0, r0), (b1, pat1, r1) = calls
+    assert (pat0, pat1) == (12, 0)  # the last group spends all that is left
+    total = o.population * o.max_generations + o.polish
+    split = separable.budget_split(o, [6, 6])
+    assert b0 == [split[0]] * 4
+    handed = 0
+    for i, r in enumerate(out):
+        left = total - 1 - r0[i].n_eval
+        gens, pol = b1[i]
+        assert gens * o.population + pol == left and r.n_eval == r0[i].n_eval + r1[i].n_eval + 1 <= total
+        if r0[i].n_eval < split[0][0] * o.population + split[0][1]:  # the first group stopped early
+            handed += 1
+            assert gens > split[1][0] or pol > split[1][1]
+    assert handed > 0
+
+
+def test_a_seed_with_hand_off_gives_the_same_numbers_alone_or_beside_others():
+    p = problem("headrest10_max_w0.5")
+    o = Optimizer(**{**SMALL, "handoff_patience": 12})
+    (alone,) = separable.run(p, o, [5])
+    beside = separable.run(p, o, [3, 5, 6, 7])[1]
+    np.testing.assert_array_equal(alone.x, beside.x)
+    assert (alone.f, alone.n_eval, alone.n_gen, alone.stop) == (beside.f, beside.n_eval, beside.n_gen,
+                                                                beside.stop)
+    np.testing.assert_array_equal(np.array(alone.history), np.array(beside.history))

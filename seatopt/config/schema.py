@@ -731,6 +731,11 @@ class Optimizer(Strict):
         "of variables (derived from the model's structure), optimise each group as its own "
         "problem with its share of the budget, then evaluate the combined design; variables "
         "no term depends on stay at their nominal value within bounds. Off: one joint GA")
+    handoff_patience: int = Field(
+        default=0, ge=0, description="with decompose and more than one group: a group's "
+        "orthogonal polish that has not improved for this many evaluations stops, and what its "
+        "seed's budget has left goes to the groups after it (in proportion to their number of "
+        "variables); the last group spends all that is left. 0: each group spends its fixed share")
     restart_on_stall: bool = Field(
         default=False, description="on a stall, start a fresh population (keeping the best found "
         "so far as the result) until max_generations is used up, instead of stopping")

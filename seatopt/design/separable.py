@@ -26,6 +26,15 @@ problem, which is the result. Budget: the joint run's ``population * max_generat
 polish`` evaluations per seed, of which one is the final check; the rest is split between
 the groups in proportion to their number of variables, each group's polish taking what its
 whole generations leave. Every sub-problem evaluation counts as one evaluation.
+
+With ``optimizer.handoff_patience`` (> 0) the split adapts per seed, from that seed's own
+history alone: the groups run in turn; a group's orthogonal polish that has not improved
+for ``handoff_patience`` evaluations stops (the group has converged), and the evaluations
+its seed has left are shared by the groups after it in proportion to their number of
+variables (:func:`handoff_budget`; the extra becomes whole generations of their GA). The
+last group spends all that is left. For the paper's headrest10 Eq. 8 cell the horizontal
+group (first) converges within about 4000 evaluations and the vertical one, which needs
+GA generations most, gets the rest.
 """
 
 from __future__ import annotations
@@ -240,7 +249,9 @@ def budget_split(opt: Optimizer, sizes: list[int]) -> list[tuple[int, int]]:
 
     Each group gets ``floor((budget - 1) * size / sum(sizes))`` evaluations: its share of
     ``polish`` (rounded down), whole generations of ``population`` from the rest, and, when
-    ``polish > 0``, what those generations leave added to its polish.
+    ``polish > 0``, what those generations leave added to its polish. (With
+    ``handoff_patience``, :func:`handoff_budget` gives the groups after the first their
+    budgets from what each seed has left.)
 
     Raises
     ------
@@ -260,6 +271,23 @@ def budget_split(opt: Optimizer, sizes: list[int]) -> list[tuple[int, int]]:
     return out
 
 
+def handoff_budget(opt: Optimizer, sizes: list[int], k: int, left: int) -> tuple[int, int]:
+    """``(max_generations, polish)`` of group ``k`` for a seed with ``left`` evaluations
+    still unspent (of the joint budget less the final check) when groups ``0..k-1`` are
+    done, with ``optimizer.handoff_patience``.
+
+    The group gets ``floor(left * size_k / sum(sizes[k:]))`` evaluations (all of ``left``
+    when it is the last): what the groups before it left unspent is shared by it and the
+    groups after it in proportion to their number of variables. Its polish keeps the
+    share of ``polish`` :func:`budget_split` gives it; the extra goes to whole generations,
+    and what they leave to the polish. When no group stops early, group 0 gets exactly
+    its :func:`budget_split` budget and the others at least theirs.
+    """
+    b = left if k == len(sizes) - 1 else int(left * sizes[k] / sum(sizes[k:]))
+    gens = max(1, (b - int(opt.polish * sizes[k] / sum(sizes))) // opt.population)
+    return gens, max(0, b - gens * opt.population) if opt.polish else 0
+
+
 def plan(problem: Problem, opt: Optimizer) -> tuple[Decomposition, list[tuple[int, int]]] | None:
     """The groups and their ``(max_generations, polish)`` when :func:`run` decomposes
     ``problem`` under ``opt``; None when it runs the joint GA (``decompose`` off, a vector
@@ -277,8 +305,10 @@ def plan(problem: Problem, opt: Optimizer) -> tuple[Decomposition, list[tuple[in
 
 def describe(problem: Problem, opt: Optimizer) -> dict | None:
     """What :func:`run` does with ``problem`` beyond the joint GA, for a run's record: per
-    group its variables, terms, constraints, generations and polish; the idle variables
-    and the values they are held at. None for a joint run."""
+    group its variables, terms, constraints, generations and polish (with
+    ``handoff_patience``, the shares before any hand-off: a group after one that stopped
+    early gets more, see :func:`handoff_budget`); the idle variables and the values they
+    are held at. None for a joint run."""
     planned = plan(problem, opt)
     if planned is None:
         return None
@@ -293,6 +323,7 @@ def describe(problem: Problem, opt: Optimizer) -> dict | None:
         "idle_rule": "no active term or constraint depends on these: held at the nominal "
                      "value, rounded to an integer and clipped to the bounds",
         "constant": list(parts.constant),
+        "handoff_patience": opt.handoff_patience if len(parts.groups) > 1 else 0,
     }
 
 
@@ -335,20 +366,28 @@ def run(problem: Problem, opt: Optimizer, seeds: list[int] | None = None, *,
     fixed = fixed_design(problem)
     X = np.tile(fixed, (len(seeds), 1))
     per_seed: list[list[SeedResult]] = [[] for _ in seeds]
+    sizes = [g.variables.size for g in parts.groups]
+    handoff = opt.handoff_patience > 0 and len(parts.groups) > 1
+    left = [opt.population * opt.max_generations + opt.polish - 1] * len(seeds)  # per seed
     offset = 0
-    for group, (gens, pol) in zip(parts.groups, split, strict=True):
+    for k, (group, (gens, pol)) in enumerate(zip(parts.groups, split, strict=True)):
         sub = opt.model_copy(update={"max_generations": gens, "polish": pol, "seeds": seeds})
+        budgets = ([handoff_budget(opt, sizes, k, b) for b in left] if handoff
+                   else [(gens, pol)] * len(seeds))
         v = group.variables
 
         def progress(running: int, gen: int, offset: int = offset) -> None:
             if on_generation:  # no seed is done before the last group: all still run
-                on_generation(len(seeds), offset + gen)
+                on_generation(len(seeds), min(offset + gen, opt.max_generations))
 
+        last = k == len(parts.groups) - 1
         res = run_ga(GroupObjective(problem, group, fixed), exp.lower[v], exp.upper[v],
-                     exp.integer[v], sub, seeds, on_generation=progress)
+                     exp.integer[v], sub, seeds, on_generation=progress, budgets=budgets,
+                     patience=0 if last or not handoff else opt.handoff_patience)
         for i, r in enumerate(res):
             X[i, v] = r.x
             per_seed[i].append(r)
+            left[i] -= r.n_eval
         offset += max(r.n_gen for r in res)
     f, cv = _split(problem(X), len(X))
     out = []

@@ -169,7 +169,7 @@ STEP_FLOOR = 1e-7
 
 def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, x0: np.ndarray,
                       f0: float, budget: int, rng: np.random.Generator, cv0: float = 0.0,
-                      on_iteration: Callable[[], None] | None = None
+                      on_iteration: Callable[[], None] | None = None, patience: int = 0
                       ) -> tuple[np.ndarray, float, int, int, float]:
     """Integer pattern search along random orthonormal bases, from one design.
 
@@ -181,7 +181,8 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
     max objective (two band peaks of equal height) the descent cone rarely contains a
     coordinate axis. When the step no longer reaches a new integer, or falls below
     ``STEP_FLOOR`` of the span, it restarts at ``ORTHO_STEP`` from the best design; it
-    stops when the next iteration would exceed ``budget`` evaluations.
+    stops when the next iteration would exceed ``budget`` evaluations, or, with
+    ``patience > 0``, once ``patience`` evaluations in a row have not improved the design.
 
     Parameters
     ----------
@@ -197,6 +198,8 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
     on_iteration : callable, optional
         Called after every iteration (a long polish keeps reporting progress, and a pool
         worker whose parent died finds out there).
+    patience : int
+        Stop after this many evaluations without improvement (0: spend the budget).
 
     Returns
     -------
@@ -206,8 +209,8 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
     x, f, cv = np.array(x0, float), float(f0), float(cv0)
     n = x.size
     span = enc.xu - enc.xl
-    step, used, n_pen = ORTHO_STEP, 0, 0
-    while used + 2 * n <= budget:
+    step, used, n_pen, improved = ORTHO_STEP, 0, 0, 0
+    while used + 2 * n <= budget and not (patience and used - improved >= patience):
         Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
         cand = enc.decode(enc.encode(x)[None, :] + step * span * np.concatenate([Q, -Q]))
         fc, cvc = _split(objective(cand), 2 * n)
@@ -218,7 +221,7 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
         j = int(constraint_order(fc, cvc)[0])
         if constraint_better(fc[j], cvc[j], f, cv):
             x, f, cv = cand[j], float(fc[j]), float(cvc[j])
-            step = min(2 * step, 1.0)
+            step, improved = min(2 * step, 1.0), used
             continue
         step /= 2
         if step < STEP_FLOOR or not np.any(cand != x[None, :]):
@@ -420,7 +423,8 @@ def _migrate(islands: list, fraction: float) -> None:
 
 def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer, opt: Optimizer,
            seeds: list[int] | None = None, *, on_generation: Callable[[int, int], None] | None = None,
-           on_seed_done: Callable[[SeedResult], None] | None = None) -> list[SeedResult]:
+           on_seed_done: Callable[[SeedResult], None] | None = None,
+           budgets: list[tuple[int, int]] | None = None, patience: int = 0) -> list[SeedResult]:
     """Minimise ``objective`` over integer designs, for several seeds in lockstep.
 
     Parameters
@@ -439,6 +443,11 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
         ``(seeds_running, generation)`` after each generation, for progress display.
     on_seed_done : callable, optional
         Called with each seed's result as soon as that seed stops (to save it at once).
+    budgets : list of (int, int), optional
+        Per seed (in ``seeds`` order), its ``(max_generations, polish)`` in place of ``opt``'s.
+    patience : int
+        Passed to :func:`orthogonal_search`: the polish stops after this many evaluations
+        without improvement (0: it spends its budget).
 
     Returns
     -------
@@ -450,8 +459,12 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
     seeds = list(opt.seeds if seeds is None else seeds)
     per_island = opt.population // opt.islands
     island_cls = ENGINES[opt.engine]
+    if budgets is None:
+        budgets = [(opt.max_generations, opt.polish)] * len(seeds)
+    if len(budgets) != len(seeds):
+        raise ValueError(f"{len(budgets)} budgets for {len(seeds)} seeds")
     runs = []
-    for s in seeds:
+    for s, (max_gen, pol) in zip(seeds, budgets, strict=True):
         # Island streams derive from the seed alone, so a seed's result does not depend
         # on the other seeds in the batch.
         streams = np.random.SeedSequence(s).generate_state(opt.islands)
@@ -459,6 +472,7 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
             "seed": s, "islands": [island_cls(enc, opt, per_island, int(st)) for st in streams],
             "best": [], "hist": [], "n_eval": 0, "stop": None, "t0": time.perf_counter(),
             "x": None, "f": np.inf, "cv": np.inf, "seconds": 0.0, "n_pen": 0, "local": [], "restarts": 0,
+            "max_gen": int(max_gen), "polish": int(pol),
         })
     gen = 0
     while any(r["stop"] is None for r in runs):
@@ -490,30 +504,31 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
             # monotone), which restarts reset; the result is the best over all of them.
             # (An infeasible best counts as inf: no stall until the seed is feasible.)
             r["local"].append(float(fs[i_best]) if cvs[i_best] == 0 else np.inf)
-            r["stop"] = stop_reason(r["local"], opt.max_generations, opt.stall_generations,
+            r["stop"] = stop_reason(r["local"], r["max_gen"], opt.stall_generations,
                                     opt.function_tolerance)
-            if len(r["best"]) >= opt.max_generations:
+            if len(r["best"]) >= r["max_gen"]:
                 r["stop"] = "max_generations"
             elif r["stop"] == "stall" and opt.restart_on_stall:
                 r["restarts"] += 1
                 r["local"], r["stop"] = [], None
                 streams = np.random.SeedSequence([r["seed"], r["restarts"]]).generate_state(opt.islands)
                 r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
-            if r["stop"] and opt.polish and opt.polish_method == "orthogonal":
+            if r["stop"] and r["polish"] and opt.polish_method == "orthogonal":
                 rng = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM]))
 
                 def tick(gen: int = gen) -> None:
                     if on_generation:  # progress (and a parent-death check) during the polish
                         on_generation(sum(q["stop"] is None for q in runs), gen)
 
-                x, f, used, pen, cv = orthogonal_search(objective, enc, r["x"], r["f"], opt.polish,
-                                                        rng, r["cv"], on_iteration=tick)
+                x, f, used, pen, cv = orthogonal_search(objective, enc, r["x"], r["f"], r["polish"],
+                                                        rng, r["cv"], on_iteration=tick,
+                                                        patience=patience)
                 r["x"], r["f"], r["cv"], r["n_eval"] = x, f, cv, r["n_eval"] + used
                 r["n_pen"] += pen
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
-            elif r["stop"] and opt.polish:
+            elif r["stop"] and r["polish"]:
                 X, f, used, pen, cv = polish(objective, enc, r["x"][None, :], np.array([r["f"]]),
-                                             opt.polish, cv0=np.array([r["cv"]]))
+                                             r["polish"], cv0=np.array([r["cv"]]))
                 r["x"], r["f"], r["cv"], r["n_eval"] = X[0], float(f[0]), float(cv[0]), r["n_eval"] + used
                 r["n_pen"] += int(pen[0])
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row

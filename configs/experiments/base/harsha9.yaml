@@ -28,7 +28,8 @@ objective:
 # seed), spent as measured most reliable over 20 seeds (README, "Reliability of one
 # seed"): each separable group of variables optimised on its own (decompose), a GA of
 # population 100 x 100 generations with wide SBX/PM distributions (eta 3), then an
-# orthogonal pattern search of 5000 evaluations; 15000 evaluations per seed in all. For
+# orthogonal pattern search of 5000 evaluations, a converged group's unspent evaluations
+# handed to the group after it; 15000 evaluations per seed in all. For
 # the paper's GA: --set optimizer.decompose=false --set optimizer.population=50
 # --set optimizer.max_generations=300 --set optimizer.polish=0
 # --set optimizer.eta_crossover=15 --set optimizer.eta_mutation=20
@@ -46,4 +47,7 @@ optimizer:
   decompose: true
   polish: 5000
   polish_method: orthogonal
+  # A group (vertical or horizontal) whose polish has not improved for 500 evaluations
+  # stops; its seed's unspent evaluations go to the group after it (issue 14).
+  handoff_patience: 500
   seeds: [0, 1, 2, 3, 4]
