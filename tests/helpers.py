@@ -12,6 +12,16 @@ import pandas as pd
 import pytest
 
 
+def foreground_signals() -> None:
+    """``preexec_fn`` of a subprocess that a test sends SIGINT: SIGINT and SIGQUIT as a
+    terminal's foreground job has them. A shell starts background jobs (``make test &``,
+    ``nohup``) with both ignored, an ignored disposition is inherited through exec, and
+    Python then installs no Ctrl-C handler: the test's signal would be lost (the run exited
+    0; found running the suite in the background)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGQUIT, signal.SIG_DFL)
+
+
 def seatopt_exe() -> str:
     """The installed ``seatopt`` console script (beside this interpreter, else on PATH)."""
     exe = Path(sys.executable).parent / "seatopt"

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 from attack_helpers import CELL, no_partial_files, run_cli, same_results, seatopt_cmd, set_args
+from helpers import foreground_signals
 
 from seatopt.run.runner import Job, run_jobs
 
@@ -51,7 +52,7 @@ def interrupt_after_first_seed(out: Path, cwd: Path, sig: int) -> tuple[int, str
     status, stderr and how many seed files were there when the signal was sent."""
     proc = subprocess.Popen(seatopt_cmd(*cli_args(out)), cwd=cwd, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"},
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=foreground_signals)
     try:
         while True:
             line = proc.stdout.readline()

@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from helpers import assert_frames_bitwise_equal, seatopt_exe
+from helpers import assert_frames_bitwise_equal, foreground_signals, seatopt_exe
 
 import seatopt
 from seatopt.design.experiment import load_experiment
@@ -71,7 +71,8 @@ class Run:
         with open(self.out, "w") as out, open(self.err, "w") as err:
             self.proc = subprocess.Popen(
                 [seatopt_exe(), "run", *map(str, configs), "--workers", str(workers)],
-                cwd=cwd, stdout=out, stderr=err, start_new_session=True)
+                cwd=cwd, stdout=out, stderr=err, start_new_session=True,
+                preexec_fn=foreground_signals)
         self.pgid = self.proc.pid
 
     def wait_until(self, predicate, timeout: float = 120.0, what: str = "") -> None:
