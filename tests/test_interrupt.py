@@ -428,3 +428,44 @@ def test_sigint_of_the_parent_with_two_workers_stops_the_work(tmp_path, runs):
     assert "Traceback" not in run.stderr
     finished = [len(seed_files(run_dir(c))) for c in configs]
     assert sum(finished) < len(CELL_SEEDS) * len(configs), f"all cells ran to the end: {finished}"
+
+
+# ------------------------------------------------------------------ a worker stopped mid-write
+
+def _write_slowly(path: str, report) -> None:
+    """A pool task caught inside an atomic write: it says so, then waits to be stopped."""
+    from seatopt.run.store import atomic_open
+
+    with atomic_open(path) as fh:
+        fh.write(b"partial")
+        report({"writing": os.getpid()})
+        time.sleep(60)
+
+
+class _StopNow(Exception):
+    pass
+
+
+def test_a_worker_stopped_inside_an_atomic_write_leaves_no_temporary_file(tmp_path):
+    """The parent stops its workers (Ctrl-C, an error, a closed pipe) with SIGTERM; a worker
+    in the middle of writing a seed file unwinds, its temporary file is removed, and it has
+    exited when ``run`` raises (found as a ``.seed-0002.parquet.*.tmp`` left by
+    test_a_closed_pipe_keeps_every_finished_seed with 2 workers)."""
+    from seatopt.run.executors import ProcessExecutor
+
+    target = tmp_path / "seeds" / "seed-0000.parquet"
+    pids = []
+
+    def on_event(event):
+        if "writing" in event:
+            pids.append(event["writing"])
+            raise _StopNow
+
+    with pytest.raises(_StopNow):
+        for _ in ProcessExecutor(1).run([(_write_slowly, (str(target),))], on_event):
+            pass
+    assert pids
+    assert not target.exists()
+    assert not list(target.parent.iterdir()), "temporary file left"
+    with pytest.raises(ProcessLookupError):  # the worker has exited (and was reaped)
+        os.kill(pids[0], 0)

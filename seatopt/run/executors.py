@@ -78,14 +78,56 @@ _PARENT: int | None = None
 _LIMITS: Any = None  # kept alive: BLAS stays at one thread for the worker's life
 
 
+_IN_TASK = False
+STOP_WAIT_S = 5.0  # how long a stopping parent waits for its workers to unwind
+
+
+class _WorkerStopped(BaseException):
+    """SIGTERM in a pool worker during a task (the parent stopping its workers)."""
+
+
+def _on_worker_sigterm(signum: int, frame: object) -> None:
+    # In a task, unwind it: every atomic write in progress removes its temporary file and
+    # a seed's history is not left without its seed file. Idle: nothing to clean up.
+    if _IN_TASK:
+        raise _WorkerStopped
+    os._exit(128 + signum)
+
+
+def _pool_task(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+    """A task in a pool worker; a SIGTERM during it exits the worker once it has unwound."""
+    global _IN_TASK
+    _IN_TASK = True
+    try:
+        return fn(*args, **kwargs)
+    except _WorkerStopped:
+        os._exit(128 + signal.SIGTERM)
+    finally:
+        _IN_TASK = False
+
+
 def _pool_init(events: Any, parent: int) -> None:
     """Worker set-up: Ctrl-C is left to the parent, which stops the workers (no traceback
-    per worker); BLAS runs one thread per process; progress goes to ``events``."""
+    per worker) with SIGTERM, which unwinds the task in progress (:func:`_pool_task`);
+    BLAS runs one thread per process; progress goes to ``events``."""
     global _QUEUE, _PARENT, _LIMITS
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent's SIGTERM handler is not ours
+    signal.signal(signal.SIGTERM, _on_worker_sigterm)  # the parent's handler is not ours
     _LIMITS = threadpool_limits(limits=1)
     _QUEUE, _PARENT = events, parent
+
+
+def _stop(procs: list) -> None:
+    """SIGTERM to the pool's workers, then wait (at most :data:`STOP_WAIT_S`) for them to
+    unwind and exit; a worker still alive then is killed."""
+    for proc in procs:
+        proc.terminate()
+    deadline = time.monotonic() + STOP_WAIT_S
+    for proc in procs:
+        proc.join(max(0.0, deadline - time.monotonic()))
+    for proc in procs:
+        if proc.is_alive():
+            proc.kill()
 
 
 class _PoolReport:
@@ -129,7 +171,8 @@ class ProcessExecutor:
         pool = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), mp_context=ctx,
                                    initializer=_pool_init, initargs=(events, os.getpid()))
         try:
-            index = {pool.submit(fn, *args, report=_PoolReport()): i for i, (fn, args) in enumerate(tasks)}
+            index = {pool.submit(_pool_task, fn, *args, report=_PoolReport()): i
+                     for i, (fn, args) in enumerate(tasks)}
             pending = set(index)
             while pending:
                 finished, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
@@ -140,9 +183,9 @@ class ProcessExecutor:
                     yield index[fut], result
         except BaseException:
             # Ctrl-C or an error: stop the workers now. Finished seeds are already saved
-            # atomically; a seed in progress is simply run again next time.
-            for proc in list(getattr(pool, "_processes", {}).values()):
-                proc.terminate()
+            # atomically; a seed in progress is simply run again next time, and its
+            # worker removes what it was writing before it exits.
+            _stop(list(getattr(pool, "_processes", {}).values()))
             pool.shutdown(wait=False, cancel_futures=True)
             raise
         pool.shutdown()
