@@ -736,6 +736,20 @@ class Optimizer(Strict):
         "orthogonal polish that has not improved for this many evaluations stops, and what its "
         "seed's budget has left goes to the groups after it (in proportion to their number of "
         "variables); the last group spends all that is left. 0: each group spends its fixed share")
+    niche_radius: float = Field(
+        default=0, ge=0, description="clearing (Petrowski 1996) in the GA's survival: designs "
+        "within this Euclidean distance of a better one, in the encoded space scaled to [0, 1] "
+        "per variable, beyond the best niche_capacity of their niche, rank after every kept "
+        "design (survival and tournament), so other basins stay in the population; at the "
+        "end the best design of each of the niche_polish best niches is polished. 0: off "
+        "(vectorized engine only)")
+    niche_capacity: int = Field(default=1, ge=1, description="with niche_radius: designs per "
+                                "niche that keep their rank")
+    niche_polish: int = Field(
+        default=1, ge=1, description="with niche_radius and an orthogonal polish: polish the best "
+        "design of this many niches of the final population (best first, each at least "
+        "niche_radius from the ones before), each with an equal share of the polish budget, and "
+        "keep the best polished value")
     restart_on_stall: bool = Field(
         default=False, description="on a stall, start a fresh population (keeping the best found "
         "so far as the result) until max_generations is used up, instead of stopping")
@@ -766,6 +780,8 @@ class Optimizer(Strict):
         evaluations = self.population * (self.max_generations + 1) * len(self.seeds)
         if evaluations > limits.get("evaluations"):
             raise Located(("population",), limits.message("evaluations", evaluations))
+        if self.niche_radius > 0 and self.engine != "vectorized":
+            raise Located(("niche_radius",), "niche_radius needs engine: vectorized")
         if self.population // self.islands < 2:
             raise ValueError(f"population {self.population} over {self.islands} islands leaves "
                              "fewer than 2 individuals per island")

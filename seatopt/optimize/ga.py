@@ -16,6 +16,17 @@ Termination follows the paper's Table 6, measured on each seed's best objective:
 termination is not used: for integer problems its design-space tolerance is always zero
 and it stops after ``period + 1`` generations whatever the progress.
 
+Niching (``niche_radius > 0``, vectorized engine, off by default): the survival step is
+clearing (Petrowski 1996, :func:`clearing`): of the designs within ``niche_radius`` of a
+better one (Euclidean distance in the encoded space scaled to [0, 1] per variable), only
+the best ``niche_capacity`` of each niche keep their rank; the others rank after every kept
+design, in survival and in the tournament. The population then keeps the best designs of
+several basins instead of collapsing into one. With an orthogonal polish and
+``niche_polish > 1`` the polish budget is split between the seed's best and the best
+design of each further niche of its final population (:func:`niche_leaders`), and the
+best *polished* design is the result (a basin's GA value does not tell which polishes
+best).
+
 Constraints (an objective returning ``(f, G)``, ``G <= 0`` feasible) are handled by Deb's
 constraint-domination rule, :func:`constraint_order` and :func:`constraint_better`, in
 tournament selection, survival, migration and the choice of each seed's best: a feasible
@@ -311,6 +322,47 @@ class _PymooIsland:
         self.algo.pop = Population.merge(keep, migrants)
 
 
+def clearing(U: np.ndarray, F: np.ndarray, CV: np.ndarray, xl: np.ndarray, xu: np.ndarray,
+             radius: float, capacity: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Clearing (Petrowski 1996) of a population: its order for survival, and which are cleared.
+
+    Designs are visited best first (Deb's rule, :func:`constraint_order`); each one not yet
+    cleared heads a niche: of the designs after it within Euclidean distance ``radius`` of
+    it, in the encoded space scaled to [0, 1] per variable (``(U - xl) / (xu - xl)``), the
+    first ``capacity - 1`` keep their rank and the others are cleared. The order returned
+    puts every kept design (best first) before every cleared one (best first), so a
+    niche's best design survives however many better designs crowd another niche.
+
+    Returns
+    -------
+    order : int array, a permutation of the rows; cleared : bool array, per row.
+    """
+    from scipy.spatial.distance import cdist  # here: its import costs 0.1 s, and only clearing needs it
+
+    Z = (np.asarray(U, float) - xl) / np.where(xu > xl, xu - xl, 1.0)
+    first = constraint_order(F, CV)
+    Z = Z[first]
+    near = cdist(Z, Z, "sqeuclidean") < radius * radius
+    cleared_sorted = np.zeros(len(first), bool)
+    for i in range(len(first)):
+        if cleared_sorted[i]:
+            continue
+        members = np.flatnonzero(near[i, i + 1:] & ~cleared_sorted[i + 1:]) + i + 1
+        cleared_sorted[members[capacity - 1:]] = True
+    order = first[np.concatenate([np.flatnonzero(~cleared_sorted), np.flatnonzero(cleared_sorted)])]
+    cleared = np.zeros(len(first), bool)
+    cleared[first] = cleared_sorted
+    return order, cleared
+
+
+def niche_leaders(U: np.ndarray, F: np.ndarray, CV: np.ndarray, xl: np.ndarray, xu: np.ndarray,
+                  radius: float, count: int) -> np.ndarray:
+    """Rows of the best design of each of the ``count`` best niches (clearing with one
+    design per niche, :func:`clearing`), best first."""
+    order, cleared = clearing(U, F, CV, xl, xu, radius, 1)
+    return order[~cleared[order]][:count]
+
+
 class _VectorIsland:
     """The same GA as pymoo's, on plain arrays: binary tournament on fitness, SBX and
     polynomial mutation (pymoo's ``cross_sbx`` and ``mut_pm`` kernels), the snapping
@@ -337,10 +389,15 @@ class _VectorIsland:
     def _offspring(self, n_off: int) -> np.ndarray:
         rng, n_mat = self.rng, (n_off + 1) // 2
         a, b = rng.integers(0, len(self.U), (2, 2 * n_mat))
-        fa, fb, ca, cb = self.F[a], self.F[b], self.CV[a], self.CV[b]
         tie = rng.random(a.size) < 0.5
-        win = np.where(constraint_better(fa, ca, fb, cb), a,
-                       np.where(constraint_better(fb, cb, fa, ca), b, np.where(tie, a, b)))
+        if self.opt.niche_radius > 0:
+            # The population is in clearing order (kept designs first, best first): the
+            # earlier of the two wins, a cleared design only against a worse cleared one.
+            win = np.minimum(a, b)
+        else:
+            fa, fb, ca, cb = self.F[a], self.F[b], self.CV[a], self.CV[b]
+            win = np.where(constraint_better(fa, ca, fb, cb), a,
+                           np.where(constraint_better(fb, cb, fa, ca), b, np.where(tie, a, b)))
         parents = self.U[win].reshape(2, n_mat, -1)
         Q = parents.copy()
         do = rng.random(n_mat) < self.opt.crossover_fraction
@@ -374,12 +431,19 @@ class _VectorIsland:
 
     def tell(self, F: np.ndarray, CV: np.ndarray | None = None) -> None:
         CV = np.zeros(len(F)) if CV is None else np.asarray(CV, float)
-        if self.U is None:
+        if self.U is None and self.opt.niche_radius > 0:
+            U, Fall, CVall = self._asked, np.asarray(F, float), CV
+        elif self.U is None:
             self.U, self.F, self.CV = self._asked, np.asarray(F, float), CV
             return
-        U = np.concatenate([self.U, self._asked])
-        Fall, CVall = np.concatenate([self.F, F]), np.concatenate([self.CV, CV])
-        keep = constraint_order(Fall, CVall)[: self.n]
+        else:
+            U = np.concatenate([self.U, self._asked])
+            Fall, CVall = np.concatenate([self.F, F]), np.concatenate([self.CV, CV])
+        if self.opt.niche_radius > 0:
+            keep = clearing(U, Fall, CVall, self.xl, self.xu, self.opt.niche_radius,
+                            self.opt.niche_capacity)[0][: self.n]
+        else:
+            keep = constraint_order(Fall, CVall)[: self.n]
         self.U, self.F, self.CV = U[keep], Fall[keep], CVall[keep]
 
     def replace_worst(self, U: np.ndarray, F: np.ndarray, CV: np.ndarray | None = None) -> None:
@@ -419,6 +483,19 @@ def _migrate(islands: list, fraction: float) -> None:
         sent.append((isl.U[best].copy(), isl.F[best].copy(), isl.CV[best].copy()))
     for i, isl in enumerate(islands):
         isl.replace_worst(*sent[i - 1])
+
+
+def _other_niches(r: dict, enc: Encoding, opt: Optimizer) -> list[tuple[np.ndarray, float, float]]:
+    """The best design of each further niche of a seed's final population (at most
+    ``niche_polish - 1``, each at least ``niche_radius`` from the seed's best and from each
+    other), as ``(x, f, cv)``, best first."""
+    U = np.concatenate([enc.encode(r["x"])[None, :]] + [isl.U for isl in r["islands"]])
+    F = np.concatenate([[r["f"]]] + [isl.F for isl in r["islands"]])
+    CV = np.concatenate([[r["cv"]]] + [isl.CV for isl in r["islands"]])
+    F = np.where(np.arange(len(F)) == 0, -np.inf, F)  # the seed's best heads the first niche
+    rows = niche_leaders(U, F, np.where(np.arange(len(F)) == 0, 0.0, CV), enc.xl, enc.xu,
+                         opt.niche_radius, opt.niche_polish)
+    return [(enc.decode(U[i]), float(F[i]), float(CV[i])) for i in rows if i != 0]
 
 
 def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer, opt: Optimizer,
@@ -520,9 +597,21 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                     if on_generation:  # progress (and a parent-death check) during the polish
                         on_generation(sum(q["stop"] is None for q in runs), gen)
 
-                x, f, used, pen, cv = orthogonal_search(objective, enc, r["x"], r["f"], r["polish"],
-                                                        rng, r["cv"], on_iteration=tick,
-                                                        patience=patience)
+                starts = [(r["x"], r["f"], r["cv"])]
+                if opt.niche_radius > 0 and opt.niche_polish > 1:
+                    starts += _other_niches(r, enc, opt)
+                shares = [r["polish"] // len(starts)] * len(starts)
+                shares[0] += r["polish"] - sum(shares)
+                used, pen, best = 0, 0, None
+                for k, ((x0, f0, cv0), share) in enumerate(zip(starts, shares, strict=True)):
+                    if k:  # each further niche's polish has its own stream of the seed
+                        rng = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM, k]))
+                    x, f, u, p, cv = orthogonal_search(objective, enc, x0, f0, share, rng, cv0,
+                                                       on_iteration=tick, patience=patience)
+                    used, pen = used + u, pen + p
+                    if best is None or constraint_better(f, cv, best[1], best[2]):
+                        best = (x, f, cv)
+                x, f, cv = best
                 r["x"], r["f"], r["cv"], r["n_eval"] = x, f, cv, r["n_eval"] + used
                 r["n_pen"] += pen
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
