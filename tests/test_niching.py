@@ -19,12 +19,12 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 from test_optimize import INTEGER, LOWER, UPPER, log_quadratic
+from test_separable import SMALL, problem
 
 import seatopt.optimize.ga as ga
 from seatopt.config.schema import Optimizer
 from seatopt.design import separable
 from seatopt.optimize.ga import Encoding, _VectorIsland, clearing, niche_leaders, run_ga
-from test_separable import SMALL, problem
 
 ENC = Encoding(LOWER, UPPER, INTEGER, True)
 A = np.array([3.0, 10.0, 20.0, 40.0, 2.0])  # two integer minima far apart in log space
