@@ -127,6 +127,16 @@ def test_the_niche_polish_starts_from_the_best_of_distinct_niches_and_keeps_the_
             assert scaled_distance(starts[i], starts[j]) >= 0.2
     assert three.f == min(c[3] for c in calls)
     assert three.n_eval <= 30 * 15 + 300
+    # with a probe: a probe of 60 each, then the best probed design goes on with the rest
+    calls.clear()
+    (probed,) = run_ga(two_basins, LOWER, UPPER, INTEGER,
+                       base.model_copy(update={"niche_polish": 3, "niche_probe": 0.2}), [2])
+    probes, rest = calls[:-1], calls[-1]
+    assert [c[2] for c in probes] == [60] * len(probes) and len(probes) >= 2
+    best_probe = min(probes, key=lambda c: c[3])
+    assert rest[1] == best_probe[3] and rest[2] == 300 - sum(c[4] for c in probes)
+    assert probed.f == rest[3] <= best_probe[3]
+    assert probed.n_eval == ga_evals + sum(c[4] for c in calls) <= 30 * 15 + 300
 
 
 def test_a_seed_with_niching_gives_the_same_numbers_alone_or_beside_others():
@@ -157,4 +167,6 @@ def test_niching_options_are_validated():
         Optimizer(niche_radius=-1)
     with pytest.raises(ValidationError):
         Optimizer(niche_capacity=0)
+    with pytest.raises(ValidationError):
+        Optimizer(niche_probe=0.6)
     assert Optimizer().niche_radius == 0

@@ -750,6 +750,10 @@ class Optimizer(Strict):
         "design of this many niches of the final population (best first, each at least "
         "niche_radius from the ones before), each with an equal share of the polish budget, and "
         "keep the best polished value")
+    niche_probe: float = Field(
+        default=0, ge=0, le=0.5, description="with niche_polish > 1: instead of equal shares, "
+        "each niche's polish first gets this fraction of the polish budget, then the best "
+        "polished one goes on with what is left (0: equal shares)")
     restart_on_stall: bool = Field(
         default=False, description="on a stall, start a fresh population (keeping the best found "
         "so far as the result) until max_generations is used up, instead of stopping")

@@ -600,18 +600,29 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 starts = [(r["x"], r["f"], r["cv"])]
                 if opt.niche_radius > 0 and opt.niche_polish > 1:
                     starts += _other_niches(r, enc, opt)
-                shares = [r["polish"] // len(starts)] * len(starts)
-                shares[0] += r["polish"] - sum(shares)
+                probe = min(int(r["polish"] * opt.niche_probe), r["polish"] // len(starts)) \
+                    if len(starts) > 1 else 0
+                if probe:  # a probe each, then the best probed one goes on with the rest
+                    shares = [probe] * len(starts)
+                else:  # equal shares
+                    shares = [r["polish"] // len(starts)] * len(starts)
+                    shares[0] += r["polish"] - sum(shares)
                 used, pen, best = 0, 0, None
                 for k, ((x0, f0, cv0), share) in enumerate(zip(starts, shares, strict=True)):
                     if k:  # each further niche's polish has its own stream of the seed
-                        rng = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM, k]))
-                    x, f, u, p, cv = orthogonal_search(objective, enc, x0, f0, share, rng, cv0,
+                        rng_k = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM, k]))
+                    else:
+                        rng_k = rng
+                    x, f, u, p, cv = orthogonal_search(objective, enc, x0, f0, share, rng_k, cv0,
                                                        on_iteration=tick, patience=patience)
                     used, pen = used + u, pen + p
                     if best is None or constraint_better(f, cv, best[1], best[2]):
-                        best = (x, f, cv)
-                x, f, cv = best
+                        best = (x, f, cv, rng_k)
+                x, f, cv, rng_k = best
+                if probe and r["polish"] - used > 0:
+                    x, f, u, p, cv = orthogonal_search(objective, enc, x, f, r["polish"] - used, rng_k, cv,
+                                                       on_iteration=tick, patience=patience)
+                    used, pen = used + u, pen + p
                 r["x"], r["f"], r["cv"], r["n_eval"] = x, f, cv, r["n_eval"] + used
                 r["n_pen"] += pen
                 r["hist"].append((gen + 1, r["f"], float("nan")))  # the polish, as one more row
