@@ -170,3 +170,18 @@ def test_niching_options_are_validated():
     with pytest.raises(ValidationError):
         Optimizer(niche_probe=0.6)
     assert Optimizer().niche_radius == 0
+
+
+def test_migrants_keep_the_population_in_clearing_order():
+    """With niching the tournament takes the earlier of two rows, so after a migration the
+    population must still be in clearing order (the worst by clearing make room, and the
+    migrants take their rank), not in plain fitness order with the migrants last."""
+    o = Optimizer(population=30, eta_crossover=3, eta_mutation=3, niche_radius=0.2, niche_capacity=3)
+    isl = _VectorIsland(ENC, o, 30, 4)
+    for _ in range(10):
+        isl.tell(two_basins(ENC.decode(isl.ask())))
+    U = np.stack([ENC.encode(A), ENC.encode(B)])  # the two best designs there are
+    isl.replace_worst(U, two_basins(ENC.decode(U)))
+    order, _ = clearing(isl.U, isl.F, isl.CV, ENC.xl, ENC.xu, 0.2, 3)
+    assert np.array_equal(order, np.arange(30))
+    assert tuple(isl.U[0]) == tuple(U[0])  # the best migrant now heads the population

@@ -429,29 +429,36 @@ class _VectorIsland:
         self._asked = found[: self.n]
         return self._asked
 
+    def _order(self, U: np.ndarray, F: np.ndarray, CV: np.ndarray) -> np.ndarray:
+        """Survival order: Deb's rule, or clearing with niching (the population is then kept
+        in this order, which the tournament relies on)."""
+        if self.opt.niche_radius > 0:
+            return clearing(U, F, CV, self.xl, self.xu, self.opt.niche_radius,
+                            self.opt.niche_capacity)[0]
+        return constraint_order(F, CV)
+
     def tell(self, F: np.ndarray, CV: np.ndarray | None = None) -> None:
         CV = np.zeros(len(F)) if CV is None else np.asarray(CV, float)
-        if self.U is None and self.opt.niche_radius > 0:
+        if self.U is None:
             U, Fall, CVall = self._asked, np.asarray(F, float), CV
-        elif self.U is None:
-            self.U, self.F, self.CV = self._asked, np.asarray(F, float), CV
-            return
+            if self.opt.niche_radius == 0:  # the first population as evaluated
+                self.U, self.F, self.CV = U, Fall, CVall
+                return
         else:
             U = np.concatenate([self.U, self._asked])
             Fall, CVall = np.concatenate([self.F, F]), np.concatenate([self.CV, CV])
-        if self.opt.niche_radius > 0:
-            keep = clearing(U, Fall, CVall, self.xl, self.xu, self.opt.niche_radius,
-                            self.opt.niche_capacity)[0][: self.n]
-        else:
-            keep = constraint_order(Fall, CVall)[: self.n]
+        keep = self._order(U, Fall, CVall)[: self.n]
         self.U, self.F, self.CV = U[keep], Fall[keep], CVall[keep]
 
     def replace_worst(self, U: np.ndarray, F: np.ndarray, CV: np.ndarray | None = None) -> None:
         CV = np.zeros(len(F)) if CV is None else CV
-        keep = constraint_order(self.F, self.CV)[: len(self.F) - len(U)]
+        keep = self._order(self.U, self.F, self.CV)[: len(self.F) - len(U)]
         self.U = np.concatenate([self.U[keep], U])
         self.F = np.concatenate([self.F[keep], F])
         self.CV = np.concatenate([self.CV[keep], CV])
+        if self.opt.niche_radius > 0:  # migrants take their place in the clearing order
+            order = self._order(self.U, self.F, self.CV)
+            self.U, self.F, self.CV = self.U[order], self.F[order], self.CV[order]
 
 
 def _unique_new(cand: np.ndarray, existing: np.ndarray) -> np.ndarray:
