@@ -310,7 +310,7 @@ def test_other_code_gives_a_new_run_folder_and_keeps_the_old(tmp_path, capsys, m
     assert run["code"] == upgraded and run["run_id"] == exp.hash
 
 
-@pytest.mark.parametrize("part", ["python", "numpy", "scipy", "pymoo", "seatopt", "source"])
+@pytest.mark.parametrize("part", ["python", "numpy", "scipy", "pymoo", "cma", "seatopt", "source"])
 def test_every_part_of_the_code_identity_moves_the_run_id(part, tmp_path, monkeypatch):
     base = job(tmp_path).resolve().hash
     ident = {**provenance.code_identity(), part: "other"}

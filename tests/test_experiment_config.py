@@ -132,7 +132,9 @@ def test_cells_share_the_papers_ga_bands_and_grid(name):
     # 5000-evaluation polish, per separable group (README, "Reliability of one seed").
     assert o.population * o.max_generations + o.polish == 50 * 300
     assert (o.population, o.max_generations, o.stall_generations, o.polish) == (100, 100, 50, 5000)
-    assert (o.decompose, o.polish_method, o.eta_crossover, o.eta_mutation) == (True, "orthogonal", 3, 3)
+    # the 10-DOF cells polish with CMA-ES on the relaxation first (README, "Reliability")
+    method = "cma" if c.model.name == "headrest10" else "orthogonal"
+    assert (o.decompose, o.polish_method, o.eta_crossover, o.eta_mutation) == (True, method, 3, 3)
     assert (o.function_tolerance, o.crossover_fraction, o.elite_count, o.migration_fraction) == (
         1e-6, 0.8, 3, 0.2)
     assert o.seeds == [0, 1, 2, 3, 4]
@@ -173,7 +175,9 @@ def test_extends_merges_the_base_files():
     assert set(base10.names) - set(base9.names) == {"k5v", "k5h", "c5v", "c5h"}
     assert base10.names == sorted(base10.names) and base9.names == sorted(base9.names)
     assert list(base10.config.variables)[:12] == list(base9.config.variables)
-    assert base10.config.optimizer == base9.config.optimizer
+    # inherited too, but for the one setting the headrest file overrides
+    assert base10.config.optimizer.polish_method == "cma"
+    assert base10.config.optimizer == base9.config.optimizer.model_copy(update={"polish_method": "cma"})
     assert base10.config.objective.grid == base9.config.objective.grid
     cell = load_experiment("headrest10_rms_w0.3")
     assert cell.names == base10.names
@@ -221,6 +225,7 @@ CHANGES_NUMBERS = {
     "max_generations": {"optimizer.max_generations": 120},
     "polish": {"optimizer.polish": 4000},
     "polish_method": {"optimizer.polish_method": "compass"},
+    "cma_share": {"optimizer.cma_share": 0.5},
     "decompose": {"optimizer.decompose": False},
     "eta": {"optimizer.eta_crossover": 15},
     "tolerance": {"optimizer.function_tolerance": 1e-8},

@@ -721,11 +721,17 @@ class Optimizer(Strict):
     polish: int = Field(
         default=0, ge=0, description="evaluations of a final integer local search (polish_method) "
         "from each seed's best design (0: none); it refines the GA's answer, mostly for max objectives")
-    polish_method: Literal["compass", "orthogonal"] = Field(
+    polish_method: Literal["compass", "orthogonal", "cma"] = Field(
         default="compass", description="the final local search: 'compass' moves one variable "
         "at a time (halving the step, stopping when it no longer moves); 'orthogonal' moves "
         "along random orthonormal bases, restarting its step until the polish budget is spent "
-        "(finds descent at the kinks of a max objective)")
+        "(finds descent at the kinks of a max objective); 'cma' first spends cma_share of the "
+        "polish on CMA-ES over the continuous relaxation (designs not rounded), then rounds "
+        "its best and goes on with the orthogonal search, from the free variables first "
+        "(follows narrow valleys across small integer variables that trap integer searches)")
+    cma_share: float = Field(
+        default=0.7, gt=0, le=1, description="with polish_method 'cma': the share of the polish "
+        "budget CMA-ES spends on the continuous relaxation; the rest goes to the integer search")
     decompose: bool = Field(
         default=False, description="when the objective is a sum of terms over disjoint groups "
         "of variables (derived from the model's structure), optimise each group as its own "
@@ -733,7 +739,7 @@ class Optimizer(Strict):
         "no term depends on stay at their nominal value within bounds. Off: one joint GA")
     handoff_patience: int = Field(
         default=0, ge=0, description="with decompose and more than one group: a group's "
-        "orthogonal polish that has not improved for this many evaluations stops, and what its "
+        "orthogonal or cma polish that has not improved for this many evaluations stops, and what its "
         "seed's budget has left goes to the groups after it (in proportion to their number of "
         "variables); the last group spends all that is left. 0: each group spends its fixed share")
     niche_radius: float = Field(
@@ -746,7 +752,7 @@ class Optimizer(Strict):
     niche_capacity: int = Field(default=1, ge=1, description="with niche_radius: designs per "
                                 "niche that keep their rank")
     niche_polish: int = Field(
-        default=1, ge=1, description="with niche_radius and an orthogonal polish: polish the best "
+        default=1, ge=1, description="with niche_radius and an orthogonal or cma polish: polish the best "
         "design of this many niches of the final population (best first, each at least "
         "niche_radius from the ones before), each with an equal share of the polish budget, and "
         "keep the best polished value")

@@ -28,7 +28,7 @@ the groups in proportion to their number of variables, each group's polish takin
 whole generations leave. Every sub-problem evaluation counts as one evaluation.
 
 With ``optimizer.handoff_patience`` (> 0) the split adapts per seed, from that seed's own
-history alone: the groups run in turn; a group's orthogonal polish that has not improved
+history alone: the groups run in turn; a group's polish (orthogonal or cma) that has not improved
 for ``handoff_patience`` evaluations stops (the group has converged), and the evaluations
 its seed has left are shared by the groups after it in proportion to their number of
 variables (:func:`handoff_budget`; the extra becomes whole generations of their GA). The

@@ -21,11 +21,17 @@ clearing (Petrowski 1996, :func:`clearing`): of the designs within ``niche_radiu
 better one (Euclidean distance in the encoded space scaled to [0, 1] per variable), only
 the best ``niche_capacity`` of each niche keep their rank; the others rank after every kept
 design, in survival and in the tournament. The population then keeps the best designs of
-several basins instead of collapsing into one. With an orthogonal polish and
+several basins instead of collapsing into one. With an orthogonal or cma polish and
 ``niche_polish > 1`` the polish budget is split between the seed's best and the best
 design of each further niche of its final population (:func:`niche_leaders`), and the
 best *polished* design is the result (a basin's GA value does not tell which polishes
 best).
+
+Polish (``polish`` evaluations from each seed's best design, :func:`run_ga`): ``compass``
+(:func:`polish`), ``orthogonal`` (:func:`orthogonal_search`, random orthonormal bases on the
+integer lattice) or ``cma`` (:func:`cma_search`: CMA-ES on the continuous relaxation, then
+the orthogonal search from the free variables; it follows narrow valleys across small
+integer variables, where the lattice is coarse, that trap integer searches).
 
 Constraints (an objective returning ``(f, G)``, ``G <= 0`` feasible) are handled by Deb's
 constraint-domination rule, :func:`constraint_order` and :func:`constraint_better`, in
@@ -41,6 +47,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 from pymoo.algorithms.soo.nonconvex.ga import GA
@@ -180,8 +187,8 @@ STEP_FLOOR = 1e-7
 
 def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, x0: np.ndarray,
                       f0: float, budget: int, rng: np.random.Generator, cv0: float = 0.0,
-                      on_iteration: Callable[[], None] | None = None, patience: int = 0
-                      ) -> tuple[np.ndarray, float, int, int, float]:
+                      on_iteration: Callable[[], None] | None = None, patience: int = 0,
+                      free_first: bool = False) -> tuple[np.ndarray, float, int, int, float]:
     """Integer pattern search along random orthonormal bases, from one design.
 
     Each iteration draws a random orthonormal basis ``Q`` of the encoded space and
@@ -211,6 +218,12 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
         worker whose parent died finds out there).
     patience : int
         Stop after this many evaluations without improvement (0: spend the budget).
+    free_first : bool
+        Draw each basis in the subspace of the variables not at a bound (``2 m`` designs
+        for ``m`` free variables; the variables at a bound stay there), and only when that
+        fails, the full space at the same step before halving it. Optima mostly sit at
+        several bounds: the free subspace has fewer dimensions, so a random basis is more
+        likely to hold a descent direction, and each iteration costs less.
 
     Returns
     -------
@@ -221,11 +234,20 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
     n = x.size
     span = enc.xu - enc.xl
     step, used, n_pen, improved = ORTHO_STEP, 0, 0, 0
-    while used + 2 * n <= budget and not (patience and used - improved >= patience):
-        Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    full = not free_first  # this iteration's basis spans every variable
+    while True:
+        axes = np.arange(n) if full else np.flatnonzero((x > enc.lower) & (x < enc.upper))
+        if axes.size == 0:
+            axes, full = np.arange(n), True
+        m = axes.size
+        if used + 2 * m > budget or (patience and used - improved >= patience):
+            break
+        Q = np.zeros((m, n))
+        Q[:, axes] = np.linalg.qr(rng.standard_normal((m, m)))[0].T if free_first else \
+            np.linalg.qr(rng.standard_normal((n, n)))[0]
         cand = enc.decode(enc.encode(x)[None, :] + step * span * np.concatenate([Q, -Q]))
-        fc, cvc = _split(objective(cand), 2 * n)
-        used += 2 * n
+        fc, cvc = _split(objective(cand), 2 * m)
+        used += 2 * m
         n_pen += int((fc == PENALTY).sum())
         if on_iteration:
             on_iteration()
@@ -233,11 +255,106 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
         if constraint_better(fc[j], cvc[j], f, cv):
             x, f, cv = cand[j], float(fc[j]), float(cvc[j])
             step, improved = min(2 * step, 1.0), used
+            full = not free_first
             continue
+        if not full and m < n:  # the free subspace failed: the full space, same step
+            full = True
+            continue
+        full = not free_first
         step /= 2
         if step < STEP_FLOOR or not np.any(cand != x[None, :]):
             step = ORTHO_STEP
     return x, f, used, n_pen, cv
+
+
+# CMA-ES's first step size, as a share of each variable's encoded span (the search runs on
+# the span scaled to [0, 1]), and its population per iteration.
+CMA_SIGMA = 0.05
+CMA_POPSIZE = 16
+
+
+def cma_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, x0: np.ndarray,
+               f0: float, budget: int, rng: np.random.Generator, cv0: float = 0.0,
+               on_iteration: Callable[[], None] | None = None, patience: int = 0,
+               share: float = 0.7) -> tuple[np.ndarray, float, int, int, float]:
+    """CMA-ES on the continuous relaxation, then the integer pattern search, from one design.
+
+    First, ``share`` of ``budget`` goes to CMA-ES (Hansen's ``cma``, population
+    :data:`CMA_POPSIZE`, first step :data:`CMA_SIGMA` of each encoded span) over the encoded
+    space scaled to [0, 1], where designs are NOT rounded to integers: on the integer lattice
+    a variable near a small bound (a damper of 4-12 N s/m) moves in steps of 10-25%, and a
+    narrow valley of the objective that runs across such variables (two dampers that act
+    nearly as their sum) looks like a local minimum to any integer search. CMA-ES learns the
+    valley's direction from its own samples (its covariance), which random bases do not. Its
+    selection sees each iteration's designs ranked by Deb's rule (:func:`constraint_order`);
+    CMA-ES uses ranks only, so this is the objective's own order. Then the best relaxed
+    design, rounded (or the start, if that is better), goes to :func:`orthogonal_search`
+    (``free_first``) with the evaluations left. Every relaxed evaluation counts.
+
+    Parameters are as for :func:`orthogonal_search`; ``patience`` (evaluations without
+    improvement) ends either phase early. The random numbers come from ``rng`` alone, and
+    numpy's global random state, which ``cma`` may use, is seeded from it and restored.
+
+    Returns
+    -------
+    As :func:`orthogonal_search`: x, f, n_eval, n_penalised, cv.
+    """
+    import cma  # here: only this polish needs it, and its import costs about 1 s
+
+    x0 = np.array(x0, float)
+    n, span = x0.size, enc.xu - enc.xl
+    relax = Encoding(enc.lower, enc.upper, np.zeros(n, bool), enc.log)
+
+    # cma's own bound handling (linear inside, quadratic near a bound, periodic outside),
+    # applied to all of an iteration's coordinates at once: every bound is [0, 1] here
+    box = cma.transformations.BoxConstraintsLinQuadTransformation([[0.0, 1.0]])
+
+    def designs(Z: np.ndarray) -> np.ndarray:
+        return relax.decode(enc.xl + np.clip(box(Z.ravel()).reshape(Z.shape), 0.0, 1.0) * span)
+
+    best = (x0, float(f0), float(cv0))
+    cma_budget = int(share * budget)
+    used, n_pen, improved = 0, 0, 0
+    if n > 1 and cma_budget >= CMA_POPSIZE:
+        # cma may draw from numpy's legacy global state: seed it from rng, restore it after
+        state = np.random.get_state()  # noqa: NPY002
+        np.random.seed(int(rng.integers(2**32)))  # noqa: NPY002
+        try:
+            opts = {"popsize": CMA_POPSIZE, "verbose": -9, "seed": np.nan,
+                    "randn": lambda *shape: rng.standard_normal(shape), "maxfevals": cma_budget,
+                    # it sees ranks, so its tests on the spread of f values do not apply
+                    "tolfunhist": 0, "tolstagnation": 0, "tolflatfitness": 10**9,
+                    "verb_log": 0, "verb_disp": 0}
+            es = cma.CMAEvolutionStrategy(list((enc.encode(x0) - enc.xl) / span), CMA_SIGMA, opts)
+            while (used + CMA_POPSIZE <= cma_budget and not es.stop()
+                   and not (patience and used - improved >= patience)):
+                Z = np.asarray(es.ask(), float)
+                X = designs(Z)
+                fz, cvz = _split(objective(X), len(X))
+                used += len(X)
+                n_pen += int((fz == PENALTY).sum())
+                order = constraint_order(fz, cvz)
+                rank = np.empty(len(X))
+                rank[order] = np.arange(len(X))
+                es.tell(list(Z), list(rank))
+                j = int(order[0])
+                if constraint_better(fz[j], cvz[j], best[1], best[2]):
+                    best, improved = (X[j], float(fz[j]), float(cvz[j])), used
+                if on_iteration:
+                    on_iteration()
+        finally:
+            np.random.set_state(state)  # noqa: NPY002
+    x, f, cv = np.array(x0, float), float(f0), float(cv0)
+    if best[0] is not x0:  # the relaxed best, rounded, if it beats the start
+        xi = enc.decode(enc.encode(best[0])[None, :])
+        fi, cvi = _split(objective(xi), 1)
+        used += 1
+        n_pen += int(fi[0] == PENALTY)
+        if constraint_better(fi[0], cvi[0], f, cv):
+            x, f, cv = xi[0], float(fi[0]), float(cvi[0])
+    x, f, u, p, cv = orthogonal_search(objective, enc, x, f, budget - used, rng, cv, on_iteration,
+                                       patience, free_first=True)
+    return x, f, used + u, n_pen + p, cv
 
 
 def stop_reason(best: list[float], max_generations: int, stall: int, tol: float) -> str | None:
@@ -597,13 +714,15 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                 r["local"], r["stop"] = [], None
                 streams = np.random.SeedSequence([r["seed"], r["restarts"]]).generate_state(opt.islands)
                 r["islands"] = [island_cls(enc, opt, per_island, int(st)) for st in streams]
-            if r["stop"] and r["polish"] and opt.polish_method == "orthogonal":
+            if r["stop"] and r["polish"] and opt.polish_method in ("orthogonal", "cma"):
                 rng = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM]))
 
                 def tick(gen: int = gen) -> None:
                     if on_generation:  # progress (and a parent-death check) during the polish
                         on_generation(sum(q["stop"] is None for q in runs), gen)
 
+                search = orthogonal_search if opt.polish_method == "orthogonal" else \
+                    partial(cma_search, share=opt.cma_share)
                 starts = [(r["x"], r["f"], r["cv"])]
                 if opt.niche_radius > 0 and opt.niche_polish > 1:
                     starts += _other_niches(r, enc, opt)
@@ -620,15 +739,15 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
                         rng_k = np.random.default_rng(np.random.SeedSequence([r["seed"], POLISH_STREAM, k]))
                     else:
                         rng_k = rng
-                    x, f, u, p, cv = orthogonal_search(objective, enc, x0, f0, share, rng_k, cv0,
-                                                       on_iteration=tick, patience=patience)
+                    x, f, u, p, cv = search(objective, enc, x0, f0, share, rng_k, cv0,
+                                            on_iteration=tick, patience=patience)
                     used, pen = used + u, pen + p
                     if best is None or constraint_better(f, cv, best[1], best[2]):
                         best = (x, f, cv, rng_k)
                 x, f, cv, rng_k = best
                 if probe and r["polish"] - used > 0:
-                    x, f, u, p, cv = orthogonal_search(objective, enc, x, f, r["polish"] - used, rng_k, cv,
-                                                       on_iteration=tick, patience=patience)
+                    x, f, u, p, cv = search(objective, enc, x, f, r["polish"] - used, rng_k, cv,
+                                            on_iteration=tick, patience=patience)
                     used, pen = used + u, pen + p
                 r["x"], r["f"], r["cv"], r["n_eval"] = x, f, cv, r["n_eval"] + used
                 r["n_pen"] += pen

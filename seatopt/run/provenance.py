@@ -14,7 +14,7 @@ from typing import Any
 
 from seatopt.config.paths import PACKAGE
 
-PACKAGES = ("seatopt", "numpy", "scipy", "pydantic", "pyyaml", "pymoo", "pandas", "pyarrow", "numba",
+PACKAGES = ("seatopt", "numpy", "scipy", "pydantic", "pyyaml", "pymoo", "cma", "pandas", "pyarrow", "numba",
             "llvmlite")
 
 
@@ -58,7 +58,7 @@ def git_commit() -> str:
 # folder's rows and grid check), and these distributions. The CLI, plots, benchmarks and
 # study reports are left out: they present numbers, they do not make them.
 NUMERIC_SUBPACKAGES = ("config", "model", "design", "optimize", "run")
-NUMERIC_DISTRIBUTIONS = ("seatopt", "numpy", "scipy", "pymoo")
+NUMERIC_DISTRIBUTIONS = ("seatopt", "numpy", "scipy", "pymoo", "cma")
 
 
 @cache
