@@ -169,3 +169,14 @@ def test_the_cma_share_is_validated():
         with pytest.raises(ValidationError, match="cma_share"):
             Optimizer(cma_share=bad)
     assert Optimizer(polish_method="cma", cma_share=1).cma_share == 1
+
+
+def test_cma_search_with_too_small_a_budget_or_only_non_finite_values_keeps_its_start():
+    enc = Encoding(LOWER, UPPER, np.ones(3, bool), True)
+    x0 = np.array([500.0, 20.0, 40.0])
+    f0 = float(_bowl(x0[None])[0])
+    x, f, used, _, _ = cma_search(_bowl, enc, x0, f0, 5, np.random.default_rng(0))
+    assert used == 0 and f == f0 and np.array_equal(x, x0)  # less than one iteration of either
+    x, f, used, pen, cv = cma_search(lambda X: np.full(len(X), np.nan), enc, x0, f0, 400,
+                                     np.random.default_rng(0))
+    assert np.array_equal(x, x0) and f == f0 and cv == 0 and pen == used > 0
