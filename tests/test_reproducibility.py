@@ -47,6 +47,7 @@ VARIANTS = {
     "pymoo-engine": ("harsha9", {"optimizer.engine": "pymoo", "optimizer.max_generations": 10}),
     "islands-linear": ("harsha9", {"optimizer.islands": 2, "optimizer.migration_interval": 5,
                                    "optimizer.encoding": "linear"}),
+    "cma-polish": ("headrest10", {"optimizer.polish": 300, "optimizer.polish_method": "cma"}),
 }
 
 
