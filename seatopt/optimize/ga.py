@@ -242,9 +242,9 @@ def orthogonal_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encodi
         m = axes.size
         if used + 2 * m > budget or (patience and used - improved >= patience):
             break
+        B = np.linalg.qr(rng.standard_normal((m, m)))[0]  # without free_first, m = n
         Q = np.zeros((m, n))
-        Q[:, axes] = np.linalg.qr(rng.standard_normal((m, m)))[0].T if free_first else \
-            np.linalg.qr(rng.standard_normal((n, n)))[0]
+        Q[:, axes] = B.T if free_first else B  # (rows of B.T: the measured free_first stream)
         cand = enc.decode(enc.encode(x)[None, :] + step * span * np.concatenate([Q, -Q]))
         fc, cvc = _split(objective(cand), 2 * m)
         used += 2 * m
@@ -345,7 +345,7 @@ def cma_search(objective: Callable[[np.ndarray], np.ndarray], enc: Encoding, x0:
         finally:
             np.random.set_state(state)  # noqa: NPY002
     x, f, cv = np.array(x0, float), float(f0), float(cv0)
-    if best[0] is not x0:  # the relaxed best, rounded, if it beats the start
+    if improved:  # CMA-ES found a relaxed design better than the start: rounded, does it still?
         xi = enc.decode(enc.encode(best[0])[None, :])
         fi, cvi = _split(objective(xi), 1)
         used += 1
@@ -647,8 +647,8 @@ def run_ga(objective: Callable[[np.ndarray], np.ndarray], lower, upper, integer,
     budgets : list of (int, int), optional
         Per seed (in ``seeds`` order), its ``(max_generations, polish)`` in place of ``opt``'s.
     patience : int
-        Passed to :func:`orthogonal_search`: the polish stops after this many evaluations
-        without improvement (0: it spends its budget).
+        Passed to the polish (:func:`orthogonal_search` or :func:`cma_search`): it stops
+        after this many evaluations without improvement (0: it spends its budget).
 
     Returns
     -------
