@@ -94,6 +94,16 @@ class Occupants(Strict):
     members: Annotated[dict[str, Occupant], pydantic.AfterValidator(check_term_names)] = Field(
         min_length=1)
     source: str = Field(default="", description="where the figures come from")
+    masses: list[str] | None = Field(
+        default=None, description="the mass parameters body_mass scales (default: every "
+        "parameter of kind mass; name the body's segments when the model also has a seat mass)")
+
+    @pydantic.model_serializer(mode="wrap")
+    def _dump(self, handler: Any) -> dict:
+        out = handler(self)
+        if out.get("masses") is None:  # not given: dumps (and hashes) as before it existed
+            out.pop("masses", None)
+        return out
 
     @model_validator(mode="after")
     def _reference(self) -> Occupants:

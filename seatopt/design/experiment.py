@@ -504,7 +504,17 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
     if occ is None:
         return {}
 
-    masses = [i for i, k in enumerate(model.kinds) if k == ParameterKind.mass]
+    if occ.masses is None:
+        masses = [i for i, k in enumerate(model.kinds) if k == ParameterKind.mass]
+    else:
+        masses = []
+        for j, p in enumerate(occ.masses):
+            if p not in model.param_index or model.kinds[model.param_index[p]] != ParameterKind.mass:
+                raise _err(file, lines, ("occupants", "masses", j), f"{p!r} is not a mass parameter "
+                           f"of model {model.name!r}", expected="one of " + ", ".join(
+                               n for n, k in zip(model.param_names, model.kinds, strict=True)
+                               if k == ParameterKind.mass))
+            masses.append(model.param_index[p])
     out = {}
     for name, o in occ.members.items():
         row = base.copy()
