@@ -144,6 +144,8 @@ class TimeDomain:
     channels: Callable[..., list]
     reduce: Callable[..., np.ndarray]
     required: Callable[[AggregateOptions], bool] = lambda opts: False
+# (options, model, output name) -> options ready to evaluate (what they name read and checked)
+Prepare = Callable[[AggregateOptions, Any, str], AggregateOptions]
 
 
 @dataclass(frozen=True)
@@ -172,6 +174,19 @@ class Aggregate:
         How to compute it from a simulation: required for ``domain="time"``; a frequency
         aggregate that has it is computed in the time domain on a model with end stops
         or friction, or when its options require it (a record input).
+    values : {"modulus", "complex"}
+        What ``evaluate`` receives for a frequency term: the modulus ``|H|`` (B, F), or
+        the complex response (modulus and phase; e.g. ``fit`` against a target's phase).
+    files : tuple of str
+        Option names whose values are paths, relative to the file that writes the term
+        (made absolute when the experiment is read, as a model path is).
+    prepare : callable, optional
+        ``(options, model, output) -> options``: reads what the options name (a target
+        file) and checks it against the term's output, once, when the experiment is
+        resolved; it raises :class:`~seatopt.config.base.Located` (an option's field) or
+        a :class:`~seatopt.errors.ConfigError` (a file's own error). Prepared options may
+        define ``identity() -> dict``: the option values the run id hashes in place of
+        the written ones (a file's content digest instead of its path).
     """
 
     name: str
@@ -182,6 +197,10 @@ class Aggregate:
     description: str = ""
     unit: str | None = None
     time: TimeDomain | None = None
+
+    values: Literal["modulus", "complex"] = "modulus"
+    files: tuple[str, ...] = ()
+    prepare: Prepare | None = None
 
     def domain_for(self, opts: AggregateOptions, nonlinear: bool) -> Domain:
         """The domain a term of this aggregate is evaluated in, on a model that is
@@ -197,14 +216,16 @@ AGGREGATES = Registry("aggregate", {
     "abs": "seatopt.design.terms:ABS", "value": "seatopt.design.terms:VALUE",
     "a_w": "seatopt.comfort.terms:A_W", "seat": "seatopt.comfort.terms:SEAT",
     "travel": "seatopt.comfort.terms:TRAVEL", "vdv": "seatopt.comfort.terms:VDV",
-    "peak": "seatopt.comfort.terms:PEAK",
+    "peak": "seatopt.comfort.terms:PEAK", "fit": "seatopt.design.fit:FIT",
 })
 
 
 def register_aggregate(name: str, evaluate: Evaluate | None, *,
                        options: type[AggregateOptions] = NoOptions, domain: Domain = "frequency",
                        points: Points | None = None, description: str = "",
-                       unit: str | None = None, time: TimeDomain | None = None) -> Aggregate:
+                       unit: str | None = None, time: TimeDomain | None = None,
+                       values: Literal["modulus", "complex"] = "modulus",
+                       files: tuple[str, ...] = (), prepare: Prepare | None = None) -> Aggregate:
     """Make an :class:`Aggregate` and add it to :data:`AGGREGATES` (a name may be
     registered once).
 
@@ -225,6 +246,8 @@ def register_aggregate(name: str, evaluate: Evaluate | None, *,
     time : TimeDomain, optional
         The time-domain computation (required for ``domain="time"``; ``evaluate`` may then
         be None).
+    values, files, prepare
+        As in :class:`Aggregate`.
 
     Returns
     -------
@@ -235,7 +258,8 @@ def register_aggregate(name: str, evaluate: Evaluate | None, *,
     if domain == "time" and time is None:
         raise TypeError("a time-domain aggregate needs time=TimeDomain(...)")
     return AGGREGATES.register(name, Aggregate(name, evaluate, options, domain, points,
-                                               description, unit, time))
+                                               description, unit, time, values, tuple(files),
+                                               prepare))
 
 
 # --------------------------------------------------------------------------- input kinds
