@@ -179,7 +179,7 @@ def _peak_text(f: np.ndarray, y: np.ndarray) -> str:
 
 def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: Sequence[str],
                   ylabels: dict[str, str], title: str, bands: Sequence[Band] = (),
-                  logx: bool = True, dpi: int = 110):
+                  logx: bool = True, dpi: int = 110, key: bool = False):
     """One panel per output, one line per curve; written atomically as PNG if ``path``.
 
     Parameters
@@ -188,7 +188,7 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
         The PNG to write; None only returns the figure.
     curves : sequence of Curve
     outputs : sequence of str
-        The panels, left to right.
+        The panels, left to right in rows of at most three.
     ylabels : dict
         Output -> axis label (the model's definition of the output).
     title : str
@@ -197,16 +197,20 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
         Shaded frequency ranges [Hz].
     logx : bool
         Log-frequency axis (default), with ticks at 0.1, 0.2, 0.5, 1, 2, 5, 10, 20 Hz.
+    key : bool
+        Number the curves: one legend below the figure gives each curve's number and
+        label, each panel's legend only the numbers and peaks (for long labels, such as
+        compare's, that a legend per panel would repeat and squeeze the panels with).
 
     Returns
     -------
     matplotlib.figure.Figure (closed if written to ``path``)
     """
-    fig, axes = plt.subplots(1, len(outputs), figsize=(6.0 * len(outputs), 5.2),
-                             constrained_layout=True, squeeze=False)
+    fig, axes = panel_grid(len(outputs), width=6.0, height=5.2)
     fmin = min(float(np.min(c.freq_hz)) for c in curves)
     fmax = max(float(np.max(c.freq_hz)) for c in curves)
-    for ax, out in zip(axes[0], outputs, strict=True):
+    drawn: dict[int, Any] = {}  # curve -> one of its lines
+    for ax, out in zip(axes, outputs, strict=True):
         for b in bands:
             if b.output == out:
                 ax.axvspan(b.fmin, b.fmax, color="0.88", zorder=0, label=b.text)
@@ -215,7 +219,9 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
                 continue
             y = np.asarray(c.values[out], float)
             style = c.style or f"C{i}-"
-            ax.plot(c.freq_hz, y, style, lw=1.5, label=f"{c.label}; {_peak_text(c.freq_hz, y)}")
+            name = f"[{i + 1}]" if key else f"{c.label};"
+            (drawn[i],) = ax.plot(c.freq_hz, y, style, lw=1.5,
+                                  label=f"{name} {_peak_text(c.freq_hz, y)}")
         if logx and fmin > 0:
             ax.set_xscale("log")
             ax.xaxis.set_major_locator(FixedLocator([t for t in LOG_TICKS if fmin <= t <= fmax]))
@@ -228,6 +234,10 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
         ax.grid(alpha=0.3, which="both")
         # Below the panel: a legend inside could cover a peak.
         ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
+    if key:
+        shown = sorted(drawn)
+        fig.legend([drawn[i] for i in shown], [f"[{i + 1}] {curves[i].label}" for i in shown],
+                   loc="outside lower center", fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=11)
     if path is None:
         return fig

@@ -19,6 +19,7 @@ import pandas as pd
 from seatopt.design.experiment import Resolved, load_experiment, objective_text
 from seatopt.design.export import is_design_file, load_design
 from seatopt.design.problem import Problem
+from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
 from seatopt.model.core import Model, load_model
 from seatopt.run.result import CURVE_GRID, RunResult, resolve_run
@@ -26,12 +27,22 @@ from seatopt.run.result import CURVE_GRID, RunResult, resolve_run
 
 @dataclass
 class Item:
-    """One thing compared: a model, full parameter overrides, a label, its experiment."""
+    """One thing compared: a model, full parameter overrides, a label, its experiment.
+
+    ``kind`` is ``run``, ``design`` or ``model`` (its nominal seat); the label starts with
+    it, so that a run and the design exported from it are told apart.
+    """
 
     label: str
     model: Model
     params: dict[str, float]
     experiment: Resolved | None
+    kind: str = "model"
+
+
+# A line style per kind: a design exported from a run draws exactly the run's curve, and
+# a dashed line over a solid one shows both.
+STYLES = {"run": "-", "design": "--", "model": ":"}
 
 
 def resolve_item(arg: str) -> Item:
@@ -43,17 +54,41 @@ def resolve_item(arg: str) -> Item:
                               expected="runs/<experiment>/<run-id>/, a design .yaml or a model")
         r = RunResult.load(p)
         d = r.design()
-        return Item(f"{r.name} seed {d.source['seed']}", r.experiment.model, d.parameters,
-                    r.experiment)
+        return Item(f"run {r.name}/{r.folder.name} seed {d.source['seed']}", r.experiment.model,
+                    d.parameters, r.experiment, "run")
     if is_design_file(arg):
         d = load_design(arg)
         run = Path(str(d.source.get("run", "")))
         if run.name and not run.is_absolute() and (d.file.parent / run / "run.json").is_file():
             run = d.file.parent / run  # relative to the design file (as export writes it)
         exp = resolve_run(run) if run.name and (run / "run.json").is_file() else None
-        return Item(d.label, d.load_model(), d.parameters, exp)
+        model = d.load_model()
+        src = d.source
+        origin = f" ({src['experiment']} seed {src['seed']})" if "experiment" in src and "seed" in src else ""
+        # with its run's experiment, the design shows the outputs that experiment adds
+        model = exp.model if exp is not None and exp.model.name == model.name else model
+        return Item(f"design {arg}{origin}", model, d.parameters, exp, "design")
     model = load_model(arg)
-    return Item(f"{model.name} nominal", model, {}, None)
+    return Item(f"{model.name} nominal", model, {}, None, "model")
+
+
+def _distinct(labels: list[str]) -> list[str]:
+    """``labels`` with a repeated one numbered (the same run given twice)."""
+    seen: dict[str, int] = {}
+    out = []
+    for lab in labels:
+        seen[lab] = seen.get(lab, 0) + 1
+        out.append(lab if seen[lab] == 1 else f"{lab} [{seen[lab]}]")
+    return out
+
+
+def _experiment_of(it: Item, items: list[Item], experiment: Resolved | None) -> Resolved | None:
+    """The experiment an item is evaluated under: the one given, else its own, else that of
+    another item on the same model."""
+    exp = experiment or it.experiment or next(
+        (o.experiment for o in items if o.experiment is not None
+         and o.experiment.model.name == it.model.name), None)
+    return exp if exp is not None and exp.model.name == it.model.name else None
 
 
 def metrics_table(items: list[Item], experiment: Resolved | None = None,
@@ -67,11 +102,8 @@ def metrics_table(items: list[Item], experiment: Resolved | None = None,
     rows, units = [], {}
     for it, fr in zip(items, responses, strict=True):
         row: dict[str, Any] = {"item": it.label, "model": it.model.name}
-        # The given experiment, else the item's own, else another item's on the same model.
-        exp = experiment or it.experiment or next(
-            (o.experiment for o in items if o.experiment is not None
-             and o.experiment.model.name == it.model.name), None)
-        if exp is not None and exp.model.name == it.model.name:
+        exp = _experiment_of(it, items, experiment)
+        if exp is not None:
             P = it.model.params({**exp.config.model.parameters, **it.params})
             obj = Problem(exp)
             X = np.asarray(P)[:, obj.var_index]
@@ -94,29 +126,44 @@ def metrics_table(items: list[Item], experiment: Resolved | None = None,
 
 def compare(args: list[str], *, experiment: str | None = None, figure: str | Path | None = None
             ) -> tuple[pd.DataFrame, list[Item]]:
-    """Metrics table and (with ``figure``) the overlaid curves of the items ``args``."""
+    """Metrics table and (with ``figure``) the overlaid curves of the items ``args``.
+
+    The figure has a panel per output of any item (rows of at most three), one line per
+    item, its style by kind (run solid, design dashed, nominal model dotted), the
+    objective's bands of the experiment the items are evaluated under shaded.
+    """
     from seatopt.plots import Curve, curves_figure, term_bands, ylabels_of  # (matplotlib: on first use)
 
     if not args:
         raise ConfigError("compare needs at least one run folder, design file or model")
     items = [resolve_item(a) for a in args]
+    for it, label in zip(items, _distinct([it.label for it in items]), strict=True):
+        it.label = label
     exp = load_experiment(experiment) if experiment else None
+    for it in items:  # a nominal seat shows the outputs the experiment it is evaluated under adds
+        own = _experiment_of(it, items, exp)
+        if it.kind == "model" and own is not None:
+            it.model = own.model
     f = CURVE_GRID.points()
     responses = [it.model.frequency_response(f, it.params or None) for it in items]
     table = metrics_table(items, exp, responses)
     if figure is not None:
+        unit = unit_suffix(table.attrs["units"].get("objective", ""))
         curves = []
         for i, (it, fr) in enumerate(zip(items, responses, strict=True)):
             y = table["objective"].iloc[i] if "objective" in table else np.nan
-            tag = f", y = {float(y):.4g}" if np.isfinite(y) else ""
-            curves.append(Curve(it.label + tag, f, {o: fr[o] for o in fr.outputs}))
-        models = list({it.model.name: it.model for it in items}.values())
+            tag = f", y = {float(y):.4g}{unit}" if np.isfinite(y) else ""
+            curves.append(Curve(it.label + tag, f, {o: fr[o] for o in fr.outputs},
+                                style=f"C{i % 10}{STYLES[it.kind]}"))
+        models = list({id(it.model): it.model for it in items}.values())
         ylabels = ylabels_of(*models)
         ref = exp or next((it.experiment for it in items if it.experiment is not None), None)
         bands = [] if ref is None else term_bands(ref.terms)
-        title = "compare: " + ", ".join(it.label for it in items)
+        title = "compare: " + "; ".join(it.label for it in items)
+        if len(title) > 150:
+            title = f"compare: {len(items)} items (legends)"
         if ref is not None:
             title += f"\n{ref.config.name}: {objective_text(ref.config.objective)}"
         curves_figure(figure, curves, outputs=list(ylabels), bands=bands, title=title,
-                      ylabels=ylabels)
+                      ylabels=ylabels, key=True)
     return table, items
