@@ -10,6 +10,7 @@ config (:data:`seatopt.config.optimizer.Optimizer`, discriminated on ``algorithm
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from seatopt.config.optimizer import GA, NSGA2
@@ -22,22 +23,42 @@ __all__ = ["ALGORITHMS", "Callbacks", "ParetoResult", "SearchSpace", "SeedResult
            "minimize"]
 
 # algorithm name (the config's discriminator) -> its algorithm, made from its config
-ALGORITHMS = {"ga": lambda c: Decomposed(c) if c.decompose.enabled else GeneticAlgorithm(c),
-              "nsga2": NSGA2Algorithm}
+ALGORITHMS: dict[str, Callable[[Any], Any]] = {
+    "ga": lambda c: Decomposed(c) if c.decompose.enabled else GeneticAlgorithm(c),
+    "nsga2": NSGA2Algorithm}
 
 
 def make_algorithm(config: GA | NSGA2) -> Any:
-    """The algorithm an optimizer config names (its ``algorithm``), set up from it."""
+    """Make the algorithm an optimizer config names (its ``algorithm``), set up from it.
+
+    Parameters
+    ----------
+    config : GA or NSGA2
+        The resolved optimizer config.
+
+    Returns
+    -------
+    GeneticAlgorithm, Decomposed or NSGA2Algorithm
+        An algorithm with the hooks ``setup``, ``has_next``, ``next`` and ``result``.
+    """
     return ALGORITHMS[config.algorithm](config)
 
 
 def minimize(problem: Any, algorithm: Any, seeds: list[int] | None = None,
              callbacks: Callbacks | None = None) -> list:
-    """Run ``algorithm`` (the hooks above, or an optimizer config to make one from) on
-    ``problem`` for ``seeds`` (default: the config's), reporting to ``callbacks``.
+    """Run an algorithm on a problem for every seed.
 
-    ``problem`` is a design problem (:class:`seatopt.design.problem.Problem`: scalar for the
-    GA, a vector for NSGA-II) or, for the GA, any :class:`~seatopt.optimize.common.SearchSpace`.
+    Parameters
+    ----------
+    problem : Problem or SearchSpace
+        A design problem (:class:`seatopt.design.problem.Problem`: scalar for the GA, a
+        vector for NSGA-II) or, for the GA, any :class:`~seatopt.optimize.common.SearchSpace`.
+    algorithm : algorithm or GA or NSGA2
+        An algorithm with the hooks above, or an optimizer config to make one from.
+    seeds : list of int, optional
+        The seeds to run; default the config's.
+    callbacks : Callbacks, optional
+        Told of every generation and finished seed.
 
     Returns
     -------
