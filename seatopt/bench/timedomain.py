@@ -34,7 +34,7 @@ GA_RECORD: dict[str, Any] = {"road_class": "D", "speed": 20.0, "vehicle": "golde
 
 def bench_input(record: dict[str, Any] | None = None):
     """The synthesised floor history of ``record`` (default :data:`GA_RECORD`), warm-up
-    prepended: an :class:`~seatopt.comfort.ride.InputHistory`."""
+    prepended: an :class:`~seatopt.comfort.history.InputHistory`."""
 
     r = {**GA_RECORD, **(record or {})}
     road = sp.RoadSpectrum(kind="iso8608", road_class=r["road_class"], speed=r["speed"],

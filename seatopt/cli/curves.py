@@ -1,6 +1,7 @@
 """``seatopt curves``: a model's or a design's curves (modulus and phase of every output),
 and with ``--target`` how far one output sits from a target curve and where it leaves the
-target's range."""
+target's range.
+"""
 
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ from seatopt.run.result import CURVE_GRID
 def target_output(model: Model, target: Target, name: str | None) -> str:
     """The output a target is compared with: ``name``; else the sidecar's ``output``, or
     the output named like the target's quantity, when the model has it; else the only
-    output of the target's kind and unit."""
+    output of the target's kind and unit.
+    """
     if name is not None:
         if name not in model.output_kinds:
             raise ConfigError(f"model {model.name!r} has no output {name!r}", field="--output",
@@ -44,7 +46,8 @@ def target_output(model: Model, target: Target, name: str | None) -> str:
 def compare_target(model: Model, params: dict[str, float], label: str, target: Target,
                    output: str, fine: np.ndarray, plot: str | None) -> list[str]:
     """The lines ``curves --target`` prints: the fit (as the ``fit`` aggregate computes
-    it) and, with an envelope, where the output leaves the range; the figure if ``plot``."""
+    it) and, with an envelope, where the output leaves the range; the figure if ``plot``.
+    """
     opts = prepare(FitOptions(target=str(target.file)), model, output)  # the same checks as a term
     at = model.frequency_response(target.frequency, params or None, outputs=[output])
     H = at.response[0, 0]

@@ -1,5 +1,6 @@
 """``seatopt describe``: a model's or a design's DOFs, elements, outputs, natural
-frequencies, damped modes, M and K, as plain text or (``--json``) as data for scripts."""
+frequencies, damped modes, M and K, as plain text or (``--json``) as data for scripts.
+"""
 
 from __future__ import annotations
 

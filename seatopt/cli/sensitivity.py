@@ -21,7 +21,8 @@ from seatopt.io import check_output_folder, provenance
 
 def _target(args: argparse.Namespace):
     """``(experiment, design vector, label, default output folder, what it is of)``,
-    everything read and checked, nothing written."""
+    everything read and checked, nothing written.
+    """
     from seatopt.run.result import RunResult, resolve_run  # deferred: the optimiser's start-up
     from seatopt.studies.pareto import is_pareto_folder  # deferred: matplotlib's start-up
     from seatopt.studies.sensitivity import design_point, run_design  # deferred: matplotlib

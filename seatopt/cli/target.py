@@ -1,6 +1,7 @@
 """``seatopt target``: write a target curve (table and sidecar) from one output of a model or
 a design, for a synthetic calibration: the worked example of docs/guide/occupants.md, or an
-identification check of a model's parameters."""
+identification check of a model's parameters.
+"""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 :data:`seatopt.config.registry.INPUTS`: a spectrum synthesised with a seed, or a record.
 
 * A **spectrum** (``white``, ``iso8608``, ``table``: ``spectral`` kinds) is synthesised
-  (:func:`seatopt.comfort.ride.synthesise`: a periodic history of ``duration`` seconds,
+  (:func:`seatopt.comfort.history.synthesise`: a periodic history of ``duration`` seconds,
   phases seeded) and its periodic continuation prepended as the warm-up
   (:func:`seatopt.comfort.records.with_warmup`): the simulation starts at rest, runs over
   the warm-up and is close to the periodic steady state when the kept part begins.
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from seatopt.comfort.history import InputHistory, synthesise
 from seatopt.comfort.records import load_record, with_warmup
-from seatopt.comfort.ride import InputHistory, synthesise
 from seatopt.config import limits
 from seatopt.errors import ConfigError
 

@@ -9,7 +9,7 @@ reads the column ``column`` (scaled by ``scale``, e.g. 9.80665 for a record in g
 the time column ``time`` [s] from ``file``, resolved relative to the folder of the file that
 names it (never the working directory), and turns it into the displacement [m], velocity
 [m/s] and acceleration [m/s^2] histories the simulator needs (:class:`InputHistory`, the
-type :func:`seatopt.comfort.ride.synthesise` returns).
+type :func:`seatopt.comfort.history.synthesise` returns).
 
 **Drift removal and integration** (an acceleration record, what an engineer measures):
 
@@ -66,7 +66,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, PrivateAttr
 
-from seatopt.comfort.ride import InputHistory
+from seatopt.comfort.history import InputHistory
 from seatopt.config import limits
 from seatopt.config.base import Strict
 from seatopt.errors import ConfigError
@@ -352,7 +352,7 @@ def load_record(spec: RecordInput, base: Path | None = None, *, fs: float | None
 
 
 def with_warmup(history: InputHistory, warmup: float, fs: float) -> InputHistory:
-    """A periodic history (:func:`seatopt.comfort.ride.synthesise`) with its periodic
+    """A periodic history (:func:`seatopt.comfort.history.synthesise`) with its periodic
     continuation prepended as the warm-up (``round(warmup * fs)`` samples), times from 0.
 
     A simulation started from rest over this warm-up is, at the record's start, close to the

@@ -4,7 +4,7 @@ the compiled simulator otherwise), the ISO 2631-1 weightings applied as filters.
 
 Steps:
 
-1. **Input history** (:func:`synthesise`): harmonic superposition on the grid
+1. **Input history** (:func:`seatopt.comfort.history.synthesise`): harmonic superposition on the grid
    ``f_k = k/T`` of a record of duration ``T``: amplitudes ``a_k = sqrt(2 G_z(f_k) df)``
    with ``G_z`` the displacement PSD, phases uniform and seeded (``numpy`` PCG64), summed
    exactly by an inverse real FFT. For an ISO 8608 road the road profile is synthesised and
@@ -39,64 +39,15 @@ import numpy as np
 import pandas as pd
 import scipy.signal
 
-from seatopt.comfort import spectra as sp
+from seatopt.comfort.history import InputHistory, synthesise
+from seatopt.comfort.inputs import DEFAULT_DURATION, DEFAULT_FS, check_steps
 from seatopt.comfort.metrics import ComfortEvaluator, ComfortSpec, comfort_category
+from seatopt.comfort.records import load_record, with_warmup
 from seatopt.comfort.weighting import WEIGHTINGS, apply_weighting
 from seatopt.errors import ConfigError
 from seatopt.model.core import Model
 from seatopt.model.timedomain import Channel
 from seatopt.model.timedomain import simulate as simulate_nonlinear
-
-
-@dataclass(frozen=True)
-class InputHistory:
-    """A frame input's history on ``t`` [s]: displacement [m], velocity [m/s], acceleration
-    [m/s^2], for a road the profile under the wheel [m], and the sampling rate [Hz]."""
-
-    t: np.ndarray
-    disp: np.ndarray
-    vel: np.ndarray
-    acc: np.ndarray
-    road: np.ndarray | None = None
-    fs: float | None = None
-
-
-def synthesise(spectrum, duration: float, fs: float, seed: int | tuple = 0) -> InputHistory:
-    """A seeded, periodic history of the frame motion described by ``spectrum``.
-
-    Parameters
-    ----------
-    spectrum : WhiteSpectrum, RoadSpectrum or TableSpectrum
-    duration : float
-        Record length ``T`` [s]; the frequency step is ``1/T``.
-    fs : float
-        Sampling rate [Hz]; content above ``fs/2`` is not synthesised.
-    seed : int or tuple of int
-        Seeds :func:`numpy.random.default_rng` for the phases.
-    """
-    n = int(round(duration * fs))
-    if n < 4:
-        raise ConfigError("the record is too short", field="--duration", found=f"{duration} s at {fs} Hz")
-    f = np.fft.rfftfreq(n, 1 / fs)
-    df = f[1] - f[0]
-    road = isinstance(spectrum, sp.RoadSpectrum)
-    G = spectrum.road_displacement_psd(f) if road else spectrum.displacement_psd(f)
-    G[0] = 0.0
-    if n % 2 == 0:
-        G[-1] = 0.0  # the Nyquist bin carries no phase; leave it empty
-    amp = np.sqrt(2 * G * df)
-    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, f.size)
-    X = amp * np.exp(1j * phase) * (n / 2)  # z(t) = sum_k amp_k cos(2 pi f_k t + phase_k)
-    road_x = None
-    if road:
-        road_x = np.fft.irfft(X, n)
-        qc = spectrum.quarter_car
-        if qc is not None:
-            X = X * qc.transfer(f)
-    jw = 2j * np.pi * f
-    t = np.arange(n) / fs
-    return InputHistory(t, np.fft.irfft(X, n), np.fft.irfft(jw * X, n), np.fft.irfft(jw**2 * X, n),
-                        road_x, float(fs))
 
 
 def state_space(model: Model, P: np.ndarray, rows: np.ndarray,
@@ -246,12 +197,6 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
     ConfigError
         Bad durations or rates, a history beyond the ``time_samples`` limit, a bad record.
     """
-    from seatopt.comfort.inputs import (  # it imports this module (InputHistory, synthesise)
-        DEFAULT_DURATION,
-        DEFAULT_FS,
-        check_steps,
-    )
-
     for name, v, low in (("duration", duration, 0.0), ("fs", fs, 0.0)):
         if v is not None and not (math.isfinite(v) and v > low):
             raise ConfigError(f"{name} must be a finite number > 0", field=f"--{name}", found=repr(v))
@@ -320,9 +265,6 @@ def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs
     """One history per model input (None: still), each with its warm-up first; the rate
     [Hz] and the warm-up's samples. Records first (they set the length and, unless ``fs``
     is given, the rate); spectra are synthesised to the same length."""
-    from seatopt.comfort.inputs import check_steps  # it imports this module (InputHistory)
-    from seatopt.comfort.records import load_record, with_warmup  # it imports InputHistory
-
     m = len(model.inputs)
     hist: list[InputHistory | None] = [None] * m
     length = None

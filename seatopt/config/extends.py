@@ -99,7 +99,7 @@ def resolve(path: str | Path, kind: str, error: type[SeatoptError], what: str,
 # --------------------------------------------------------------------------- removing entries
 
 def _at(mapping: dict, path: tuple[str, ...]) -> Any:
-    """The value at ``path`` in nested mappings, None where a step is missing."""
+    """Return the value at ``path`` in nested mappings, None where a step is missing."""
     node: Any = mapping
     for key in path:
         node = node.get(key) if isinstance(node, dict) else None
@@ -109,7 +109,7 @@ def _at(mapping: dict, path: tuple[str, ...]) -> Any:
 def remove_entries(base: dict, remove: Any, sections: dict[str, tuple[str, ...]], file: Path,
                    lines: Lines, error: type[SeatoptError], what: str, *,
                    written: dict | None = None, hints: dict[str, str] | None = None) -> dict:
-    """``base`` without the inherited entries an extending file's ``remove:`` names.
+    """Return ``base`` without the inherited entries an extending file's ``remove:`` names.
 
     ``remove`` maps a section (a key of ``sections``, e.g. ``constraints`` or
     ``objective.report``) to a list of entry names. Every name must be an entry of the

@@ -139,7 +139,8 @@ class Target:
 
     def digest(self) -> str:
         """SHA-256 of the numbers (bit patterns) and of the quantity and unit: what a fit
-        term's numbers depend on (it enters the run id in place of the file's path)."""
+        term's numbers depend on (it enters the run id in place of the file's path).
+        """
         h = hashlib.sha256(f"{self.quantity}\0{self.unit}\0".encode())
         for name, col in self.columns().items():
             h.update(f"{name}\0".encode())
@@ -167,7 +168,8 @@ def sidecar_path(table: str | Path) -> Path:
 
 def _read_table(path: Path) -> tuple[pd.DataFrame, int]:
     """The table and the line offset of its first data row (2 for a CSV: the header is
-    line 1; 0 for Parquet, which has no lines)."""
+    line 1; 0 for Parquet, which has no lines).
+    """
     try:
         if path.suffix.lower() == ".parquet":
             return pd.read_parquet(path), 0

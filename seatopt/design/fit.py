@@ -83,7 +83,8 @@ class FitOptions(AggregateOptions):
 
     def identity(self) -> dict[str, Any]:
         """What the run id hashes in place of the written options: the target's content
-        (not its path: the same numbers elsewhere are the same run)."""
+        (not its path: the same numbers elsewhere are the same run).
+        """
         return {"target": f"sha256:{self.loaded.digest()}"}
 
 

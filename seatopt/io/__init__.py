@@ -110,9 +110,11 @@ def check_output_path(path: str | Path) -> None:
 
 
 def check_output_folder(folder: str | Path, files: tuple[str, ...] = ()) -> None:
-    """Refuse, before any work, an output folder that could not be created and written (a
-    file in its place or on its path, a read-only parent), or a file of ``files`` inside it
-    that :func:`check_output_path` refuses. Creates nothing."""
+    """Refuse, before any work, an output folder that could not be created and written.
+
+    That is a file in its place or on its path, a read-only parent, or a file of ``files``
+    inside it that :func:`check_output_path` refuses. Creates nothing.
+    """
     folder = Path(folder)
     probe = folder.absolute()
     while not probe.exists() and probe != probe.parent:
@@ -235,8 +237,11 @@ def config_hash(obj: Any) -> str:
 
 
 def file_digest(path: str | Path) -> str:
-    """SHA-256 (hex) of a file's bytes, read in chunks: what a run id adds for an input file
-    (a PSD table, a record), so another content is another run."""
+    """Return the SHA-256 (hex) of a file's bytes, read in chunks.
+
+    A run id adds it for an input file (a PSD table, a record), so another content is
+    another run.
+    """
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         while chunk := fh.read(1 << 20):

@@ -607,7 +607,7 @@ def simulate(model, P: np.ndarray | None, inputs: Mapping[str, Any], fs: float,
     inputs : mapping
         ``{input name: history}``, each with arrays ``disp`` [m], ``vel`` [m/s], ``acc``
         [m/s^2] of one length N sampled at ``fs`` (e.g.
-        :class:`seatopt.comfort.ride.InputHistory`); inputs not given are still. The
+        :class:`seatopt.comfort.history.InputHistory`); inputs not given are still. The
         warm-up is the start of these arrays.
     fs : float
         Sampling rate of the histories [Hz].

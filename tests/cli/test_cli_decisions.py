@@ -206,7 +206,8 @@ def test_pick_on_a_ga_run_is_refused(comfort_run, capsys, tmp_path):
 def test_front_report_compare_and_figure(front, capsys, tmp_path):
     folder, _ = front
     out = tmp_path / "front.html"
-    assert main(["report", str(folder), "--pick", "min rms_sth where rms_sth_x <= 10", "--out", str(out)]) == 0
+    pick = "min rms_sth where rms_sth_x <= 10"
+    assert main(["report", str(folder), "--pick", pick, "--out", str(out)]) == 0
     page = out.read_text(encoding="utf-8")
     f = pd.read_parquet(folder / "pareto.parquet")
     row = f.iloc[int(np.argmin(f["rms_sth"].to_numpy()))]
@@ -252,7 +253,8 @@ def test_comfort_total_value_a8_and_categories_at_the_seat_surface_only(capsys, 
     text = capsys.readouterr().out
     t = pd.read_parquet(out).set_index("measure")
     ax, az, bx = (float(t.loc[n, "value"]) for n in ("seat_x_a_w", "seat_a_w", "back_x_a_w"))
-    seat_av = math.sqrt((K_COMFORT["seat_surface", "x"] * ax) ** 2 + (K_COMFORT["seat_surface", "z"] * az) ** 2)
+    kx, kz = K_COMFORT["seat_surface", "x"], K_COMFORT["seat_surface", "z"]
+    seat_av = math.sqrt((kx * ax) ** 2 + (kz * az) ** 2)
     assert t.loc["seat_surface_a_v", "value"] == pytest.approx(seat_av, rel=1e-12)
     assert t.loc["backrest_a_v", "value"] == pytest.approx(0.80 * bx, rel=1e-12)
     a8 = max(1.4 * ax, az) * math.sqrt(3 / 8)  # Directive 2002/44/EC, Annex B.1; no y axis here
@@ -278,7 +280,8 @@ def test_comfort_of_a_design_file_and_of_a_model_with_other_names(comfort_run, c
     rc = main(["comfort", str(my4dof)])
     assert_error_line(rc, capsys.readouterr().err, "comfort spec of its own", "docs/guide/comfort.md",
                       "A comfort spec for your own model")
-    assert (ROOT / "docs" / "guide" / "comfort.md").read_text().count("## A comfort spec for your own model") == 1
+    guide = (ROOT / "docs" / "guide" / "comfort.md").read_text()
+    assert guide.count("## A comfort spec for your own model") == 1
 
 
 @pytest.mark.parametrize("hours", ["0", "25", "nan"])

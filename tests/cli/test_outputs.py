@@ -61,7 +61,8 @@ def test_frequency_response_object():
     df = fr.to_pandas()
     assert list(df.columns) == ["design", "freq_hz", "sth", "sth_phase_deg", "sth_x", "sth_x_phase_deg"]
     assert len(df) == 600 and df.attrs["units"]["sth_x_phase_deg"] == "deg"
-    np.testing.assert_array_equal(df[df.design == "soft"].sth_phase_deg, np.degrees(np.angle(fr.response[0, 0])))
+    soft_phase = np.degrees(np.angle(fr.response[0, 0]))
+    np.testing.assert_array_equal(df[df.design == "soft"].sth_phase_deg, soft_phase)
     assert list(fr.to_pandas(phase=False).columns) == ["design", "freq_hz", "sth", "sth_x"]
     np.testing.assert_array_equal(df[df.design == "stiff"].sth_x, np.abs(fr.response[1, 1]))
     pk = fr.peaks()

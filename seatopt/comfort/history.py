@@ -1,0 +1,68 @@
+"""Input histories: a frame input's motion over time, and its seeded synthesis from a
+spectrum (harmonic superposition, summed exactly by an inverse real FFT). Used by
+:mod:`seatopt.comfort.ride`, :mod:`seatopt.comfort.records` and
+:mod:`seatopt.comfort.inputs`, which all build or read :class:`InputHistory`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from seatopt.comfort import spectra as sp
+from seatopt.errors import ConfigError
+
+__all__ = ["InputHistory", "synthesise"]
+
+
+@dataclass(frozen=True)
+class InputHistory:
+    """A frame input's history on ``t`` [s]: displacement [m], velocity [m/s], acceleration
+    [m/s^2], for a road the profile under the wheel [m], and the sampling rate [Hz].
+    """
+
+    t: np.ndarray
+    disp: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    road: np.ndarray | None = None
+    fs: float | None = None
+
+
+def synthesise(spectrum, duration: float, fs: float, seed: int | tuple = 0) -> InputHistory:
+    """A seeded, periodic history of the frame motion described by ``spectrum``.
+
+    Parameters
+    ----------
+    spectrum : WhiteSpectrum, RoadSpectrum or TableSpectrum
+    duration : float
+        Record length ``T`` [s]; the frequency step is ``1/T``.
+    fs : float
+        Sampling rate [Hz]; content above ``fs/2`` is not synthesised.
+    seed : int or tuple of int
+        Seeds :func:`numpy.random.default_rng` for the phases.
+    """
+    n = int(round(duration * fs))
+    if n < 4:
+        raise ConfigError("the record is too short", field="--duration", found=f"{duration} s at {fs} Hz")
+    f = np.fft.rfftfreq(n, 1 / fs)
+    df = f[1] - f[0]
+    road = isinstance(spectrum, sp.RoadSpectrum)
+    G = spectrum.road_displacement_psd(f) if road else spectrum.displacement_psd(f)
+    G[0] = 0.0
+    if n % 2 == 0:
+        G[-1] = 0.0  # the Nyquist bin carries no phase; leave it empty
+    amp = np.sqrt(2 * G * df)
+    phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, f.size)
+    X = amp * np.exp(1j * phase) * (n / 2)  # z(t) = sum_k amp_k cos(2 pi f_k t + phase_k)
+    road_x = None
+    if road:
+        road_x = np.fft.irfft(X, n)
+        qc = spectrum.quarter_car
+        if qc is not None:
+            X = X * qc.transfer(f)
+    jw = 2j * np.pi * f
+    t = np.arange(n) / fs
+    return InputHistory(t, np.fft.irfft(X, n), np.fft.irfft(jw * X, n), np.fft.irfft(jw**2 * X, n),
+                        road_x, float(fs))
