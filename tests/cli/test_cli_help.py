@@ -23,7 +23,7 @@ COMMANDS = _subcommands()
 def test_the_commands_are_all_there():
     assert set(COMMANDS) == {"curves", "describe", "target", "bench", "run", "validate", "export", "sweep",
                              "collect", "pareto", "compare", "table11", "replay", "ride", "comfort",
-                                 "sensitivity", "report"}
+                             "sensitivity", "report"}
 
 
 @pytest.mark.parametrize("name", sorted(COMMANDS))

@@ -420,8 +420,10 @@ def test_no_band_is_shaded_for_an_experiment_that_defines_none(tmp_path):
     comfort = run_experiment("harsha9_comfort_roadC", seeds=[0], out=tmp_path, progress=None,
                              overrides={"optimizer.population": 6, "optimizer.max_generations": 2})
     fig = comfort.plot()
-    assert spans(fig) == [] and not any("band" in t.get_text() for ax in fig.axes
-                                        for t in ax.get_legend().get_texts())
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None] + fig.legends
+    assert legends  # the curves are labelled somewhere: the check below reads real legends
+    assert spans(fig) == [] and not any("band" in t.get_text() for leg in legends
+                                        for t in leg.get_texts())
     plt.close(fig)
     model = seatopt.load_model("harsha9")
     transmissibility_figure(tmp_path / "t.png", [("nominal", model, model.params())])

@@ -21,6 +21,12 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
+def shown_as(v: float) -> str:
+    """What the page must show: a whole number below 10^7 in full (a bound, an integer
+    variable: 15163, not 1.516e+04), any other number with 4 significant digits."""
+    return str(int(v)) if v.is_integer() and abs(v) < 1e7 else f"{v:.4g}"
+
+
 def png_bytes() -> bytes:
     from seatopt.plots import plt
 
@@ -53,7 +59,7 @@ def test_page_is_self_contained_and_numbers_round_trip(tmp_path):
         if np.isnan(v):
             assert full == "nan" and shown == "–"
         else:
-            assert float(full) == v and shown == f"{v:.4g}"
+            assert float(full) == v and shown == shown_as(v)
     assert '<td class="flag">lower</td>' in page and 'data-seed="3"' in page
     out = write_report(data, tmp_path / "r.html")
     assert out.read_text(encoding="utf-8") == page
@@ -160,7 +166,7 @@ def test_report_in_a_real_headless_browser(comfort_report, tmp_path):
     for col, full, shown in cells:
         v = float(row[col])
         assert float(full) == v, (col, full, v)
-        assert shown == f"{v:.4g}", (col, shown, v)
+        assert shown == shown_as(v), (col, shown, v)
     keep = ROOT / "runs" / "report-screenshots"
     keep.mkdir(parents=True, exist_ok=True)
     shutil.copy2(shot, keep / "harsha9_comfort_roadC.png")
