@@ -191,7 +191,8 @@ def _print_summary(s: pd.DataFrame) -> None:
         extra = f", SEAT {r.seat:.4g}{spectral(r.spectral)}" if r.metric == "seat" else \
             spectral(r.spectral)
         print(f"  {r.measure:14s} a_w {r.a_w:.4g} m/s^2{extra}, VDV {r.vdv:.4g} m/s^1.75, "
-              f"MTVV {r.mtvv:.4g} m/s^2, crest {r.crest_factor:.3g}: {r.category}")
+              f"MTVV {r.mtvv:.4g} m/s^2, crest {r.crest_factor:.3g}"
+              + (f": {r.category} (ISO 2631-1 Annex C)" if r.category else ""))
 
 
 _PLACES = {"seat_surface": "seat surface", "backrest": "backrest"}
@@ -205,7 +206,7 @@ def _overall_lines(tv, exposure, notes, hours: float) -> list[str]:
     """The a_v and A(8) lines of ``seatopt comfort`` (their sources: :data:`SOURCES`)."""
     out = []
     for t in tv:
-        axes = ", ".join(f"{a} {v:.4g} x {k:g}" for a, (_, v, k, _) in t.axes.items())
+        axes = ", ".join(f"{k:g}*a_w{a} = {k * v:.4g}" for a, (_, v, k, _) in t.axes.items())
         missing = [a for a in "xyz" if a not in t.axes]
         if missing:
             axes += f"; {', '.join(missing)} not in the spec"
@@ -216,7 +217,7 @@ def _overall_lines(tv, exposure, notes, hours: float) -> list[str]:
         out.append(f"  {_PLACES[t.location]:14s} a_v {t.a_v:.4g} m/s^2 ({axes}){cat}")
     if exposure is not None:
         e, lim = exposure, exposure.limits
-        axes = ", ".join(f"{k:g} a_w{a} {k * v:.4g}" for a, (_, v, k) in e.axes.items())
+        axes = ", ".join(f"{k:g}*a_w{a} = {k * v:.4g}" for a, (_, v, k) in e.axes.items())
         out.append(f"  {'A(8)':14s} {e.a8:.4g} m/s^2 for {hours:g} h a day, dominant axis {e.dominant} "
                    f"({axes}): {e.zone} (action {lim.a8_action:g}, limit {lim.a8_limit:g} m/s^2)")
     out.extend(f"  note: {n}" for n in notes)

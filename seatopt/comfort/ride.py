@@ -26,7 +26,8 @@ the start of the warm-up), which also records each nonlinear element's deflectio
 stop/friction force.
 4. **Metrics** (:func:`history_metrics`, ISO 2631-1:1997 clause 6): ``a_w`` (RMS), ``VDV``
    ``= (int a_w^4 dt)^(1/4)``, ``MTVV`` (the maximum 1 s running RMS, linear integration,
-   as the standard defines it), crest factor ``max|a_w| / a_w``, and the Annex C comfort category.
+   as the standard defines it), crest factor ``max|a_w| / a_w``, and the Annex C comfort category
+   (of a seat-surface a_w only: :func:`seatopt.comfort.exposure.category_applies`).
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ import numpy as np
 import pandas as pd
 import scipy.signal
 
+from seatopt.comfort.exposure import category_applies
 from seatopt.comfort.history import InputHistory, synthesise
 from seatopt.comfort.inputs import DEFAULT_DURATION, DEFAULT_FS, check_steps
 from seatopt.comfort.metrics import ComfortEvaluator, ComfortSpec, comfort_category
@@ -246,6 +248,8 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
         else:
             cols[name], units[name] = x, "m/s^2"
             row.update(history_metrics(x, fs))
+            if not category_applies(meas.metric, meas.location):
+                row["category"] = ""  # Annex C: the overall value at the seat surface only
             if meas.metric == "seat":
                 ref = frames[name]
                 cols[f"{name}_frame"], units[f"{name}_frame"] = ref, "m/s^2"

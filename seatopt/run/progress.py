@@ -18,6 +18,12 @@ BAR = ("{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} seed-generations "
        "[{elapsed}<{remaining}]{postfix}")
 PLAIN = ("{desc}: {percentage:3.0f}% of {total_fmt} seed-generations, {elapsed} elapsed, "
          "{remaining} left{postfix}")
+# Before this share is done the time left is not extrapolated: the first generations of a
+# new model include compiling its kernels (tens of seconds), which a linear estimate would
+# spread over the whole run (an estimate of hours for a run of a minute).
+EARLY_SHARE = 0.05
+EARLY = ("{desc}: {percentage:3.0f}% of {total_fmt} seed-generations, {elapsed} elapsed, "
+         "time left not yet known{postfix}")
 
 
 class Progress:
@@ -86,8 +92,10 @@ class Progress:
         """Print a plain status line now."""
         self._last = time.monotonic()
         if self.emit:
-            self.emit(tqdm.format_meter(min(self.n, self.total), self.total, time.monotonic() - self.t0,
-                                        prefix=self.desc, bar_format=PLAIN,
+            n = min(self.n, self.total)
+            early = n < EARLY_SHARE * self.total
+            self.emit(tqdm.format_meter(n, self.total, time.monotonic() - self.t0,
+                                        prefix=self.desc, bar_format=EARLY if early else PLAIN,
                                         postfix=self.postfix or None))
 
     def message(self, text: str) -> None:

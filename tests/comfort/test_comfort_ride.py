@@ -77,6 +77,21 @@ def test_same_seed_same_ride_bit_for_bit():
     pd.testing.assert_frame_equal(a.histories, b.histories, check_exact=True)
 
 
+def test_annex_c_category_only_on_the_seat_surface_a_w(tmp_path, capsys):
+    """Issue 21 #3 for ride: Annex C applies to the overall value at the seat surface, so the
+    head a_w and the SEAT line carry no category, in the summary and in the printout."""
+    model, spec = load_model("harsha9"), load_comfort("road_C_20")
+    s = ride(model, spec, duration=4.0, fs=500.0, seed=1, warmup=2.0).summary.set_index("measure")
+    assert spec.measures["seat_a_w"].location == "seat_surface"
+    assert s.loc["seat_a_w", "category"] != ""
+    assert s.loc["head_a_w", "category"] == "" and s.loc["seat_seat", "category"] == ""
+    assert main(["ride", "harsha9", "--duration", "4", "--fs", "500", "--warmup", "2",
+                 "--out", str(tmp_path / "r")]) == 0
+    lines = {ln.split()[0]: ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("  ")}
+    assert "Annex C" in lines["seat_a_w"]
+    assert "Annex C" not in lines["head_a_w"] and "Annex C" not in lines["seat_seat"]
+
+
 def test_cli_ride_on_a_model_writes_histories_with_units(tmp_path, capsys):
     out = tmp_path / "ride"
     assert main(["ride", "harsha9", "--duration", "6", "--fs", "500", "--warmup", "2",

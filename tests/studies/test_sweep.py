@@ -495,6 +495,8 @@ def test_progress_is_reported_per_generation(tmp_path):
 def test_progress_lines_live_and_plain(capsys):
     lines: list[str] = []
     p = Progress(100, emit=lines.append, live=False, interval=0.0, desc="2 point(s)")
+    p.update("a", 2, "points 0/2")  # 2%: compiling may dominate, no extrapolated time left
+    assert lines.pop(0).endswith("elapsed, time left not yet known, points 0/2")
     p.update("a", 30, "points 0/2")
     p.update("a", 20)  # never goes back
     p.message("  a seed 0: y = 1")
