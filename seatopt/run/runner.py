@@ -232,7 +232,7 @@ def run_seeds(exp: Resolved, *, folder: str | Path | None = None,
         if progress and not closed:
             try:
                 progress(f"{exp.config.name} seed {r.seed}: y = {r.f:.5g}{unit_suffix(exp.objective_unit)} "
-                         f"after {r.n_gen} generations ({r.stop}, {r.seconds:.1f} s)")
+                         f"after {_generations_text(r)}, {r.seconds:.1f} s)")
             except OSError as exc:  # a closed pipe or a full disk behind stdout
                 closed.append(exc)
 
@@ -464,6 +464,16 @@ def split_seeds(seeds: Sequence[int], groups: int) -> list[tuple[int, ...]]:
     groups = max(1, min(groups, len(seeds)))
     bounds = np.linspace(0, len(seeds), groups + 1).round().astype(int)
     return [tuple(seeds[a:b]) for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b > a]
+
+
+def _generations_text(r: SeedResult) -> str:
+    """``30 generations (max_generations`` for one GA; for a decomposed run (its blocks
+    optimised in turn, the stop reasons joined by ``+``) the generations summed over the
+    blocks, with each block's reason."""
+    blocks = r.stop.split("+")
+    if len(blocks) == 1:
+        return f"{r.n_gen} generations ({r.stop}"
+    return f"{r.n_gen} generations over {len(blocks)} blocks (stopped by {', '.join(blocks)}"
 
 
 def run_jobs(jobs: Sequence[Job], *, workers: int = 1, progress: Callable[[str], None] | None = print,

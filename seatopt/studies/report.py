@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import FuncFormatter
 
 from seatopt.comfort.exposure import category_applies
 from seatopt.comfort.metrics import comfort_category
@@ -424,6 +425,14 @@ def report_data_from_run(run: Any, *, seed: int | None = None, sensitivity: Any 
                  f"{len(optima)}", seed=seed)
 
 
+def _minor_label(v: float, _pos: int) -> str:
+    """A log axis's minor tick label: 2 and 5 times a power of ten, plain (0.2, 0.5, 20)."""
+    if not (v > 0 and np.isfinite(v)):
+        return ""
+    mantissa = v / 10 ** np.floor(np.log10(v))
+    return f"{v:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
+
+
 def front_figure(front: Any, pos: int):
     """The front on its first two terms: left with the nominal seat (log axes), right zoomed
     on the front; row ``pos`` marked on both.
@@ -447,10 +456,13 @@ def front_figure(front: Any, pos: int):
                        linewidths=0.5, zorder=6, label="nominal seat")
             ax.set_xscale("log")
             ax.set_yscale("log")
+            for axis in (ax.xaxis, ax.yaxis):  # plain numbers: 2x10^-1 labels collide within a decade
+                axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+                axis.set_minor_formatter(FuncFormatter(_minor_label))
         ax.set_xlabel(f"{a} [{units.get(a, '1')}]", fontsize=8)
         ax.set_ylabel(f"{b} [{units.get(b, '1')}]", fontsize=8)
         ax.grid(alpha=0.3, which="both")
-        ax.tick_params(labelsize=7)
+        ax.tick_params(labelsize=7, which="both")
     axes[0].set_title("with the nominal seat (log axes)", fontsize=8.5)
     axes[1].set_title("the front, zoomed", fontsize=8.5)
     axes[0].legend(fontsize=7, loc="best")
