@@ -119,13 +119,14 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator | None, P: 
     if a.lines:
         a.legend(fontsize=7)
     a.grid(alpha=0.3, which="both")
+    # the category only where Annex C applies: a seat-surface a_w (ride leaves others empty)
     cats = ", ".join(f"{row.measure} {row.category}" for _, row in accel.iterrows()
-                     if row.metric == "a_w")
+                     if row.metric == "a_w" and row.category)
     method = {"simulate": "compiled simulator", "lsim": "linear state space"}.get(
         result.info.get("method"), "")
-    fig.suptitle(f"{title}\n{method}, {result.info.get('warmup_s', 0):g} s warm-up discarded; "
-                 f"ISO 2631-1 Annex C (limits "
-                 + ", ".join(f"{lo:g}" for _, lo, _ in COMFORT_SCALE[1:]) + f" m/s$^2$): {cats}",
+    annex = ("; ISO 2631-1 Annex C at the seat surface (limits "
+             + ", ".join(f"{lo:g}" for _, lo, _ in COMFORT_SCALE[1:]) + f" m/s$^2$): {cats}") if cats else ""
+    fig.suptitle(f"{title}\n{method}, {result.info.get('warmup_s', 0):g} s warm-up discarded{annex}",
                  fontsize=9)
     return save_figure(fig, path, dpi=100)
 
