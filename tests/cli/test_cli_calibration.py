@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import ROOT
+from helpers import ROOT, assert_error_line
 
 from seatopt import load_model
 from seatopt.cli import main
@@ -87,3 +87,62 @@ def test_calibrate_export_and_design_a_seat_on_the_calibrated_occupant(tmp_path,
     y0 = 0.5 * band_rms(model, run.X, "sth_x", 1.0, 2.0, 0.02) \
         + 0.5 * band_rms(model, run.X, "sth", 4.0, 8.0, 0.02)
     assert abs(y0 - y) > 1e-3 * y
+
+
+# ---------------------------------------------------------------------------- shipped files
+
+SYNTHETIC = {"k54": 3800.0, "c54": 230.0, "k43": 500000.0, "c43": 11000.0, "k32": 140000.0,
+             "c32": 3300.0}  # the parameters configs/targets/harsha9_synthetic_sth.yaml states
+
+
+def test_the_shipped_synthetic_target_is_what_its_sidecar_says():
+    """harsha9's STH at the stated parameters, +-10 % range, recomputed here."""
+    target = load_target(ROOT / "configs" / "targets" / "harsha9_synthetic_sth.csv")
+    assert target.source.startswith("synthetic, not a measurement")
+    for k, v in SYNTHETIC.items():
+        assert f"{k}={v:g}" in target.source
+    np.testing.assert_array_equal(target.frequency, np.round(0.5 + 0.25 * np.arange(79), 10))
+    model = load_model("harsha9")
+    H = model.frequency_response(target.frequency, model.params(SYNTHETIC), outputs=["sth"]).response[0, 0]
+    np.testing.assert_allclose(target.modulus, np.abs(H), rtol=1e-12)
+    np.testing.assert_allclose(target.phase_deg, np.degrees(np.angle(H)), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(target.lower, 0.9 * np.abs(H), rtol=1e-12)
+    np.testing.assert_allclose(target.upper, 1.1 * np.abs(H), rtol=1e-12)
+
+
+def test_the_worked_example_calibrates_at_a_small_budget(tmp_path, capsys):
+    """configs/experiments/harsha9_fit_synthetic.yaml as shipped, a tenth of its budget:
+    the curve within 1 % of the target (nominal harsha9 is 22 % RMS from it) and the
+    neck, the best identified pair, within 5 % of the stated values."""
+    args = ["run", "harsha9_fit_synthetic", "--out", str(tmp_path), "--seeds", "1", "--workers", "1",
+            "--set", "optimizer.population=20", "--set", "optimizer.max_generations=10",
+            "--set", "optimizer.polish.budget=1500"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    (folder,) = tmp_path.glob("harsha9_fit_synthetic*/*/")
+    run = load_run(folder)
+    assert "active bounds (best seed 0): none" in out
+    model = load_model("harsha9")
+    target = load_target(ROOT / "configs" / "targets" / "harsha9_synthetic_sth.csv")
+    T = target.modulus * np.exp(1j * np.radians(target.phase_deg))
+    H = model.frequency_response(target.frequency, model.params(run.X), outputs=["sth"]).response[0, 0]
+    assert np.max(np.abs(H / T - 1)) < 0.01
+    H0 = model.frequency_response(target.frequency, outputs=["sth"]).response[0, 0]
+    assert np.sqrt(np.mean((np.abs(H0) / target.modulus - 1) ** 2)) > 0.2
+    for k in ("k54", "c54"):
+        assert run.X[k] == pytest.approx(SYNTHETIC[k], rel=0.05), k
+
+
+def test_the_iso5982_template_says_which_file_is_missing(capsys):
+    """No ISO 5982:2001 values ship: the template stops with one line naming the file, its
+    columns and where the values come from."""
+    assert not (ROOT / "configs" / "targets" / "iso5982_2001_sth.csv").exists()
+    header = (ROOT / "configs" / "targets" / "iso5982_2001_sth.template.csv").read_text()
+    assert header == "frequency,modulus,phase,lower,upper\n"
+    side = yaml.safe_load((ROOT / "configs" / "targets" / "iso5982_2001_sth.template.yaml").read_text())
+    assert side["quantity"] == "sth" and side["unit"] == "1"
+    rc = main(["validate", "harsha9_fit_iso5982"])
+    captured = capsys.readouterr()
+    assert_error_line(rc, captured.err, "harsha9_fit_iso5982.yaml", "objective.terms.sth_fit.target",
+                      "iso5982_2001_sth.csv does not exist", "frequency [Hz], modulus",
+                      "ISO 5982:2001", out=captured.out)

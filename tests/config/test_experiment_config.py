@@ -85,7 +85,13 @@ def test_the_ten_cells_are_shipped():
     assert set(CELLS) <= {p.stem for p in EXPERIMENTS.glob("*.yaml")}
 
 
-@pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*.yaml")) + sorted(EXPERIMENTS.glob("base/*.yaml")),
+# A template that needs a target file the user supplies (ISO 5982:2001's values are not
+# shipped); its one-line error: tests/cli/test_cli_calibration.py.
+TEMPLATES = {"harsha9_fit_iso5982"}
+
+
+@pytest.mark.parametrize("path", sorted(p for p in EXPERIMENTS.glob("*.yaml") if p.stem not in TEMPLATES)
+                         + sorted(EXPERIMENTS.glob("base/*.yaml")),
                          ids=lambda p: p.relative_to(EXPERIMENTS).as_posix())
 def test_every_shipped_experiment_validates(path):
     with warnings.catch_warnings():
@@ -93,12 +99,14 @@ def test_every_shipped_experiment_validates(path):
         exp = load_experiment(path)
     assert exp.source == path
     table = TABLE4 if exp.model.name == "headrest10" else TABLE5
-    if path.stem in CELLS or "base" in path.parts:
+    if set(exp.names).isdisjoint(table):  # a calibration: the occupant's parameters, continuous
+        assert np.all(exp.lower > 0) and not exp.integer.any()
+    elif path.stem in CELLS or "base" in path.parts:
         assert len(exp.names) == len(table)
     else:  # other studies (e.g. comfort) may vary a subset, within the paper's bounds
         assert bounds(exp) == {n: tuple(map(float, table[n])) for n in exp.names}
     assert np.all(exp.lower < exp.upper)
-    assert exp.integer.all()  # the paper's GA uses integer variables
+    assert exp.integer.all() or set(exp.names).isdisjoint(table)  # the paper's GA: integers
     if "base" not in path.parts:
         assert exp.config.name == path.stem  # names a run folder: must match the file
 
