@@ -11,7 +11,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 import scipy.linalg
-from helpers import assert_error_line, seatopt_exe, shipped_model_changed
+from helpers import ROOT, assert_error_line, seatopt_exe, shipped_model_changed
 
 from seatopt import load_model
 from seatopt.cli import main
@@ -126,3 +126,92 @@ def test_bad_model_name_subprocess(tmp_path):
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert_error_line(proc.returncode, proc.stderr, "no_such_model")
     assert proc.stdout == ""
+
+
+# ---------------------------------------------------------------------------- phase, --target, --json, target
+
+SYNTHETIC_TARGET = ROOT / "configs" / "targets" / "harsha9_synthetic_sth.csv"
+
+
+def test_curves_phase_is_the_direct_solves(tmp_path):
+    """sth_phase_deg in the CSV = arg of z5/z0 from (K - w^2 M + j w C) z = (Kb + j w Cb) z0."""
+    out = tmp_path / "c.csv"
+    assert main(["curves", "harsha9", "--fmin", "0.5", "--fmax", "20", "--df", "0.5", "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    model = load_model("harsha9")
+    a = model.assemble()
+    i0, i5 = model.inputs.index("z0"), model.dofs.index("z5")
+    for f, phase, modulus in zip(df.freq_hz, df.sth_phase_deg, df.sth, strict=True):
+        w = 2 * np.pi * f
+        z = np.linalg.solve(a.K[0] - w**2 * a.M[0] + 1j * w * a.C[0],
+                            a.Kb[0][:, i0] + 1j * w * a.Cb[0][:, i0])
+        assert phase == pytest.approx(np.degrees(np.angle(z[i5])), abs=1e-9)
+        assert modulus == pytest.approx(abs(z[i5]), rel=1e-12)
+
+
+def test_curves_target_prints_the_fit_and_where_the_model_leaves_the_range(tmp_path, capsys):
+    from seatopt.config.targets import load_target
+
+    png = tmp_path / "t.png"
+    assert main(["curves", "harsha9", "--target", str(SYNTHETIC_TARGET), "--plot", str(png)]) == 0
+    text = capsys.readouterr().out
+    t = load_target(SYNTHETIC_TARGET)
+    model = load_model("harsha9")
+    H = model.frequency_response(t.frequency, outputs=["sth"]).response[0, 0]
+    rel = np.abs(H) / t.modulus - 1
+    d = np.angle(H * np.exp(-1j * np.radians(t.phase_deg)))
+    fit = np.sqrt(np.mean(rel**2) + np.mean(d**2))
+    assert f"fit {fit:.4g} " in text and f"modulus error RMS {100 * np.sqrt(np.mean(rel**2)):.1f} %" in text
+    # the runs of consecutive target points above or below the range, found here
+    side = np.where(np.abs(H) > t.upper, 1, np.where(np.abs(H) < t.lower, -1, 0))
+    runs, start = [], None
+    for i in range(side.size + 1):
+        s = side[i] if i < side.size else 0
+        if start is not None and s != side[start]:
+            runs.append((t.frequency[start], t.frequency[i - 1], "above" if side[start] > 0 else "below"))
+            start = None
+        if start is None and s != 0:
+            start = i
+    assert len(runs) >= 2
+    for a, b, where in runs:
+        span = f"{a:g} Hz" if a == b else f"{a:g}-{b:g} Hz"
+        assert f"  {span}: {where} the range" in text
+    assert f"outside the target's range at {int((side != 0).sum())} of {side.size} target points" in text
+    assert png.stat().st_size > 10_000
+
+
+def test_describe_json_is_the_summary_with_the_damped_modes(tmp_path):
+    out = tmp_path / "d.json"
+    assert main(["describe", "harsha9_reclined_backrest", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["seatopt_describe"] == 1 and data["model"] == "harsha9_reclined_backrest"
+    assert {p["name"]: p["unit"] for p in data["parameters"]}["a"] == "rad"
+    assert {e["name"]: e["delta"] for e in data["elements"]}["4h"]["x4"] == "cos(a)"
+    model = load_model("harsha9_reclined_backrest")
+    a = model.assemble()
+    n = len(model.dofs)
+    state = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-np.linalg.solve(a.M[0], a.K[0]), -np.linalg.solve(a.M[0], a.C[0])]])
+    lam = scipy.linalg.eigvals(state)
+    under = lam[lam.imag > 1e-9]
+    fd = np.sort(under.imag / (2 * np.pi))
+    modes = [m for m in data["damped_modes"] if m["kind"] == "underdamped"]
+    np.testing.assert_allclose(sorted(m["frequency_hz"] for m in modes), fd, rtol=1e-8)
+    for m in modes:
+        assert max(s["magnitude"] for s in m["shape"].values()) == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(data["undamped_natural_frequencies_hz"],
+                               np.sqrt(scipy.linalg.eigh(a.K[0], a.M[0], eigvals_only=True)) / (2 * np.pi),
+                               rtol=1e-9)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["harsha9", "nosuch", "--source", "s"], ("output:", "no output 'nosuch'")),
+    (["harsha9", "sth", "--source", "s", "--envelope", "1.5"], ("--envelope", "[0, 1)")),
+    (["harsha9", "sth", "--source", " "], ("--source",)),
+])
+def test_bad_target_command_options_are_one_line(tmp_path, capsys, args, words):
+    out = tmp_path / "t.csv"
+    rc = main(["target", *args, "--out", str(out)])
+    captured = capsys.readouterr()
+    assert_error_line(rc, captured.err, *words, out=captured.out)
+    assert not out.exists()
