@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -565,7 +566,7 @@ def _absolute_files(data: dict, lines: Lines, file: Path | None) -> None:
                 if isinstance(value, str) and value and not Path(value).is_absolute():
                     origin = _origin(lines, (*loc, name, key), file)
                     base = origin.parent if origin is not None else Path.cwd()
-                    term[key] = str((base / value).absolute())
+                    term[key] = os.path.normpath((base / value).absolute())  # no '..' in messages
 
 
 def _term_frequencies(terms: dict[str, Term], g: Grid, freq: np.ndarray, where: dict[str, tuple],
