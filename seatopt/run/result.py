@@ -12,7 +12,7 @@ import json
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -28,17 +28,38 @@ from seatopt.errors import ConfigError
 from seatopt.io import read_metadata
 from seatopt.model.frequency_response import FrequencyResponse
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+    from numpy.typing import ArrayLike
+
+    from seatopt.config.experiment import Experiment
+
+
 # The curves stored with every run (Figs. 3-8): from 0.1 Hz, below the bands, so that a
 # resonance an optimum pushes under them is seen.
 CURVE_GRID = Grid(fmin=0.1, fmax=20.0, df=0.01)
 
 
 def resolve_run(run_dir: str | Path, record: str = "run.json") -> Resolved:
-    """The experiment of a stored run folder, rebuilt from its ``run.json`` (or another
-    record with the same ``config`` and ``model_file``, a Pareto front's ``pareto.json``; a
-    relative model path: the model file the run recorded, when it is still there; an
-    optimizer block stored in an older form upgraded,
-    :func:`~seatopt.config.optimizer.upgrade_optimizer`)."""
+    """Rebuild the experiment of a stored run folder from its ``run.json``.
+
+    Another record with the same ``config`` and ``model_file`` serves too (a Pareto
+    front's ``pareto.json``). A relative model path resolves to the model file the run
+    recorded, when it is still there; an optimizer block stored in an older form is
+    upgraded (:func:`~seatopt.config.optimizer.upgrade_optimizer`).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run folder ``<output>/<experiment>/<run-id>``.
+    record : str
+        The JSON record in it that holds ``config`` and ``model_file``.
+
+    Returns
+    -------
+    Resolved
+        The experiment the folder was run with.
+    """
     info = json.loads((Path(run_dir) / record).read_text())
     cfg = dict(info["config"])
     cfg["optimizer"] = upgrade_optimizer(cfg.get("optimizer", {}))
@@ -82,7 +103,7 @@ class RunResult:
 
     @classmethod
     def read(cls, experiment: Resolved, folder: str | Path, *, reused: int = 0) -> RunResult:
-        """The complete run folder ``folder`` of ``experiment`` (one with ``run.json``), read."""
+        """Read the complete run folder ``folder`` (one with ``run.json``) of ``experiment``."""
         folder = Path(folder)
         frames = {}
         for name in ("optima", "history", "curves"):
@@ -102,29 +123,35 @@ class RunResult:
 
     # ----------------------------------------------------------------- pymoo-like
     @property
-    def config(self):
+    def config(self) -> Experiment:
         """The validated experiment config (:class:`seatopt.config.experiment.Experiment`)."""
         return self.experiment.config
 
     @property
     def name(self) -> str:
+        """The experiment's name."""
         return self.experiment.config.name
 
     @property
     def best(self) -> pd.Series:
-        """The optima row of the best seed: a feasible one first (a constrained run), then
-        the lowest objective, then the lowest seed
-        (:func:`~seatopt.design.diagnostics.best_position`)."""
+        """The optima row of the best seed.
+
+        A feasible seed comes first (a constrained run), then the lowest objective, then
+        the lowest seed (:func:`~seatopt.design.diagnostics.best_position`).
+        """
         return self.optima.iloc[best_position(self.optima)]
 
     @cached_property
     def diagnostics(self) -> Diagnostics:
-        """What the best optimum presses against and where the optimum is flat: active
-        bounds, every constraint's margin, flat variables
-        (:func:`~seatopt.design.diagnostics.diagnose`; ``.lines()`` the text)."""
+        """What the best optimum presses against and where the optimum is flat.
+
+        Active bounds, every constraint's margin and the flat variables
+        (:func:`~seatopt.design.diagnostics.diagnose`; ``.lines()`` the text).
+        """
         exp = self.experiment
         units = exp.units()
-        limits = {n: tuple(t.limit) for n, t in exp.constraints.items()}
+        # every constraint has a limit (the experiment config requires max: or min:)
+        limits = {n: t.limit for n, t in exp.constraints.items() if t.limit is not None}
         space = VariableSpace.of(exp, units={n: units.get(n, "") for n in exp.names})
         return diagnose(self.optima, space, limits=limits, units=units)
 
@@ -141,6 +168,7 @@ class RunResult:
 
     @property
     def seeds(self) -> list[int]:
+        """The run's seeds, in the order of the optima table."""
         return [int(s) for s in self.optima["seed"]]
 
     @property
@@ -149,7 +177,7 @@ class RunResult:
         return float(self.optima["wall_s"].sum()) if "wall_s" in self.optima else float("nan")
 
     def design(self, seed: int | None = None) -> Design:
-        """The optimum of ``seed`` (default: the best) as a :class:`Design` (YAML export)."""
+        """Return the optimum of ``seed`` (default: the best) as a :class:`Design` (YAML export)."""
         if seed is None:
             row = self.best
         else:
@@ -162,9 +190,23 @@ class RunResult:
                                extra={"run_id": self.info.get("run_id", self.experiment.hash)})
 
     def frequency_response(self, seeds: list[int] | None = None, *, nominal: bool = True,
-                           freq_hz=None) -> FrequencyResponse:
-        """Complex response of the nominal seat and of the optima of ``seeds`` (default:
-        the best), on the stored curves' grid (0.1–20 Hz) unless ``freq_hz`` is given."""
+                           freq_hz: ArrayLike | None = None) -> FrequencyResponse:
+        """Compute the complex response of the nominal seat and of the optima of ``seeds``.
+
+        Parameters
+        ----------
+        seeds : list of int, optional
+            The seeds whose optima to include (default: the best).
+        nominal : bool
+            Include the nominal seat (the model's parameters) first.
+        freq_hz : array_like, optional
+            Frequencies [Hz]; default the stored curves' grid (0.1–20 Hz).
+
+        Returns
+        -------
+        FrequencyResponse
+            One design per curve, labelled with its objective value.
+        """
         exp = self.experiment
         f = CURVE_GRID.points() if freq_hz is None else np.asarray(freq_hz, float)
         chosen = [int(self.best["seed"])] if seeds is None else list(seeds)
@@ -183,9 +225,21 @@ class RunResult:
                      **{c: params[c].to_numpy() for c in params.columns}}
         return exp.model.frequency_response(f, overrides, designs=labels)
 
-    def plot(self, path: str | Path | None = None, seeds: list[int] | None = None):
-        """Nominal against optimum curves (0.1–20 Hz, the objective terms' bands shaded);
-        PNG if ``path``."""
+    def plot(self, path: str | Path | None = None, seeds: list[int] | None = None) -> Figure:
+        """Plot the nominal against the optimum curves (0.1–20 Hz, objective bands shaded).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there as a PNG.
+        seeds : list of int, optional
+            The seeds whose optima to plot (default: the best).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
         from seatopt.plots import response_figure, term_bands  # (matplotlib: on first use)
 
         fr = self.frequency_response(seeds)
@@ -193,6 +247,7 @@ class RunResult:
                                title=f"{self.name}: {objective_text(self.config.objective)}")
 
     def __repr__(self) -> str:
+        """Summarise the run: seeds, objective, best, median and worst values, best X."""
         y = self.optima["objective"]
         b = self.best
         xs = ", ".join(f"{n}={b[n]:.10g}" for n in self.experiment.names)

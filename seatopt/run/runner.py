@@ -1,6 +1,8 @@
-"""Run experiments into run folders, resumably, through an executor (this process, a local
-process pool or a Dask cluster: :mod:`seatopt.run.executors`), with the work split into
-units of (experiment, group of seeds) and progress reported per generation.
+"""Run experiments into run folders, resumably, through an executor.
+
+The executor is this process, a local process pool or a Dask cluster
+(:mod:`seatopt.run.executors`); the work is split into units of (experiment, group of
+seeds) and progress is reported per generation.
 
 An experiment is resolved once, in this process (:class:`~seatopt.design.experiment.Resolved`);
 each unit of work carries it, pickled, to wherever it runs, and brings back the seeds'
@@ -46,7 +48,7 @@ from seatopt.io import digest, provenance, read_metadata, write_json, write_parq
 from seatopt.model.response import EvaluatorCounts
 from seatopt.optimize.api import Callbacks, SeedResult, minimize
 from seatopt.optimize.decomposed import describe
-from seatopt.run.executors import Executor, ProcessExecutor, SerialExecutor
+from seatopt.run.executors import Executor, ProcessExecutor, SerialExecutor, Task
 from seatopt.run.lock import locked
 from seatopt.run.progress import Progress
 from seatopt.run.result import CURVE_GRID, RunResult
@@ -57,21 +59,24 @@ RUN_UNITS = {"wall_s": "s", "grid_rel_change": "1"}  # the run's own columns bes
 
 @dataclass(frozen=True)
 class Job:
-    """An experiment to run, as a user names it: a name, file or mapping, overrides (dotted
-    field -> value, as ``--set``) and the seeds (default: the file's)."""
+    """An experiment to run, as a user names it.
+
+    A name, file or mapping, overrides (dotted field -> value, as ``--set``) and the seeds
+    (default: the file's).
+    """
 
     source: str | dict
     overrides: dict[str, Any] | None = None
     seeds: tuple[int, ...] | None = None
 
     def resolve(self) -> Resolved:
-        """The resolved experiment (once; every later stage takes this object)."""
+        """Resolve the experiment (once; every later stage takes this object)."""
         exp = load_experiment(self.source, overrides=self.overrides)
         return exp if self.seeds is None else exp.with_seeds(self.seeds)
 
 
 def units(exp: Resolved) -> dict[str, str]:
-    """The unit of every numeric column of ``optima.parquet`` (and a seed file)."""
+    """Return the unit of every numeric column of ``optima.parquet`` (and a seed file)."""
     return {**exp.units(), **RUN_UNITS}
 
 
@@ -121,8 +126,15 @@ def _seed_problem(exp: Resolved, seed: int, p: Path) -> str | None:
 
 def seed_files(exp: Resolved, folder: Path | None = None
                ) -> tuple[dict[int, Path], dict[int, tuple[Path, str]]]:
-    """``(finished, damaged)``: the seeds of ``exp`` whose files in its run folder (or
-    ``folder``) are intact, and those with a seed file that is not (path and reason)."""
+    """Sort the seed files of ``exp`` into finished and damaged ones.
+
+    Returns
+    -------
+    finished : dict of int to Path
+        The seeds whose files in the run folder (or ``folder``) are intact.
+    damaged : dict of int to (Path, str)
+        The seeds with a seed file that is not: its path and the reason.
+    """
     ok, damaged = {}, {}
     for s in exp.config.optimizer.seeds:
         p = _seed_path(Path(folder or exp.run_dir), s)
@@ -137,8 +149,15 @@ def seed_files(exp: Resolved, folder: Path | None = None
 
 
 def heal(exp: Resolved, progress: Callable[[str], None] | None = print) -> list[int]:
-    """Set aside damaged seed files of ``exp`` (renamed ``*.damaged``), one notice each;
-    the seeds are then recomputed. Returns those seeds."""
+    """Set aside damaged seed files of ``exp`` (renamed ``*.damaged``), one notice each.
+
+    The seeds are then recomputed.
+
+    Returns
+    -------
+    list of int
+        The seeds whose files were set aside.
+    """
     _, damaged = seed_files(exp)
     for s, (p, why) in sorted(damaged.items()):
         for f in (p, p.with_suffix(".history.parquet")):
@@ -175,14 +194,18 @@ def _meta(exp: Resolved, **extra: Any) -> dict[str, Any]:
 
 @dataclass
 class SeedRuns:
-    """What running seeds of one experiment gave: per seed its ``optima.parquet`` row
-    (a one-row frame) and its history, and what the evaluator's tiers solved."""
+    """What running seeds of one experiment gave.
+
+    Per seed its ``optima.parquet`` row (a one-row frame) and its history, and what the
+    evaluator's tiers solved.
+    """
 
     rows: dict[int, pd.DataFrame] = field(default_factory=dict)
     histories: dict[int, pd.DataFrame] = field(default_factory=dict)
     counts: EvaluatorCounts = field(default_factory=EvaluatorCounts)
 
     def add(self, other: SeedRuns) -> SeedRuns:
+        """Merge ``other``'s seeds and counts into this one and return it."""
         self.rows.update(other.rows)
         self.histories.update(other.histories)
         self.counts.add(other.counts)
@@ -209,8 +232,10 @@ def _save_seed(exp: Resolved, folder: Path, obj: Problem, fine: Problem, r: Seed
 def run_seeds(exp: Resolved, *, folder: str | Path | None = None,
               progress: Callable[[str], None] | None = None,
               on_generation: Callable[[int, int], None] | None = None) -> SeedRuns:
-    """Run the unfinished seeds of ``exp`` in this process (lockstep), saving each at once
-    into its run folder (or ``folder``, e.g. the absolute path a worker was given).
+    """Run the unfinished seeds of ``exp`` in this process (lockstep), saving each at once.
+
+    Each seed is saved into the run folder (or ``folder``, e.g. the absolute path a worker
+    was given).
 
     Returns
     -------
@@ -257,7 +282,7 @@ def run_seeds(exp: Resolved, *, folder: str | Path | None = None,
 
 
 def _resumed_counts(run_dir: Path, skip: set[int]) -> EvaluatorCounts:
-    """The evaluator counts earlier processes left for the seeds not in ``skip``."""
+    """Sum the evaluator counts earlier processes left for the seeds not in ``skip``."""
     tot = EvaluatorCounts()
     for f in sorted((run_dir / "seeds").glob("evaluator-*.json")):
         data = json.loads(f.read_text())
@@ -285,8 +310,7 @@ def _evaluator_summary(c: EvaluatorCounts) -> dict[str, Any]:
 
 
 def assemble(exp: Resolved, runs: SeedRuns | None = None, started: str | None = None) -> RunResult:
-    """Write optima, history, curves and run.json of a run whose seeds are all finished,
-    and return it.
+    """Write optima, history, curves and run.json of a run whose seeds are all finished.
 
     ``runs`` holds the seeds computed in this call (their rows and histories as the
     workers returned them); the other seeds come from their seed files (resume). The
@@ -345,9 +369,12 @@ def assemble(exp: Resolved, runs: SeedRuns | None = None, started: str | None = 
 
 
 def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
-    """Every output on 0.1–20 Hz (:data:`~seatopt.run.result.CURVE_GRID`) for the nominal
-    seat and every seed's optimum; the units in ``attrs["units"]``. A model with end stops
-    or friction has no frequency response: the table then has its columns and no row."""
+    """Tabulate every output on 0.1–20 Hz for the nominal seat and every seed's optimum.
+
+    The grid is :data:`~seatopt.run.result.CURVE_GRID`; the units are in
+    ``attrs["units"]``. A model with end stops or friction has no frequency response: the
+    table then has its columns and no row.
+    """
     if exp.model.is_nonlinear:  # no transmissibility: the time domain has none to store
         out = pd.DataFrame({"design": pd.Series(dtype=str), "seed": pd.Series(dtype="int64"),
                             "is_best": pd.Series(dtype=bool), "freq_hz": pd.Series(dtype=float)})
@@ -372,8 +399,10 @@ def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
 
 
 def check_writable(exp: Resolved) -> None:
-    """Fail early, before any work and without creating anything, if the run folder of
-    ``exp`` could not be created and written."""
+    """Fail early if the run folder of ``exp`` could not be created and written.
+
+    This runs before any work and creates nothing.
+    """
     folder = exp.run_dir.absolute()
     probe = folder
     while not probe.exists():
@@ -530,11 +559,8 @@ def run_resolved(exps: Sequence[Resolved], *, workers: int = 1,
             executor.close()
 
 
-def _run(exps: list[Resolved], executor: Executor, progress, seeds_per_unit, live, label) -> list[RunResult]:
-    if seeds_per_unit is not None and seeds_per_unit < 1:
-        raise ConfigError("seeds per unit of work must be >= 1", field="--seeds-per-task",
-                          found=str(seeds_per_unit))
-    started = provenance.now()
+def _pending(exps: list[Resolved]) -> tuple[list[tuple[int, list[int]]], int]:
+    """Find the seeds left to run: ``(experiment index, seeds left)`` pairs and the reused count."""
     work = []  # (experiment index, seeds left)
     reused = 0
     for i, exp in enumerate(exps):
@@ -543,11 +569,23 @@ def _run(exps: list[Resolved], executor: Executor, progress, seeds_per_unit, liv
         left = [s for s in exp.config.optimizer.seeds if s not in done]
         if left:
             work.append((i, left))
-    n_seeds = sum(len(w[1]) for w in work)
+    return work, reused
+
+
+def _make_units(exps: list[Resolved], work: list[tuple[int, list[int]]], workers: int,
+                seeds_per_unit: int | None
+                ) -> tuple[list[tuple[int, Unit]], list[Task], dict[int, int]]:
+    """Split the seeds left into units of work.
+
+    Returns the units with their experiment's index, the executor's tasks, and the
+    seed-generations of each unit by its key.
+    """
     if seeds_per_unit is None:
-        groups = 1 if len(work) >= executor.workers else -(-executor.workers // max(len(work), 1))
+        groups = 1 if len(work) >= workers else -(-workers // max(len(work), 1))
     code = provenance.code_identity()
-    units_, tasks, total = [], [], {}
+    units_: list[tuple[int, Unit]] = []
+    tasks: list[Task] = []
+    total: dict[int, int] = {}
     for i, left in work:
         exp = exps[i]
         n_groups = groups if seeds_per_unit is None else -(-len(left) // seeds_per_unit)
@@ -556,6 +594,18 @@ def _run(exps: list[Resolved], executor: Executor, progress, seeds_per_unit, liv
             units_.append((i, unit))
             tasks.append((run_unit, (unit,)))
             total[unit.key] = len(group) * exp.config.optimizer.max_generations
+    return units_, tasks, total
+
+
+def _run(exps: list[Resolved], executor: Executor, progress: Callable[[str], None] | None,
+         seeds_per_unit: int | None, live: bool | None, label: str) -> list[RunResult]:
+    if seeds_per_unit is not None and seeds_per_unit < 1:
+        raise ConfigError("seeds per unit of work must be >= 1", field="--seeds-per-task",
+                          found=str(seeds_per_unit))
+    started = provenance.now()
+    work, reused = _pending(exps)
+    n_seeds = sum(len(w[1]) for w in work)
+    units_, tasks, total = _make_units(exps, work, executor.workers, seeds_per_unit)
     if progress and n_seeds:
         if reused:
             progress(f"reusing {reused} finished seed(s)")
