@@ -68,6 +68,7 @@ class VariableSpace:
     units: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        """Check that ``lower``, ``upper`` and ``integer`` have one entry per variable."""
         n = len(self.names)
         for what in ("lower", "upper", "integer"):
             if np.shape(getattr(self, what)) != (n,):
@@ -75,12 +76,16 @@ class VariableSpace:
 
     @classmethod
     def of(cls, exp: Any, units: Mapping[str, str] | None = None) -> VariableSpace:
-        """From a resolved experiment (anything with ``names``, ``lower``, ``upper``,
-        ``integer`` and ``config.optimizer.encoding``)."""
+        """Build the space of a resolved experiment.
+
+        Anything with ``names``, ``lower``, ``upper``, ``integer`` and
+        ``config.optimizer.encoding`` serves.
+        """
         return cls(tuple(exp.names), np.asarray(exp.lower, float), np.asarray(exp.upper, float),
                    np.asarray(exp.integer, bool), str(exp.config.optimizer.encoding), dict(units or {}))
 
     def unit(self, name: str) -> str:
+        """Return the unit of variable ``name`` ("" when none is known)."""
         return self.units.get(name, "")
 
 
@@ -119,16 +124,21 @@ def bound_flags(X: np.ndarray, space: VariableSpace, *, rtol: float = BOUND_RTOL
 
 
 def bound_columns(optima: pd.DataFrame, space: VariableSpace, *, rtol: float = BOUND_RTOL) -> pd.DataFrame:
-    """``<var>_at_bound`` columns (``"lower"``/``"upper"``/``""``) for a table of optima,
-    the same index as ``optima``."""
+    """Flag, per optimum, the variables at a bound in ``<var>_at_bound`` columns.
+
+    The values are ``"lower"``, ``"upper"`` or ``""``; the index is that of ``optima``.
+    """
     flags = bound_flags(optima[list(space.names)].to_numpy(float), space, rtol=rtol)
     return pd.DataFrame({f"{n}_at_bound": flags[:, j] for j, n in enumerate(space.names)},
                         index=optima.index)
 
 
 def best_position(optima: pd.DataFrame, objective: str = "objective") -> int:
-    """Position of the best row: feasible first (when ``feasible`` is a column), then the
-    lowest objective, then the lowest seed (then the first row)."""
+    """Return the position of the best row.
+
+    Feasible rows come first (when ``feasible`` is a column), then the lowest objective,
+    then the lowest seed (then the first row).
+    """
     key = pd.DataFrame({"_inf": ~optima["feasible"].astype(bool).to_numpy() if "feasible" in optima
                         else np.zeros(len(optima), bool),
                         "_y": optima[objective].to_numpy(float),
@@ -224,8 +234,11 @@ class FlatVariable:
 
 def near_best(optima: pd.DataFrame, *, objective: str = "objective",
               rtol: float = FLAT_OBJECTIVE_RTOL) -> pd.DataFrame:
-    """The rows whose objective lies within ``rtol`` of the best (``y <= best + rtol |best|``),
-    among the feasible rows when the table has ``feasible`` and any row is feasible."""
+    """Select the rows whose objective lies within ``rtol`` of the best.
+
+    That is ``y <= best + rtol |best|``, among the feasible rows when the table has
+    ``feasible`` and any row is feasible.
+    """
     rows = optima
     if "feasible" in optima and optima["feasible"].astype(bool).any():
         rows = optima[optima["feasible"].astype(bool)]
@@ -238,8 +251,10 @@ def near_best(optima: pd.DataFrame, *, objective: str = "objective",
 
 
 def log_spread(values: np.ndarray, lower: float, upper: float) -> float:
-    """``(ln max - ln min) / (ln upper - ln lower)`` of positive ``values``; NaN when a value
-    or a bound is not positive."""
+    """Return ``(ln max - ln min) / (ln upper - ln lower)`` of positive ``values``.
+
+    NaN when a value or a bound is not positive.
+    """
     v = np.asarray(values, float)
     if v.size == 0 or np.any(v <= 0) or lower <= 0 or upper <= lower:
         return float("nan")
@@ -248,7 +263,7 @@ def log_spread(values: np.ndarray, lower: float, upper: float) -> float:
 
 def flat_variables(optima: pd.DataFrame, space: VariableSpace, *, objective: str = "objective",
                    rtol: float = FLAT_OBJECTIVE_RTOL, threshold: float = FLAT_SPREAD) -> list[FlatVariable]:
-    """The variables in which the optimum is flat (see the module docstring).
+    """Find the variables in which the optimum is flat (see the module docstring).
 
     Parameters
     ----------
@@ -312,12 +327,25 @@ class Diagnostics:
 
     @property
     def active_constraints(self) -> list[ConstraintMargin]:
+        """The constraints the best design presses against."""
         return [c for c in self.constraints if c.active]
 
     def lines(self, design: str | None = None, population: str = "seeds") -> list[str]:
-        """The summary as plain-text lines (for a run summary or a report); ``design`` names
-        the design the bounds and constraints are of (default ``"best seed <n>"``),
-        ``population`` what :attr:`bound_counts` counts (``"seeds"``, ``"front designs"``)."""
+        """Write the summary as plain-text lines (for a run summary or a report).
+
+        Parameters
+        ----------
+        design : str, optional
+            Names the design the bounds and constraints are of (default
+            ``"best seed <n>"``).
+        population : str
+            What :attr:`bound_counts` counts (``"seeds"``, ``"front designs"``).
+
+        Returns
+        -------
+        list of str
+            One line per finding.
+        """
         design = design or f"best seed {self.best_seed}"
 
         def u(name: str) -> str:
@@ -390,5 +418,5 @@ def diagnose(optima: pd.DataFrame, space: VariableSpace, *,
 
 
 def names_of(flat: Sequence[FlatVariable]) -> list[str]:
-    """The names of flat variables."""
+    """Return the names of flat variables."""
     return [f.name for f in flat]

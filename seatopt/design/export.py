@@ -1,5 +1,7 @@
-"""Seat designs as YAML files: an optimum exported with its variables' units, read back by
-``seatopt curves``/``describe``/``compare`` and by experiment files (``model: {design: ...}``).
+"""Seat designs as YAML files: an optimum exported with its variables' units.
+
+A design file is read back by ``seatopt curves``/``describe``/``compare`` and by
+experiment files (``model: {design: ...}``).
 
 A design file::
 
@@ -19,7 +21,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -30,6 +32,12 @@ from seatopt.config.yamlio import Dumper, line_of, load_yaml
 from seatopt.errors import ConfigError
 from seatopt.io import write_text
 from seatopt.model.core import Model, load_model
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from seatopt.design.experiment import Resolved
+    from seatopt.model.frequency_response import FrequencyResponse
 
 FORMAT = 1
 KEYS = {"seatopt_design", "model", "parameters", "source", "description"}
@@ -62,15 +70,30 @@ class Design:
     description: str = ""
 
     def load_model(self) -> Model:
+        """Load the design's model (its nominal parameters; see :attr:`parameters`)."""
         return load_model(self.model)
 
-    def frequency_response(self, freq_hz, *, label: str | None = None):
-        """The design's :class:`~seatopt.model.frequency_response.FrequencyResponse`."""
+    def frequency_response(self, freq_hz: ArrayLike, *, label: str | None = None) -> FrequencyResponse:
+        """Compute the design's :class:`~seatopt.model.frequency_response.FrequencyResponse`.
+
+        Parameters
+        ----------
+        freq_hz : array_like
+            Frequencies [Hz].
+        label : str, optional
+            The design's name in the response (default :attr:`label`).
+
+        Returns
+        -------
+        FrequencyResponse
+            One design.
+        """
         return self.load_model().frequency_response(freq_hz, self.parameters,
                                                     designs=[label or self.label])
 
     @property
     def label(self) -> str:
+        """A short name: the source experiment and seed (or front row), else the file or model."""
         s = self.source
         if "experiment" in s and "front_row" in s:
             return f"{s['experiment']} front row {s['front_row']}"
@@ -79,8 +102,11 @@ class Design:
         return self.file.stem if self.file else self.model
 
     def to_yaml(self, folder: str | Path | None = None) -> str:
-        """The design file's text; paths (a model file, the source run) relative to
-        ``folder``, the folder the file is written to (default: as they are)."""
+        """Return the design file's text.
+
+        Paths (a model file, the source run) are written relative to ``folder``, the
+        folder the file is written to (default: as they are).
+        """
         def rel(p: str) -> str:
             return os.path.relpath(Path(p).absolute(), Path(folder).absolute()) if folder else p
 
@@ -108,6 +134,7 @@ class Design:
         return write_text(path, self.to_yaml(Path(path).parent))
 
     def __repr__(self) -> str:
+        """Show the model, the source and every parameter with its unit."""
         vals = ", ".join(f"{n}={v:.10g} {self.units.get(n, '')}".rstrip()
                          for n, v in sorted(self.parameters.items()))
         src = f" from {self.label}" if self.source else ""
@@ -128,7 +155,7 @@ def _plain(v: Any) -> Any:
 
 
 def is_design_file(name: str | Path) -> bool:
-    """True when ``name`` is a YAML file whose top level has ``seatopt_design``."""
+    """Tell whether ``name`` is a YAML file whose top level has ``seatopt_design``."""
     p = Path(str(name))
     try:
         if not (paths.looks_like_path(str(name)) and p.is_file()):
@@ -155,7 +182,7 @@ def load_design(path: str | Path) -> Design:
         raise ConfigError("the design file does not exist", file=path)
     data, lines = load_yaml(path)
 
-    def err(msg: str, loc: tuple, **kw) -> ConfigError:
+    def err(msg: str, loc: tuple, **kw: Any) -> ConfigError:
         return ConfigError(msg, file=path, field=".".join(map(str, loc)) or None,
                            line=line_of(lines, loc), **kw)
 
@@ -203,10 +230,11 @@ def load_design(path: str | Path) -> Design:
     return Design(model_name, values, units, source, path, str(data.get("description", "")))
 
 
-def design_from_row(exp, row: pd.Series, *, run_dir: Path | None = None,
+def design_from_row(exp: Resolved, row: pd.Series, *, run_dir: Path | None = None,
                     extra: dict[str, Any] | None = None, description: str | None = None) -> Design:
-    """The design of one optimum (a row of ``optima.parquet``, or of a Pareto front's
-    ``pareto.parquet``) of experiment ``exp``.
+    """Make the design of one optimum of experiment ``exp``.
+
+    The row is one of ``optima.parquet``, or of a Pareto front's ``pareto.parquet``.
 
     Its ``source`` names the experiment, run folder, run id and seed, and gives the row's
     ``metrics`` (objective, terms, report entries, constraints) as numbers, ``terms`` and
@@ -223,8 +251,9 @@ def design_from_row(exp, row: pd.Series, *, run_dir: Path | None = None,
     col_units = exp.units()
     terms = {n: {"value": float(row[n]), "unit": col_units.get(n, "")}
              for n in (*exp.terms, *exp.report) if n in row.index}
-    constraints = {n: {"value": float(row[n]), "unit": col_units.get(n, ""), t.limit[0]: float(t.limit[1])}
-                   for n, t in exp.constraints.items() if n in row.index}
+    # every constraint has a limit (the experiment config requires max: or min:)
+    constraints = {n: {"value": float(row[n]), "unit": col_units.get(n, ""), lim[0]: float(lim[1])}
+                   for n, t in exp.constraints.items() if n in row.index and (lim := t.limit) is not None}
     source = {"experiment": exp.config.name, "run": str(run_dir or exp.run_dir),
               "run_id": exp.hash, "config_hash": exp.config_hash, "seed": int(row["seed"]),
               **(extra or {}), "metrics": {c: float(row[c]) for c in metric_cols}, "terms": terms}

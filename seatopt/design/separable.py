@@ -31,6 +31,7 @@ import numpy as np
 from scipy.sparse.csgraph import connected_components
 
 from seatopt.config.expr import parse_coefficient
+from seatopt.config.terms import Term
 from seatopt.design.problem import Problem
 from seatopt.model.core import Model
 
@@ -88,12 +89,12 @@ def output_parameters(model: Model, domain: str = "frequency") -> dict[str, np.n
     out_rows = np.zeros((len(model.outputs), n_par), bool)
     for key in out_keys:
         out_rows |= params_per_row(key)
-    R_pattern = model.structure["R"]
+    r_pattern = model.structure["R"]
     result = {}
     for o, name in enumerate(model.outputs):
         need = out_rows[o].copy()
         for b in model.blocks:
-            if R_pattern[o, b].any():
+            if r_pattern[o, b].any():
                 need |= dof_rows[b].any(axis=0)
         result[name] = need
     if domain == "frequency":  # biodynamic outputs have no static value
@@ -102,10 +103,13 @@ def output_parameters(model: Model, domain: str = "frequency") -> dict[str, np.n
 
 
 def _biodynamic_parameters(model: Model, dof_rows: np.ndarray) -> dict[str, np.ndarray]:
-    """Which parameters each biodynamic output can depend on: those of every DOF row of
-    the blocks its input drives (their elements' springs, dampers and coefficients enter
-    those rows) and those the coefficients of its elements name (the element of an
-    interface force; every element on the input for an apparent mass or impedance)."""
+    """Find which parameters each biodynamic output can depend on.
+
+    Those of every DOF row of the blocks its input drives (their elements' springs,
+    dampers and coefficients enter those rows) and those the coefficients of its elements
+    name (the element of an interface force; every element on the input for an apparent
+    mass or impedance).
+    """
     s, idx = model.structure, model.param_index
     out = {}
     for name in model.biodynamic_outputs:
@@ -116,7 +120,8 @@ def _biodynamic_parameters(model: Model, dof_rows: np.ndarray) -> dict[str, np.n
         for b in model.blocks:
             if driven[b].any():
                 need |= dof_rows[b].any(axis=0)
-        elements = ([o.element] if o.kind == "interface_force" else
+        # the model spec gives an interface force, and only it, an element
+        elements = ([o.element] if o.kind == "interface_force" and o.element is not None else
                     [e for e, el in model.spec.elements.items() if o.input in el.delta])
         for e in elements:
             el = model.spec.elements[e]
@@ -215,8 +220,11 @@ def decompose(problem: Problem) -> Decomposition:
 
 
 def fixed_design(problem: Problem) -> np.ndarray:
-    """The values variables hold outside their own sub-problem: each variable's nominal
-    value, rounded to an integer if it is one, and clipped to its bounds."""
+    """Return the values variables hold outside their own sub-problem.
+
+    Each variable's nominal value, rounded to an integer if it is one, and clipped to its
+    bounds.
+    """
     exp = problem.exp
     x = problem.base[problem.var_index].astype(float)
     lo, hi = exp.lower.astype(float), exp.upper.astype(float)
@@ -225,8 +233,10 @@ def fixed_design(problem: Problem) -> np.ndarray:
 
 
 class GroupObjective:
-    """One group's sub-problem: designs of its variables -> its terms' weighted sum (and
-    its constraints' G), the other variables held at ``fixed``.
+    """One group's sub-problem: designs of its variables -> its terms' weighted sum.
+
+    With the group's constraints it also gives their G; the other variables are held at
+    ``fixed``.
 
     Parameters
     ----------
@@ -246,8 +256,10 @@ class GroupObjective:
         return X
 
     def __call__(self, Xg: np.ndarray) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-        """The group's weighted sum ``(B,)`` of designs ``Xg``, with its constraints' ``G``
-        ``(B, m)`` when it has any."""
+        """Evaluate the group's weighted sum ``(B,)`` of designs ``Xg``.
+
+        With the group's constraints' ``G`` ``(B, m)`` when it has any.
+        """
         p, g = self.problem, self.group
         vals = p.values(self.full(np.asarray(Xg, float)), list(g.terms + g.constraints))
         y = np.zeros(len(Xg))
@@ -255,6 +267,14 @@ class GroupObjective:
             y += p.terms[n].weight * vals[n]
         if not g.constraints:
             return y
-        G = np.stack([vals[n] - p.constraints[n].limit[1] if p.constraints[n].limit[0] == "max"
-                      else p.constraints[n].limit[1] - vals[n] for n in g.constraints], axis=1)
+        G = np.stack([_violation(vals[n], p.constraints[n]) for n in g.constraints], axis=1)
         return y, G
+
+
+def _violation(value: np.ndarray, term: Term) -> np.ndarray:
+    """Return a constraint's G: ``value - max`` or ``min - value`` (<= 0 where it holds)."""
+    limit = term.limit
+    if limit is None:  # unreachable: the experiment config gives every constraint max: or min:
+        raise ValueError("a constraint without max: or min:")
+    side, bound = limit
+    return value - bound if side == "max" else bound - value

@@ -82,10 +82,13 @@ VALUE = Aggregate("value", _value, domain="static", description="signed static r
 
 
 def term_unit(term: Term, model: Model) -> str:
-    """The unit of a term's value: its aggregate's own unit when it has one (a comfort
-    aggregate: m/s^2, m), else the domain's: for a frequency term the unit of its output's
-    response over its input (``1`` for a transmissibility), for a static term that of the
-    output itself (m or rad); see :meth:`seatopt.model.core.Model.output_unit`."""
+    """Return the unit of a term's value.
+
+    Its aggregate's own unit when it has one (a comfort aggregate: m/s^2, m), else the
+    domain's: for a frequency term the unit of its output's response over its input
+    (``1`` for a transmissibility), for a static term that of the output itself (m or
+    rad); see :meth:`seatopt.model.core.Model.output_unit`.
+    """
     agg = AGGREGATES[term.aggregate]
     if agg.unit is not None:
         return agg.unit
@@ -97,6 +100,9 @@ def term_unit(term: Term, model: Model) -> str:
 
 
 def unit_suffix(unit: str) -> str:
-    """`` m/s^2`` after a printed value of ``unit``; nothing for a dimensionless one, and
-    `` (mixed units)`` for a sum of terms of different units."""
+    """Return the suffix printed after a value of ``unit``, as `` m/s^2``.
+
+    Nothing for a dimensionless one, and `` (mixed units)`` for a sum of terms of
+    different units.
+    """
     return "" if unit in ("1", "") else " (mixed units)" if unit == "mixed" else f" {unit}"
