@@ -115,7 +115,7 @@ def _elements(model: Model) -> dict[str, _Element]:
 
 
 def _values(coef: Any, P: np.ndarray, model: Model) -> np.ndarray:
-    """A parsed coefficient for every design of ``P`` (B,); zero for None."""
+    """Evaluate a parsed coefficient for every design of ``P`` (B,); zero for None."""
     if coef is None:
         return np.zeros(P.shape[0])
     return coef.evaluate({k: P[:, model.param_index[k]] for k in coef.names()}, P.shape[0])
@@ -129,15 +129,15 @@ def _check_input(model: Model, input: str) -> int:
 
 
 def _input_dofs(model: Model, u: int) -> np.ndarray:
-    """The DOFs of the uncoupled blocks the input drives (the others stay at rest)."""
+    """Find the DOFs of the uncoupled blocks the input drives (the others stay at rest)."""
     s = model.structure
     driven = s["Kb"][:, u] | s["Cb"][:, u]
     blocks = [b for b in model.blocks if driven[b].any()]
     return np.sort(np.concatenate(blocks)) if blocks else np.zeros(0, int)
 
 
-def _rows(model: Model, P: np.ndarray, check: bool) -> tuple[np.ndarray, Matrices]:
-    """Validated parameter rows and their matrices (checked, or the optimiser's path)."""
+def _rows(model: Model, P: np.ndarray | None, check: bool) -> tuple[np.ndarray, Matrices]:
+    """Validate parameter rows and assemble their matrices (checked, or the optimiser's path)."""
     if check:
         P = model.checked_rows(P, physical=True)
         return P, model.assemble(P)
@@ -149,8 +149,10 @@ def _rows(model: Model, P: np.ndarray, check: bool) -> tuple[np.ndarray, Matrice
 
 @dataclass(frozen=True)
 class _Response:
-    """DOF responses to a unit displacement of one input: ``Q(w) = Q0 + Y(w)`` with
-    ``Q0`` the static response, and the series ``Q0 + s Q1 + s^2 Q2`` about ``s = 0``."""
+    """DOF responses to a unit displacement of one input: ``Q(w) = Q0 + Y(w)``.
+
+    ``Q0`` is the static response, and the series ``Q0 + s Q1 + s^2 Q2`` is about ``s = 0``.
+    """
 
     dofs: np.ndarray  # (n_b,) indices of the DOFs solved
     omega: np.ndarray  # (F,) [rad/s]
@@ -159,17 +161,22 @@ class _Response:
 
 
 def _clean(value: np.ndarray, size: np.ndarray) -> np.ndarray:
-    """``value`` with the entries that are rounding residue of their terms (below
-    :data:`_STATIC_TOL` times ``size``) set to exactly 0."""
+    """Set the entries of ``value`` that are rounding residue of their terms to exactly 0.
+
+    Residue: below :data:`_STATIC_TOL` times ``size``.
+    """
     return np.where(np.abs(value) <= _STATIC_TOL * size, 0.0, value)
 
 
 def _solve(model: Model, mats: Matrices, u: int, freq_hz: np.ndarray) -> _Response:
-    """The response about the static one: with ``K Q0 = fk``, ``Y = Q - Q0`` solves
+    """Solve for the response about the static one.
+
+    With ``K Q0 = fk``, ``Y = Q - Q0`` solves
     ``Z(w) Y = j w (fc - C Q0) + w^2 M Q0``, whose right side is small at low frequency
     instead of a difference of nearly equal numbers (the relative motions the element
     forces need stay accurate as ``f -> 0``). ``fc - C Q0`` is 0 for dampers between the
-    input and a rigidly following body; its rounding residue is set to exactly 0."""
+    input and a rigidly following body; its rounding residue is set to exactly 0.
+    """
     model.require_linear("biodynamic response")
     dofs = _input_dofs(model, u)
     ix = np.ix_(np.arange(mats.M.shape[0]), dofs, dofs)
@@ -181,8 +188,8 @@ def _solve(model: Model, mats: Matrices, u: int, freq_hz: np.ndarray) -> _Respon
     r1 = _clean(fc - np.einsum("bij,bj->bi", C, q0), np.abs(fc) + np.einsum("bij,bj->bi", np.abs(C),
                                                                             np.abs(q0)))
     q1 = response.solve_or_nan(K, r1[..., None])[..., 0]
-    Mq0 = np.einsum("bij,bj->bi", M, q0)
-    q2 = response.solve_or_nan(K, (-np.einsum("bij,bj->bi", C, q1) - Mq0)[..., None])[..., 0]
+    m_q0 = np.einsum("bij,bj->bi", M, q0)
+    q2 = response.solve_or_nan(K, (-np.einsum("bij,bj->bi", C, q1) - m_q0)[..., None])[..., 0]
     omega = 2 * np.pi * freq_hz
     Y = np.full((B, omega.size, nb), np.nan, complex)
     live = np.flatnonzero(omega > 0)
@@ -191,15 +198,17 @@ def _solve(model: Model, mats: Matrices, u: int, freq_hz: np.ndarray) -> _Respon
         sel = live[a:a + step]
         w = omega[sel][None, :, None, None]
         Z = K[:, None] - w**2 * M[:, None] + 1j * w * C[:, None]
-        rhs = 1j * w * r1[:, None, :, None] + w**2 * Mq0[:, None, :, None]
+        rhs = 1j * w * r1[:, None, :, None] + w**2 * m_q0[:, None, :, None]
         Y[:, sel] = response.solve_or_nan(Z, rhs)[..., 0]
     return _Response(dofs, omega, Y, np.stack([q0, q1, q2]))
 
 
 def _element_force(el: _Element, P: np.ndarray, model: Model, sol: _Response, input: str
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``f_e`` per unit input displacement, (B, F) complex (NaN at 0 Hz), with its series
-    coefficients (3, B) about ``s = 0`` and their scales (3, B)."""
+    """Compute ``f_e`` per unit input displacement, (B, F) complex (NaN at 0 Hz).
+
+    With its series coefficients (3, B) about ``s = 0`` and their scales (3, B).
+    """
     pos = {int(d): i for i, d in enumerate(sol.dofs)}
     B, F = P.shape[0], sol.omega.size
     k, c = _values(el.k, P, model), _values(el.c, P, model)
@@ -227,8 +236,11 @@ def _element_force(el: _Element, P: np.ndarray, model: Model, sol: _Response, in
 
 def _per_motion(force: np.ndarray, coef: np.ndarray, scale: np.ndarray, omega: np.ndarray,
                 order: int) -> np.ndarray:
-    """``force / s^order`` (``s = j w``): per unit input velocity (order 1) or acceleration
-    (order 2); at ``w = 0`` the limit from the series (``inf`` where it diverges)."""
+    """Divide ``force`` by ``s^order`` (``s = j w``): per unit input velocity or acceleration.
+
+    Order 1 gives velocity, 2 acceleration; at ``w = 0`` the limit from the series
+    (``inf`` where it diverges).
+    """
     with np.errstate(divide="ignore", invalid="ignore"):
         out = force / (1j * omega[None, :]) ** order
     zero = omega == 0
@@ -351,7 +363,7 @@ def impedance(model: Model, freq_hz: Any, P: np.ndarray | None = None, *, input:
 
 
 def output_unit(model: Model, name: str) -> str:
-    """Unit of an output of the model file (any kind): :meth:`Model.output_unit`.
+    """Return the unit of an output of the model file (any kind): :meth:`Model.output_unit`.
 
     ``1`` for a response whose coordinates have the input's unit (a transmissibility,
     a deflection over an input displacement, m/m), ``rad/m`` or ``m/rad`` otherwise;

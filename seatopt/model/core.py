@@ -10,10 +10,11 @@ matrix multiply: no Python loop over designs or frequencies.
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -26,15 +27,22 @@ from seatopt.config.expr import Expression, Monomial, parse_coefficient
 from seatopt.config.modelspec import (
     KIND_UNITS,
     UNITS,
+    Combination,
+    Element,
     ModelSpec,
+    Output,
     admissible_mask,
     check_parameter_value,
     nonlinear_problem,
 )
+from seatopt.config.yamlio import Lines
 from seatopt.errors import ModelError, SeatoptError
 from seatopt.model import biodynamic, modes, response
 from seatopt.model.frequency_response import FrequencyResponse
 from seatopt.model.response import checked_frequencies, real_array
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 _ITEM_SECTIONS = ("dofs", "inputs", "inertia", "elements", "stiffness", "outputs")
 
@@ -50,11 +58,17 @@ def _read_raw(path: Path) -> tuple[dict, dict]:
     return merged, chain[-1][2]
 
 
-def _merge(base: dict, patch: dict, file: Path, lines: dict) -> dict:
+def _line(lines: Lines, key: tuple) -> int | None:
+    """Return the line ``lines`` gives the field ``key`` (None when it has none)."""
+    hit = lines.get(key)
+    return hit[1] if isinstance(hit, tuple) else hit
+
+
+def _merge(base: dict, patch: dict, file: Path, lines: Lines) -> dict:
     if not base:  # the root of the chain
         if "remove" in patch:
             raise ModelError("'remove' needs 'extends'", file=file, field="remove",
-                             line=lines.get(("remove",)))
+                             line=_line(lines, ("remove",)))
         return copy.deepcopy(patch)  # never alias the file's own mapping
     # `elements: {}` over the base's elements would keep them all: say how to remove them
     extends.refuse_empty(base, {k: v for k, v in patch.items() if k != "remove"}, file, lines,
@@ -79,18 +93,18 @@ def _merge(base: dict, patch: dict, file: Path, lines: dict) -> dict:
     remove = patch.get("remove", {})
     if not isinstance(remove, dict):
         raise ModelError("'remove' maps a section to the names to delete", file=file,
-                         field="remove", line=lines.get(("remove",)),
+                         field="remove", line=_line(lines, ("remove",)),
                          expected="e.g. {elements: [21x]}")
     for section, names in remove.items():
         if section not in _ITEM_SECTIONS + ("parameters",) or not isinstance(names, list):
             raise ModelError("unknown section or not a list of names", file=file,
-                             field=f"remove.{section}", line=lines.get(("remove", section)),
+                             field=f"remove.{section}", line=_line(lines, ("remove", section)),
                              expected=f"one of {', '.join(_ITEM_SECTIONS)} with a list")
         for i, name in enumerate(names):
             if name not in out.get(section, {}):
                 raise ModelError(f"cannot remove {name!r}: the base model has no such entry",
                                  file=file, field=f"remove.{section}.{i}",
-                                 line=lines.get(("remove", section, i)))
+                                 line=_line(lines, ("remove", section, i)))
             del out[section][name]
     return out
 
@@ -124,7 +138,7 @@ def load_model(name_or_path: str | Path) -> Model:
 
 def compose_model(base: str | Path, variants: list[str | Path] | tuple = (), *,
                   name: str | None = None, chains: dict | None = None) -> Model:
-    """The base model with several variant files' patches applied, in order.
+    """Apply several variant files' patches to a base model, in order.
 
     A variant file ``extends`` the base (directly) and patches it; composing applies each
     variant's own patch (its last file) to the base with the same merge rule as
@@ -205,6 +219,34 @@ def _term(coef: Any, name: str) -> str:
     return f"- {text.lstrip('-')}*{name}" if text.startswith("-") else f"+ {text}*{name}"
 
 
+def _combination(out: Output) -> Combination:
+    """Return the linear combination of a ``response`` output (``{dof or input: coefficient}``)."""
+    assert out.response is not None  # the model spec gives every response output one
+    return out.response
+
+
+def _element_entries(el: Element, where: str, dof: dict[str, int], inp: dict[str, int],
+                     coef: Callable[[Any, str], Monomial], mats: dict[str, list]) -> None:
+    """Scatter an element's spring and damper into K, C (and Kb, Cb for its inputs' part).
+
+    With ``delta = sum_i a_i q_i + sum_j b_j u_j``, a spring ``k`` adds ``k a_i a_j`` to
+    ``K[i, j]`` and moves the input's part to the right side, ``-k a_i b_j`` in
+    ``Kb[i, j]``; a damper ``c`` does the same in ``C`` and ``Cb``. ``coef`` turns a
+    coefficient into a monomial; ``mats`` collects ``(row, column, monomial)`` entries.
+    """
+    d = [(dof[q], coef(a, f"{where}.delta.{q}")) for q, a in el.delta.items() if q in dof]
+    e = [(inp[u], coef(a, f"{where}.delta.{u}")) for u, a in el.delta.items() if u in inp]
+    for attr, mat, rhs in (("k", "K", "Kb"), ("c", "C", "Cb")):
+        if getattr(el, attr) is None:
+            continue
+        g = coef(getattr(el, attr), f"{where}.{attr}")
+        for i, ai in d:
+            for j, aj in d:
+                mats[mat].append((i, j, g * ai * aj))
+            for u, bu in e:  # move the input's part of the force to the right side
+                mats[rhs].append((i, u, Monomial(-1.0) * g * ai * bu))
+
+
 # --------------------------------------------------------------------------- compiled terms
 
 @dataclass(frozen=True)
@@ -281,11 +323,13 @@ class ParameterRows(np.ndarray):
     names: list[str]
 
     def __new__(cls, values: np.ndarray, names: list[str]) -> ParameterRows:
+        """View ``values`` (B, P) as float parameter rows named ``names``."""
         obj = np.asarray(values, float).view(cls)
         obj.names = list(names)
         return obj
 
     def __array_finalize__(self, obj: Any) -> None:
+        """Carry the names over to a view or a result of numpy (none: an empty list)."""
         self.names = getattr(obj, "names", [])
 
     def _column(self, name: str) -> int:
@@ -295,6 +339,10 @@ class ParameterRows(np.ndarray):
             raise KeyError(f"no parameter {name!r}; parameters are {', '.join(self.names)}") from None
 
     def __getitem__(self, key: Any) -> Any:
+        """Return a parameter's column by name, else index as an ``ndarray``.
+
+        A result that no longer has one column per parameter is a plain ``ndarray``.
+        """
         if isinstance(key, str):
             return self.view(np.ndarray)[..., self._column(key)]
         out = super().__getitem__(key)
@@ -303,6 +351,7 @@ class ParameterRows(np.ndarray):
         return out
 
     def __setitem__(self, key: Any, value: Any) -> None:
+        """Set a parameter's column by name, else as an ``ndarray``."""
         if isinstance(key, str):
             self.view(np.ndarray)[..., self._column(key)] = value
         else:
@@ -320,6 +369,7 @@ class ParameterRows(np.ndarray):
         return dict(zip(self.names, map(float, rows[0]), strict=True))
 
     def __repr__(self) -> str:
+        """Show one design's values by name, or the batch's size and first names."""
         rows = np.atleast_2d(self.view(np.ndarray))
         if rows.shape[0] == 1 and len(self.names) == rows.shape[1]:
             body = ", ".join(f"{n}={v:g}" for n, v in zip(self.names, rows[0], strict=True))
@@ -329,7 +379,7 @@ class ParameterRows(np.ndarray):
 
 
 def nonlinear_message(model: str, elements: list[str], what: str) -> str:
-    """The frequency-domain refusal of a model with end stops or friction (one line)."""
+    """Word the frequency-domain refusal of a model with end stops or friction (one line)."""
     return (f"{what}: model {model!r} has end stops/friction (element(s) {', '.join(elements)}); "
             "the frequency domain would linearise it: use the time domain (seatopt ride, "
             "time-domain terms)")
@@ -373,9 +423,11 @@ class NonlinearParts:
 
     @property
     def admissible(self) -> np.ndarray:
-        """Per design (B,), whether every element's parts are admissible (finite values,
-        lower < upper, stop stiffness and damping and friction force >= 0, friction
-        velocity > 0)."""
+        """Per design (B,), whether every element's parts are admissible.
+
+        Admissible: finite values, lower < upper, stop stiffness and damping and friction
+        force >= 0, friction velocity > 0.
+        """
         V = self.values
         stops, fric = self.has_stops[None, :], self.has_friction[None, :]
         with np.errstate(invalid="ignore"):
@@ -385,8 +437,7 @@ class NonlinearParts:
         return ((ok_stops | ~stops) & (ok_fric | ~fric)).all(axis=-1)
 
     def problem(self, b: int) -> tuple[str, str, str, str] | None:
-        """The first inadmissible part of design ``b``: (element, section, field, why)."""
-
+        """Find the first inadmissible part of design ``b``: (element, section, field, why)."""
         V = self.values[b]
         for e, name in enumerate(self.names):
             for j, (section, field) in enumerate(self._SOURCE):
@@ -465,20 +516,9 @@ class Model:
             quad("K", coef(term.coefficient, f"stiffness.{name}.coefficient"), term.of,
                  f"stiffness.{name}")
         for name, el in spec.elements.items():
-            where = f"elements.{name}"
-            d = [(dof[q], coef(a, f"{where}.delta.{q}")) for q, a in el.delta.items() if q in dof]
-            e = [(inp[u], coef(a, f"{where}.delta.{u}")) for u, a in el.delta.items() if u in inp]
-            for attr, mat, rhs in (("k", "K", "Kb"), ("c", "C", "Cb")):
-                if getattr(el, attr) is None:
-                    continue
-                g = coef(getattr(el, attr), f"{where}.{attr}")
-                for i, ai in d:
-                    for j, aj in d:
-                        mats[mat].append((i, j, g * ai * aj))
-                    for u, bu in e:  # move the input's part of the force to the right side
-                        mats[rhs].append((i, u, Monomial(-1.0) * g * ai * bu))
+            _element_entries(el, f"elements.{name}", dof, inp, coef, mats)
         for o, name in enumerate(self.outputs):
-            for q, a in spec.outputs[name].response.items():
+            for q, a in _combination(spec.outputs[name]).items():
                 c = coef(a, f"outputs.{name}.response.{q}")
                 if q in dof:
                     mats["R"].append((o, dof[q], c))
@@ -495,9 +535,11 @@ class Model:
         self._compile_nonlinear(dof, inp)
 
     def _compile_nonlinear(self, dof: dict[str, int], inp: dict[str, int]) -> None:
-        """The elements with end stops or friction, as monomials: their deflection rows
-        over the DOFs and the inputs, and the six values (lower, upper, stop stiffness,
-        stop damping, friction force, friction velocity) per element."""
+        """Compile the elements with end stops or friction into monomials.
+
+        Their deflection rows over the DOFs and the inputs, and the six values (lower,
+        upper, stop stiffness, stop damping, friction force, friction velocity) per element.
+        """
         names = [name for name, el in self.spec.elements.items() if el.nonlinear]
         rows: dict[str, list] = {"A": [], "Bu": [], "V": []}
         for e, name in enumerate(names):
@@ -519,8 +561,10 @@ class Model:
 
     @cached_property
     def nonlinear_structure(self) -> np.ndarray:
-        """Which DOFs each nonlinear element's deflection can move, whatever the parameter
-        values: boolean (E, n), elements in :attr:`nonlinear_elements` order."""
+        """Which DOFs each nonlinear element's deflection can move, whatever the parameters.
+
+        Boolean (E, n), elements in :attr:`nonlinear_elements` order.
+        """
         t = self._nl_terms["A"]
         return t.scatter.any(axis=0).reshape(t.shape)
 
@@ -548,7 +592,7 @@ class Model:
                              file=self.source)
 
     def nonlinear_parts(self, P: np.ndarray | None = None, *, check: bool = True) -> NonlinearParts:
-        """The end stops and friction of every nonlinear element, for a batch of designs.
+        """Evaluate the end stops and friction of every nonlinear element for a batch of designs.
 
         Parameters
         ----------
@@ -575,22 +619,27 @@ class Model:
         t = self._nl_terms
         V = t["V"].evaluate(pext)
         has_stops, has_friction = self._nl_has
+        lower, upper, stop_k, stop_c, force, velocity = (V[..., j] for j in range(V.shape[-1]))
         parts = NonlinearParts(tuple(self.nonlinear_elements), t["A"].evaluate(pext),
-                               t["Bu"].evaluate(pext), *(V[..., j] for j in range(V.shape[-1])),
-                               has_stops=has_stops, has_friction=has_friction)
+                               t["Bu"].evaluate(pext), lower, upper, stop_k, stop_c, force,
+                               velocity, has_stops=has_stops, has_friction=has_friction)
         if check:
             bad = ~parts.admissible
             if bad.any():
                 b = int(np.flatnonzero(bad)[0])
-                e, section, field, problem = parts.problem(b)
+                found = parts.problem(b)
+                assert found is not None  # design b is not admissible: some part says why
+                e, section, field, problem = found
                 raise ModelError(f"design {b}: {problem}", file=self.source,
                                  field=f"elements.{e}.{section}.{field}")
         return parts
 
     @cached_property
     def structure(self) -> dict[str, np.ndarray]:
-        """Per matrix (M, C, K, Kb, Cb, R, D), which entries any term can make non-zero,
-        whatever the parameter values: boolean arrays of the matrices' shapes."""
+        """Per matrix (M, C, K, Kb, Cb, R, D), which entries any term can make non-zero.
+
+        Whatever the parameter values: boolean arrays of the matrices' shapes.
+        """
         return {k: t.scatter.any(axis=0).reshape(t.shape) for k, t in self._terms.items()}
 
     def _check_mass_matrix(self) -> None:
@@ -624,19 +673,21 @@ class Model:
     @cached_property
     def _output_groups(self) -> list[tuple[np.ndarray, int, np.ndarray]]:
         """(DOF indices, input index, output indices) solved together by the fast path."""
-        R_pattern = self.structure["R"]
+        r_pattern = self.structure["R"]
         groups: dict[tuple, list[int]] = {}
         for o in range(len(self.outputs)):
-            dofs = np.concatenate([b for b in self.blocks if R_pattern[o, b].any()])
+            dofs = np.concatenate([b for b in self.blocks if r_pattern[o, b].any()])
             groups.setdefault((tuple(np.sort(dofs)), int(self.output_input[o])), []).append(o)
         return [(np.array(k[0]), k[1], np.array(v)) for k, v in groups.items()]
 
     def _fast_stacks(self, want: tuple[int, ...]) -> list[_Stack]:
-        """How the fast path solves outputs ``want`` (indices): blocks of one size and
-        output count stacked as one batch (half the kernel calls for the two 5-DOF blocks
-        of the seat models), each with the layout of its bordered matrix from the
-        structural patterns (which entries any term can make non-zero), so that one
-        compiled kernel serves every batch. Cached per ``want``."""
+        """Plan how the fast path solves outputs ``want`` (indices).
+
+        Blocks of one size and output count are stacked as one batch (half the kernel
+        calls for the two 5-DOF blocks of the seat models), each with the layout of its
+        bordered matrix from the structural patterns (which entries any term can make
+        non-zero), so that one compiled kernel serves every batch. Cached per ``want``.
+        """
         cache = self.__dict__.setdefault("_stack_cache", {})
         if want in cache:
             return cache[want]
@@ -665,7 +716,7 @@ class Model:
             rows, cols = layout.rows, layout.cols
             idx = np.full((3, len(items), rows.size), zero, np.int64)
 
-            def at(key, i, j):
+            def at(key: str, i: int, j: int) -> int:
                 a, _, shape = spans[key]
                 return a + i * shape[1] + j
 
@@ -683,18 +734,22 @@ class Model:
 
     @staticmethod
     def _stack_entries(stack: _Stack, mats: Matrices) -> np.ndarray:
-        """Stored entries (3, B * items, E) of a stack's bordered matrices, design by
-        design (row ``b * items + i``: item ``i`` of design ``b``)."""
-        B = mats.flat.shape[0]
+        """Gather the stored entries (3, B * items, E) of a stack's bordered matrices.
+
+        Design by design: row ``b * items + i`` is item ``i`` of design ``b``.
+        """
+        flat = mats.flat
+        assert flat is not None  # _assemble always sets it
+        B = flat.shape[0]
         out = np.empty((3, B * stack.idx.shape[1], stack.idx.shape[2]))  # C order, always
         for c, ix in enumerate(stack.idx):
-            out[c] = mats.flat[:, ix].reshape(B * ix.shape[0], ix.shape[1])
+            out[c] = flat[:, ix].reshape(B * ix.shape[0], ix.shape[1])
         return out
 
     # ----------------------------------------------------------------- parameters
     def params(self, params: dict[str, Any] | pd.DataFrame | None = None, *,
                check: bool = True) -> ParameterRows:
-        """A batch of full parameter rows, shape (B, P), that keep the parameter names.
+        """Make a batch of full parameter rows, shape (B, P), that keep the parameter names.
 
         The result is a float ``ndarray`` (:class:`ParameterRows`): ``P["k1v"]`` is a
         column, ``P.to_pandas()`` a named table.
@@ -758,7 +813,7 @@ class Model:
         return mats
 
     def derived_values(self, P: np.ndarray) -> np.ndarray:
-        """The expression coefficients of a batch (the derived columns of the parameter row).
+        """Evaluate the expression coefficients of a batch (the derived columns of the parameter row).
 
         Parameters
         ----------
@@ -780,9 +835,11 @@ class Model:
 
     @cached_property
     def column_parameters(self) -> np.ndarray:
-        """Which parameters each column of the extended parameter row (``[P, derived,
-        1/P, 1/derived, 1]``, what the compiled terms' factors index) depends on: bool
-        array of shape (2 * columns + 1, len(param_names))."""
+        """Which parameters each column of the extended parameter row depends on.
+
+        The row is ``[P, derived, 1/P, 1/derived, 1]``, what the compiled terms' factors
+        index; a bool array of shape (2 * columns + 1, len(param_names)).
+        """
         n_par, n_col = len(self.param_names), len(self._columns)
         dep = np.zeros((n_col, n_par), bool)
         dep[np.arange(n_par), np.arange(n_par)] = True
@@ -791,17 +848,22 @@ class Model:
         return np.concatenate([dep, dep, np.zeros((1, n_par), bool)])
 
     def extended_rows(self, P: np.ndarray) -> np.ndarray:
-        """The rows the compiled terms' factors index: ``[P, D, 1/P, 1/D, 1]`` with ``D``
-        the derived columns (:meth:`derived_values`; none without expressions), shape
-        (B, 2 * (P + D) + 1)."""
+        """Extend parameter rows to what the compiled terms' factors index.
+
+        That is ``[P, D, 1/P, 1/D, 1]`` with ``D`` the derived columns
+        (:meth:`derived_values`; none without expressions), shape (B, 2 * (P + D) + 1).
+        """
         if self.derived:
             P = np.concatenate([P, self.derived_values(P)], axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.concatenate([P, 1.0 / P, np.ones((P.shape[0], 1))], axis=1)
 
     def _assemble(self, P: np.ndarray) -> Matrices:
-        """:meth:`assemble` without the checks (the optimiser's path: a non-physical
-        design there gives a non-finite objective, penalised and counted)."""
+        """Assemble as :meth:`assemble` does, without the checks.
+
+        The optimiser's path: a non-physical design there gives a non-finite objective,
+        penalised and counted.
+        """
         pext = self.extended_rows(P)
         terms, spans = self._flat_terms
         B = P.shape[0]
@@ -815,10 +877,12 @@ class Model:
 
     @cached_property
     def _flat_terms(self) -> tuple[_Terms, dict[str, tuple[int, int, tuple[int, int]]]]:
-        """Every matrix's monomials as one :class:`_Terms` (one product per batch instead
-        of one per matrix; each entry sums the same terms in the same order, so the
-        values are bit for bit those of the matrices' own terms), and where each matrix
-        lies in a row: ``{key: (start, stop, shape)}``; a last column stays zero."""
+        """Every matrix's monomials as one :class:`_Terms`, and where each matrix lies in a row.
+
+        One product per batch instead of one per matrix; each entry sums the same terms
+        in the same order, so the values are bit for bit those of the matrices' own
+        terms. The spans are ``{key: (start, stop, shape)}``; a last column stays zero.
+        """
         spans, start = {}, 0
         for k, t in self._terms.items():
             size = t.shape[0] * t.shape[1]
@@ -879,9 +943,11 @@ class Model:
         return A
 
     def check_matrices(self, mats: Matrices) -> None:
-        """Refuse matrices that overflowed (non-finite) or a mass matrix that is not
-        positive definite, naming the first design concerned."""
-        keys = ("M", "C", "K", "Kb", "Cb", "R")
+        """Refuse matrices that overflowed or a mass matrix that is not positive definite.
+
+        The message names the first design concerned.
+        """
+        keys: tuple[str, ...] = ("M", "C", "K", "Kb", "Cb", "R")
         flat = mats.flat
         if flat is not None and all(getattr(mats, k).base is flat for k in keys) \
                 and np.isfinite(flat).all():
@@ -902,12 +968,14 @@ class Model:
                              f"(smallest eigenvalue {w[b]:.3g})", field="inertia") from None
 
     # ----------------------------------------------------------------- response
-    def _frf(self, freq_hz, P: np.ndarray | None = None, *, outputs: list[str] | None = None,
-             method: str = "fast", rtol: float = 1e-10,
+    def _frf(self, freq_hz: ArrayLike, P: np.ndarray | None = None, *,
+             outputs: list[str] | None = None, method: str = "fast", rtol: float = 1e-10,
              counts: response.EvaluatorCounts | None = None) -> np.ndarray:
-        """The raw complex response (B, len(outputs), F) behind :meth:`frequency_response`
-        (see there); ``P`` full parameter rows, validated by :meth:`assemble`; what the
-        fast path's tiers solved is counted into ``counts``."""
+        """Compute the raw complex response (B, len(outputs), F) behind :meth:`frequency_response`.
+
+        ``P`` are full parameter rows, validated by :meth:`assemble`; what the fast
+        path's tiers solved is counted into ``counts``.
+        """
         self.require_linear("frequency response")
         omega = 2 * np.pi * checked_frequencies(freq_hz)
         names = self.outputs if outputs is None else list(outputs)
@@ -937,12 +1005,12 @@ class Model:
                 # design-major rows: the stack's result is the response, as it is
                 H = Hs.reshape(B, want.size, omega.size)
                 break
-            B_items = Hs.reshape(B, len(stack.pos), stack.layout.o, omega.size)
+            per_item = Hs.reshape(B, len(stack.pos), stack.layout.o, omega.size)
             for i, pos in enumerate(stack.pos):
-                H[:, pos] = B_items[:, i]
+                H[:, pos] = per_item[:, i]
         return self._add_input_part(H, mats, want)
 
-    def _add_input_part(self, H: np.ndarray, mats: Matrices, want: np.ndarray) -> np.ndarray:
+    def _add_input_part(self, H: np.ndarray, mats: Matrices, want: np.ndarray | list[int]) -> np.ndarray:
         """Add the input's own part of relative outputs (``z2 - z0`` over ``z0``)."""
         for j, o in enumerate(want):
             if self.relative[o]:
@@ -952,11 +1020,12 @@ class Model:
     def _magnitudes(self, pairs: list[tuple[str, Any]], P: np.ndarray | None = None, *,
                     rtol: float = 1e-10, counts: response.EvaluatorCounts | None = None
                     ) -> list[np.ndarray]:
-        """The optimiser's hot path: ``|H|`` of each ``(output, frequencies [Hz])`` pair
-        (an output may appear several times), for a batch of parameter rows ``P`` (B, P),
-        as a list of (B, F_pair) arrays; the matrices are assembled once and each output
-        solves only its own uncoupled block, on its own grid, by the fast path without
-        forming the complex response. Equal to the magnitude of
+        """Compute ``|H|`` of each ``(output, frequencies [Hz])`` pair: the optimiser's hot path.
+
+        An output may appear several times; for a batch of parameter rows ``P`` (B, P)
+        the result is a list of (B, F_pair) arrays. The matrices are assembled once and
+        each output solves only its own uncoupled block, on its own grid, by the fast
+        path without forming the complex response. Equal to the magnitude of
         :meth:`frequency_response` within ``rtol``; what each tier solved is counted into
         ``counts``.
 
@@ -990,7 +1059,7 @@ class Model:
 
     def static(self, P: np.ndarray | None, load: np.ndarray, outputs: list[str] | None = None
                ) -> np.ndarray:
-        """Static response to loads on the DOFs: ``K q = f``, relative to the frame.
+        """Solve the static response to loads on the DOFs: ``K q = f``, relative to the frame.
 
         Parameters
         ----------
@@ -1017,9 +1086,11 @@ class Model:
 
     def static_response(self, P: np.ndarray | None, acceleration: dict[str, float],
                         outputs: list[str] | None = None) -> np.ndarray:
-        """:meth:`static` under the loads of :meth:`inertial_load`, the matrices assembled
-        once: the static outputs [m, rad] of a steady frame acceleration [m/s^2] per
-        direction (gravity as the frame accelerating upward), shape (B, len(outputs))."""
+        """Solve :meth:`static` under the loads of :meth:`inertial_load`, assembling once.
+
+        The static outputs [m, rad] of a steady frame acceleration [m/s^2] per direction
+        (gravity as the frame accelerating upward), shape (B, len(outputs)).
+        """
         mats = self.assemble(P)
         return self._static(mats, self._inertial_load(mats, acceleration), outputs)
 
@@ -1045,10 +1116,12 @@ class Model:
         return -np.einsum("bij,j->bi", mats.M, r)
 
     def output_label(self, name: str) -> str:
-        """An output's definition from the model file, plain text: ``"sth_x = |(x4 +
-        l*theta) / xb|"`` for a response, ``"am = force at z0 / acceleration of z0"``
-        for an apparent mass (impedance: over its velocity; interface force: the force in
-        the element over the input's acceleration)."""
+        """Write an output's definition from the model file as plain text.
+
+        ``"sth_x = |(x4 + l*theta) / xb|"`` for a response, ``"am = force at z0 /
+        acceleration of z0"`` for an apparent mass (impedance: over its velocity;
+        interface force: the force in the element over the input's acceleration).
+        """
         out = self.spec.outputs[name]
         if out.kind == "apparent_mass":
             return f"{name} = force at {out.input} / acceleration of {out.input}"
@@ -1056,46 +1129,55 @@ class Model:
             return f"{name} = force at {out.input} / velocity of {out.input}"
         if out.kind == "interface_force":
             return f"{name} = force in element {out.element} / acceleration of {out.input}"
-        combo = " ".join(_term(a, q) for q, a in out.response.items()).lstrip("+ ")
-        combo = f"({combo})" if len(out.response) > 1 else combo
+        response = _combination(out)
+        combo = " ".join(_term(a, q) for q, a in response.items()).lstrip("+ ")
+        combo = f"({combo})" if len(response) > 1 else combo
         return f"{name} = |{combo} / {out.input}|"
 
     def with_outputs(self, outputs: dict[str, dict], *, replace: bool = False) -> Model:
-        """This model with ``outputs`` (name -> ``{response, input}``, as in a model file)
-        added to its own, or instead of them with ``replace``; validated as a model file."""
+        """Return this model with ``outputs`` added to its own (or instead, with ``replace``).
+
+        ``outputs`` maps a name to ``{response, input}``, as in a model file; the result
+        is validated as a model file.
+        """
         data = self.spec.model_dump(mode="json")
         data["outputs"] = dict(outputs) if replace else {**data["outputs"], **outputs}
         return Model(validate(ModelSpec, data, file=self.source, error=ModelError), source=self.source)
 
     def parameter_unit(self, name: str) -> str:
-        """The SI unit of a parameter (from its kind)."""
+        """Return the SI unit of a parameter (from its kind)."""
         return UNITS[self.kinds[self.param_index[name]]]
 
     def output_unit(self, name: str, *, static: bool = False) -> str:
-        """The unit of an output's value over its input: for a response ``1`` when both
-        are displacements (m/m) or both angles (rad/rad), else ``m/rad`` or ``rad/m``; with
-        ``static``, the unit of the output itself (m, or rad for angles alone). For the
+        """Return the unit of an output's value over its input.
+
+        For a response ``1`` when both are displacements (m/m) or both angles (rad/rad),
+        else ``m/rad`` or ``rad/m``; with ``static``, the unit of the output itself (m, or
+        rad for angles alone). For the
         biodynamic kinds ``kg`` (apparent mass), ``N*s/m`` (impedance), ``N/(m/s^2)``
-        (interface force); they have no static value (a ModelError with ``static``)."""
+        (interface force); they have no static value (a ModelError with ``static``).
+        """
         out = self.spec.outputs[name]
         if out.kind != "response":
             if static:
                 raise ModelError(f"output {name!r} is of kind {out.kind!r}: it has no static "
                                  "value", expected="an output of kind 'response'")
             return KIND_UNITS[out.kind]
-        kinds = {self.spec.dofs[q].kind for q in out.response if q in self.spec.dofs}
+        kinds = {self.spec.dofs[q].kind for q in _combination(out) if q in self.spec.dofs}
         unit = "rad" if kinds == {"rotation"} else "m"
         if static:
             return unit
         over = self.spec.inputs[out.input].unit
         return "1" if unit == over else f"{unit}/{over}"
 
-    def frequency_response(self, freq_hz, params: dict[str, Any] | pd.DataFrame | np.ndarray | None = None,
+    def frequency_response(self, freq_hz: ArrayLike,
+                           params: dict[str, Any] | pd.DataFrame | np.ndarray | None = None,
                            *, outputs: list[str] | None = None, designs: list[str] | None = None,
                            method: str = "fast", rtol: float = 1e-10) -> FrequencyResponse:
-        """The complex frequency response of the outputs, as an object (named outputs,
-        units, designs; ``.magnitude`` is the modulus, ``.phase_deg`` the phase,
-        ``.to_pandas()`` a table).
+        """Compute the complex frequency response of the outputs, as an object.
+
+        The object has named outputs, units and designs; ``.magnitude`` is the modulus,
+        ``.phase_deg`` the phase, ``.to_pandas()`` a table.
 
         Every output kind goes through here: a ``response`` (output over input, a
         transmissibility for the seat models) by the path ``method`` names, and the
@@ -1139,6 +1221,7 @@ class Model:
             Unknown outputs or parameters, inadmissible values, bad frequencies.
         """
         f = checked_frequencies(freq_hz)
+        P: np.ndarray
         if params is None or isinstance(params, (dict, pd.DataFrame)):
             P = self.params(params)
         else:
@@ -1165,6 +1248,7 @@ class Model:
             {"freq_hz": "Hz", **{o: self.output_unit(o) for o in names}})
 
     def __repr__(self) -> str:
+        """Show the model's name, file, DOFs, outputs and natural frequencies."""
         fn = self.natural_frequencies()
         src = f", file={self.source.name!r}" if self.source else ""
         return (f"Model({self.name!r}{src}: {len(self.dofs)} DOFs [{' '.join(self.dofs)}], "
@@ -1184,7 +1268,7 @@ class Model:
 
     def damped_modes(self, params: dict[str, Any] | pd.DataFrame | np.ndarray | None = None
                      ) -> modes.DampedModes:
-        """The damped modes (state-space eigenproblem) of a batch of designs.
+        """Compute the damped modes (state-space eigenproblem) of a batch of designs.
 
         Parameters
         ----------
@@ -1203,8 +1287,10 @@ class Model:
         return modes.damped_modes(self, P)
 
     def summary(self, params: dict[str, Any] | None = None) -> dict[str, Any]:
-        """What :meth:`describe` prints, as plain JSON-ready data (``seatopt describe
-        --json``; the schema is documented in ``docs/guide/occupants.md``).
+        """Return what :meth:`describe` prints, as plain JSON-ready data.
+
+        This is ``seatopt describe --json``; the schema is documented in
+        ``docs/guide/occupants.md``.
 
         Parameters
         ----------
@@ -1250,9 +1336,10 @@ class Model:
         }
 
     def describe(self, params: dict[str, Any] | None = None) -> str:
-        """A plain-text summary: DOFs, inputs, elements, outputs with their units, the
-        undamped natural frequencies and the damped modes (frequency, damping ratio,
-        shape), M and K.
+        """Write a plain-text summary of the model.
+
+        DOFs, inputs, elements, outputs with their units, the undamped natural
+        frequencies and the damped modes (frequency, damping ratio, shape), M and K.
 
         With ``params`` (overrides by name, e.g. a design's), the natural frequencies and
         the matrices are those of that design.

@@ -10,10 +10,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -57,6 +60,7 @@ class FrequencyResponse:
     units: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        """Check the response's shape; name unnamed designs; default the units."""
         r = np.asarray(self.response)
         if r.ndim != 3 or r.shape[1] != len(self.outputs) or r.shape[2] != len(self.frequency):
             raise ValueError(f"response must have shape (designs, {len(self.outputs)}, "
@@ -69,8 +73,10 @@ class FrequencyResponse:
     # ------------------------------------------------------------------ views
     @property
     def magnitude(self) -> np.ndarray:
-        """``|response|``, shape (B, O, F), in each output's unit (:attr:`units`): the
-        transmissibility [1] of a response output."""
+        """``|response|``, shape (B, O, F), in each output's unit (:attr:`units`).
+
+        The transmissibility [1] of a response output.
+        """
         return np.abs(self.response)
 
     @property
@@ -80,24 +86,29 @@ class FrequencyResponse:
 
     @property
     def phase_deg(self) -> np.ndarray:
-        """Phase [deg], shape (B, O, F), in (-180, 180]: the angle by which the output
-        leads its input (a lag is negative)."""
+        """Phase [deg], shape (B, O, F), in (-180, 180].
+
+        The angle by which the output leads its input (a lag is negative).
+        """
         return np.degrees(np.angle(self.response))
 
     @property
     def n_designs(self) -> int:
+        """The number of designs B."""
         return self.response.shape[0]
 
     def __getitem__(self, output: str) -> np.ndarray:
-        """Modulus of one output (the transmissibility of a response), in its unit:
-        shape (F,) for one design, else (B, F)."""
+        """Return the modulus of one output (the transmissibility of a response), in its unit.
+
+        Shape (F,) for one design, else (B, F).
+        """
         if output not in self.outputs:
             raise KeyError(f"no output {output!r}; outputs are {', '.join(self.outputs)}")
         m = self.magnitude[:, self.outputs.index(output)]
         return m[0] if self.n_designs == 1 else m
 
     def select(self, designs: Sequence[int]) -> FrequencyResponse:
-        """The same response for a subset of the designs (by position)."""
+        """Return the same response for a subset of the designs (by position)."""
         idx = list(designs)
         return FrequencyResponse(
             self.frequency, self.response[idx], self.outputs, self.labels, self.descriptions,
@@ -117,10 +128,13 @@ class FrequencyResponse:
         return pd.DataFrame(rows)
 
     def to_pandas(self, *, phase: bool = True) -> pd.DataFrame:
-        """One row per (design, frequency): ``design``, ``freq_hz``, then per output its
-        modulus (column ``<output>``, the transmissibility of a response, in the output's
-        unit) and its phase (column ``<output>_phase_deg`` [deg], in (-180, 180];
-        left out with ``phase=False``). The units are in ``DataFrame.attrs["units"]``."""
+        """Tabulate the response: one row per (design, frequency).
+
+        Columns ``design``, ``freq_hz``, then per output its modulus (column
+        ``<output>``, the transmissibility of a response, in the output's unit) and its
+        phase (column ``<output>_phase_deg`` [deg], in (-180, 180]; left out with
+        ``phase=False``). The units are in ``DataFrame.attrs["units"]``.
+        """
         B, F = self.n_designs, self.frequency.size
         cols: dict[str, Any] = {"design": np.repeat(self.designs, F),
                                 "freq_hz": np.tile(self.frequency, B)}
@@ -136,7 +150,7 @@ class FrequencyResponse:
         df.attrs["model"] = self.model
         return df
 
-    def plot(self, path: Any = None, **kwargs: Any):
+    def plot(self, path: Any = None, **kwargs: Any) -> Figure:
         """Plot every output (one panel each), see :func:`seatopt.plots.response_figure`.
 
         Returns the matplotlib figure; with ``path`` it is also written as PNG.
@@ -147,6 +161,7 @@ class FrequencyResponse:
                                path=path, **kwargs)
 
     def __repr__(self) -> str:
+        """Show the model, designs, outputs, grid and the largest peaks."""
         f = self.frequency
         grid = (f"{f.size} frequencies {f.min():g}–{f.max():g} Hz" if f.size else "no frequencies")
         outs = ", ".join(self.outputs)

@@ -27,7 +27,7 @@ mix units (m, rad), so "largest" compares numbers in SI units.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -93,7 +93,7 @@ class DampedModes:
         return -self.eigenvalues.real
 
     def design(self, b: int = 0) -> pd.DataFrame:
-        """The modes of one design as a table (see :meth:`to_pandas`)."""
+        """Tabulate the modes of one design (see :meth:`to_pandas`)."""
         df = self.to_pandas()
         return df[df["design"] == b].drop(columns="design").reset_index(drop=True)
 
@@ -120,13 +120,16 @@ class DampedModes:
         return pd.DataFrame(rows)
 
     def to_records(self, b: int = 0) -> list[dict]:
-        """The modes of one design as plain JSON-ready dicts (for ``describe --json``):
-        ``kind``, ``frequency_hz``, ``undamped_frequency_hz``, ``damping_ratio``,
-        ``decay_rate_1_s`` and ``shape`` ``{dof: {"magnitude", "phase_deg", "unit"}}``."""
+        """List the modes of one design as plain JSON-ready dicts (for ``describe --json``).
+
+        Each has ``mode``, ``kind``, ``frequency_hz``, ``undamped_frequency_hz``,
+        ``damping_ratio``, ``decay_rate_1_s`` and ``shape``
+        ``{dof: {"magnitude", "phase_deg", "unit"}}``.
+        """
         df = self.design(b)
         out = []
         for _, r in df.iterrows():
-            rec = {k: (None if isinstance(r[k], float) and not np.isfinite(r[k]) else r[k])
+            rec: dict[str, Any] = {k: (None if isinstance(r[k], float) and not np.isfinite(r[k]) else r[k])
                    for k in ("mode", "kind", "frequency_hz", "undamped_frequency_hz",
                              "damping_ratio", "decay_rate_1_s")}
             rec["mode"] = int(rec["mode"])
@@ -137,10 +140,12 @@ class DampedModes:
         return out
 
     def text(self, b: int = 0) -> str:
-        """The modes of design ``b`` as plain text (for ``seatopt describe``): per mode its
-        kind, damped and undamped frequency [Hz], damping ratio and the DOFs of the
-        shape with a modulus of at least 0.1, largest first (``z5 1.00, z4 0.06/-12``:
-        modulus/phase in degrees)."""
+        """Write the modes of design ``b`` as plain text (for ``seatopt describe``).
+
+        Per mode its kind, damped and undamped frequency [Hz], damping ratio and the DOFs
+        of the shape with a modulus of at least 0.1, largest first
+        (``z5 1.00, z4 0.06/-12``: modulus/phase in degrees).
+        """
         lines = ["damped modes (state space; sorted by undamped frequency):",
                  "  mode  kind          f_d [Hz]  f_n [Hz]  zeta    shape (|v|/phase deg)"]
         fd, fn, zeta = self.damped_frequency_hz[b], self.undamped_frequency_hz[b], self.damping_ratio[b]
@@ -155,6 +160,7 @@ class DampedModes:
         return "\n".join(lines)
 
     def __repr__(self) -> str:
+        """Show the model, the number of designs and design 0's frequencies and damping."""
         b = self.eigenvalues.shape[0]
         first = ", ".join(f"{f:.3g} Hz ({z:.2f})" for f, z in
                           zip(self.damped_frequency_hz[0, :self.count[0]],
@@ -163,21 +169,24 @@ class DampedModes:
 
 
 def _block_modes(M: np.ndarray, C: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (B, 2m) [rad/s] and DOF parts of the eigenvectors (B, m, 2m) of one
-    block's state matrix in mass-normalised coordinates."""
+    """Solve one block's state matrix in mass-normalised coordinates.
+
+    Returns its eigenvalues (B, 2m) [rad/s] and the DOF parts of its eigenvectors
+    (B, m, 2m).
+    """
     B, m, _ = M.shape
     Li = np.linalg.inv(np.linalg.cholesky(M))
-    LiT = np.swapaxes(Li, 1, 2)
+    li_t = np.swapaxes(Li, 1, 2)
     A = np.zeros((B, 2 * m, 2 * m))
     A[:, :m, m:] = np.eye(m)
-    A[:, m:, :m] = -(Li @ K @ LiT)
-    A[:, m:, m:] = -(Li @ C @ LiT)
+    A[:, m:, :m] = -(Li @ K @ li_t)
+    A[:, m:, m:] = -(Li @ C @ li_t)
     lam, V = np.linalg.eig(A)
-    return lam.astype(complex), np.einsum("bij,bjk->bik", LiT, V[:, :m, :].astype(complex))
+    return lam.astype(complex), np.einsum("bij,bjk->bik", li_t, V[:, :m, :].astype(complex))
 
 
 def damped_modes(model: Model, P: np.ndarray | None = None) -> DampedModes:
-    """The damped modes of a batch of designs.
+    """Compute the damped modes of a batch of designs.
 
     Parameters
     ----------
