@@ -48,7 +48,7 @@ STYLES = {"run": "-", "design": "--", "model": ":"}
 
 
 def resolve_item(arg: str) -> Item:
-    """An item from a run folder, a design file or a model name/file."""
+    """Make an item from a run folder, a design file or a model name/file."""
     p = Path(arg)
     if p.is_dir() and is_pareto_folder(p):  # a front: its compromise row
         front = ParetoResult.load(p)
@@ -65,6 +65,7 @@ def resolve_item(arg: str) -> Item:
     if is_design_file(arg):
         d = load_design(arg)
         run = Path(str(d.source.get("run", "")))
+        assert d.file is not None  # load_design records the file it read
         if run.name and not run.is_absolute() and (d.file.parent / run / "run.json").is_file():
             run = d.file.parent / run  # relative to the design file (as export writes it)
         exp = (resolve_run(run) if run.name and (run / "run.json").is_file() else
@@ -90,8 +91,10 @@ def _distinct(labels: list[str]) -> list[str]:
 
 
 def _experiment_of(it: Item, items: list[Item], experiment: Resolved | None) -> Resolved | None:
-    """The experiment an item is evaluated under: the one given, else its own, else that of
-    another item on the same model."""
+    """Choose the experiment an item is evaluated under.
+
+    The one given, else its own, else that of another item on the same model.
+    """
     exp = experiment or it.experiment or next(
         (o.experiment for o in items if o.experiment is not None
          and o.experiment.model.name == it.model.name), None)
@@ -100,9 +103,12 @@ def _experiment_of(it: Item, items: list[Item], experiment: Resolved | None) -> 
 
 def metrics_table(items: list[Item], experiment: Resolved | None = None,
                   responses: list | None = None) -> pd.DataFrame:
-    """One row per item, in order: objective, terms, report entries and constraints (under
-    its experiment) and peaks (of ``responses``, each item's response on the stored
-    curves' grid, computed here if not given); ``attrs["units"]`` the columns' units."""
+    """Tabulate the items' metrics, one row per item, in order.
+
+    Objective, terms, report entries and constraints (under its experiment) and peaks (of
+    ``responses``, each item's response on the stored curves' grid, computed here if not
+    given); ``attrs["units"]`` the columns' units.
+    """
     if responses is None:
         f = CURVE_GRID.points()
         responses = [it.model.frequency_response(f, it.params or None) for it in items]

@@ -22,6 +22,7 @@ computed (or reused).
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,7 @@ import pandas as pd
 from threadpoolctl import threadpool_limits
 
 from seatopt.config.paths import PACKAGE
+from seatopt.config.terms import Term
 from seatopt.design.experiment import Resolved
 from seatopt.design.export import Design, design_from_row
 from seatopt.design.problem import Problem
@@ -38,6 +40,7 @@ from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
 from seatopt.io import provenance, read_metadata, write_json, write_parquet
 from seatopt.optimize.api import Callbacks, minimize
+from seatopt.optimize.nsga2 import ParetoResult as SeedFront
 from seatopt.optimize.nsga2 import merge_fronts
 from seatopt.run.result import resolve_run
 from seatopt.run.runner import units as run_units
@@ -46,7 +49,7 @@ from seatopt.studies.pick import pick_index, pick_row
 REFERENCE = PACKAGE.parent / "runs" / "reference" / "runs"
 
 
-def _term_key(t) -> tuple:
+def _term_key(t: Term) -> tuple:
     return (t.output, t.aggregate, tuple(float(b) for b in t.band) if t.band else None, t.load)
 
 
@@ -57,10 +60,13 @@ def is_pareto_folder(folder: str | Path) -> bool:
 
 
 def compromise_index(front: pd.DataFrame, terms: list[str]) -> int:
-    """Position of the front's *compromise* row: each term scaled to [0, 1] over the front
-    (0 its best value on the front, 1 its worst), the row nearest the ideal point (all 0) in
-    the Euclidean norm; the first such row on a tie. The default row of ``seatopt report``
-    and ``compare`` on a Pareto run folder (``export`` asks for ``--pick`` or ``--index``)."""
+    """Return the position of the front's *compromise* row.
+
+    Each term is scaled to [0, 1] over the front (0 its best value on the front, 1 its
+    worst); the compromise is the row nearest the ideal point (all 0) in the Euclidean
+    norm, the first such row on a tie. The default row of ``seatopt report`` and
+    ``compare`` on a Pareto run folder (``export`` asks for ``--pick`` or ``--index``).
+    """
     if front.empty:
         raise ConfigError("the front has no designs", field="pareto.parquet")
     F = front[terms].to_numpy(float)
@@ -72,8 +78,11 @@ def compromise_index(front: pd.DataFrame, terms: list[str]) -> int:
 
 @dataclass(frozen=True)
 class ParetoResult:
-    """One experiment's merged front: the experiment, its run folder, the front
-    (``pareto.parquet``, units in ``attrs``) and ``pareto.json``'s record."""
+    """One experiment's merged front.
+
+    The experiment, its run folder, the front (``pareto.parquet``, units in ``attrs``) and
+    ``pareto.json``'s record.
+    """
 
     experiment: Resolved
     folder: Path
@@ -82,6 +91,7 @@ class ParetoResult:
 
     @property
     def name(self) -> str:
+        """The experiment's name."""
         return self.experiment.config.name
 
     @property
@@ -91,8 +101,10 @@ class ParetoResult:
 
     @classmethod
     def load(cls, folder: str | Path) -> ParetoResult:
-        """Read a finished Pareto run folder (``pareto.json`` and ``pareto.parquet``), its
-        experiment rebuilt from ``pareto.json``."""
+        """Read a finished Pareto run folder (``pareto.json`` and ``pareto.parquet``).
+
+        Its experiment is rebuilt from ``pareto.json``.
+        """
         folder = Path(folder)
         if not is_pareto_folder(folder):
             raise ConfigError("not a finished Pareto run folder (no pareto.json and pareto.parquet)",
@@ -104,9 +116,12 @@ class ParetoResult:
         return cls(exp, folder, front, json.loads((folder / "pareto.json").read_text()))
 
     def row(self, *, pick: str | None = None, index: int | None = None) -> tuple[int, pd.Series]:
-        """``(position, row)`` of the front: by ``pick`` (:func:`~seatopt.studies.pick.pick_row`),
-        by ``index`` (:func:`~seatopt.studies.pick.pick_index`), else the compromise
-        (:func:`compromise_index`)."""
+        """Choose a row of the front: ``(position, row)``.
+
+        By ``pick`` (:func:`~seatopt.studies.pick.pick_row`), by ``index``
+        (:func:`~seatopt.studies.pick.pick_index`), else the compromise
+        (:func:`compromise_index`).
+        """
         if pick is not None and index is not None:
             raise ConfigError("give --pick or --index, not both", field="--pick/--index")
         if pick is not None:
@@ -118,9 +133,11 @@ class ParetoResult:
         return int(self.front.index.get_loc(r.name)), r
 
     def design(self, *, pick: str | None = None, index: int | None = None) -> Design:
-        """The chosen row (:meth:`row`) as a :class:`~seatopt.design.export.Design`: its
-        variables, and in ``source`` the front row, the pick, its terms and constraints
-        with values and units."""
+        """Export the chosen row (:meth:`row`) as a :class:`~seatopt.design.export.Design`.
+
+        Its variables, and in ``source`` the front row, the pick, its terms and
+        constraints with values and units.
+        """
         pos, r = self.row(pick=pick, index=index)
         how = {"run_id": self.info.get("run_id", self.experiment.hash), "front_row": pos,
                **({"pick": pick} if pick is not None else {}),
@@ -132,15 +149,18 @@ class ParetoResult:
                                            f"(seed {int(r['seed'])}): {text}")
 
 
-def run_pareto(exp: Resolved, seeds: list[int] | None = None, progress=print) -> ParetoResult:
-    """Run NSGA-II for every seed of ``exp`` and write ``pareto.parquet`` and
-    ``pareto.json`` into its run folder."""
+def run_pareto(exp: Resolved, seeds: list[int] | None = None,
+               progress: Callable[[str], None] | None = print) -> ParetoResult:
+    """Run NSGA-II for every seed of ``exp``; write ``pareto.parquet`` and ``pareto.json``.
+
+    Both go into the experiment's run folder.
+    """
     problem = Problem(exp)
     opt = exp.config.optimizer
     seeds = list(opt.seeds if seeds is None else seeds)
     started = provenance.now()
 
-    def done(r) -> None:
+    def done(r: SeedFront) -> None:
         if progress:
             progress(f"  {exp.config.name} seed {r.seed}: {len(r.X)} non-dominated designs of "
                      f"{r.n_eval} evaluated ({r.n_feasible} feasible), {r.seconds:.1f} s")
@@ -183,11 +203,12 @@ def run_pareto(exp: Resolved, seeds: list[int] | None = None, progress=print) ->
 
 def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
                         runs_root: Path | None = None) -> pd.DataFrame:
-    """The weighted-sum optima of the same model and the same two terms: the best seed of
-    every stored GA run under ``reference`` (and under ``runs_root``) whose objective is a
-    weighted sum of exactly the experiment's first two terms, with the same outputs, load
-    cases, constraints and occupants; and the rows of any ``sweep.parquet`` under
-    ``runs_root`` with those terms.
+    """Collect the weighted-sum optima of the same model and the same two terms.
+
+    The best seed of every stored GA run under ``reference`` (and under ``runs_root``)
+    whose objective is a weighted sum of exactly the experiment's first two terms, with
+    the same outputs, load cases, constraints and occupants; and the rows of any
+    ``sweep.parquet`` under ``runs_root`` with those terms.
 
     Returns columns ``source``, ``experiment``, ``w1``, ``w2`` (the two terms' weights),
     ``objective`` and the experiment's first two term names.
@@ -243,9 +264,11 @@ def nominal_terms(exp: Resolved) -> dict[str, float]:
 def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
                   optima: list[tuple[str, pd.DataFrame]], units: dict[str, str] | None = None,
                   nominal: list[tuple[str, dict[str, float]]] | None = None) -> Path:
-    """The fronts on their first two terms, the nominal seats, and the weighted-sum optima
-    on them when there are any (the title says what is drawn). Left: everything; right:
-    the fronts alone, zoomed to their extent (the nominal seat usually lies far away).
+    """Draw the fronts on their first two terms, the nominal seats and the weighted-sum optima.
+
+    The optima are drawn when there are any (the title says what is drawn). Left:
+    everything; right: the fronts alone, zoomed to their extent (the nominal seat usually
+    lies far away).
 
     Parameters
     ----------
@@ -306,9 +329,12 @@ def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
     return save_figure(fig, path, dpi=110)
 
 
-def pareto(exps: list[Resolved], seeds: list[int] | None = None, progress=print) -> list[ParetoResult]:
-    """Run every experiment's front (or reuse a finished one), then draw all fronts into
-    each run folder's ``pareto.png``."""
+def pareto(exps: list[Resolved], seeds: list[int] | None = None,
+           progress: Callable[[str], None] | None = print) -> list[ParetoResult]:
+    """Run every experiment's front (or reuse a finished one), then draw all fronts.
+
+    The figure goes into each run folder's ``pareto.png``.
+    """
     for e in exps:
         if not (e.config.objective.combine == "vector" and e.terms and len(e.terms) >= 2):
             raise e.error(("objective", "combine"), "a Pareto front needs a vector objective of two "

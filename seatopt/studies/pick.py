@@ -36,6 +36,8 @@ OPERATORS = ("<=", "<", ">=", ">")
 
 @dataclass(frozen=True)
 class Token:
+    """A lexical token of a pick expression."""
+
     kind: str  # "op", "num", "name", "bad", "end"
     text: str
     pos: int  # 1-based character position
@@ -63,6 +65,7 @@ class Condition:
                 ">": v > self.value}[self.op]
 
     def __str__(self) -> str:
+        """Write the condition as it is parsed, ``term op value``."""
         return f"{self.term} {self.op} {self.value:g}"
 
 
@@ -85,22 +88,24 @@ class Pick:
     text: str
 
     def __str__(self) -> str:
+        """Write the expression in its canonical form, ``sense term [where ...]``."""
         where = " where " + " and ".join(map(str, self.conditions)) if self.conditions else ""
         return f"{self.sense} {self.term}{where}"
 
 
 def tokenize(expr: str) -> list[Token]:
-    """The tokens of ``expr``, ending with an ``end`` token."""
+    """Split ``expr`` into tokens, ending with an ``end`` token."""
     out, i = [], 0
     while i < len(expr):
         m = _TOKEN.match(expr, i)
         if m is None:  # only trailing whitespace is left
             break
-        kind = m.lastgroup
-        text = m.group(kind)
+        group = m.lastgroup
+        assert group is not None  # every alternative of _TOKEN is a named group
+        kind, text = group, m.group(group)
         if kind == "num" and not re.fullmatch(_NUMBER, text):
             kind = "bad"  # 0.1x, 1e, 1.2.3: not a number
-        out.append(Token(kind, text, m.start(m.lastgroup) + 1))
+        out.append(Token(kind, text, m.start(group) + 1))
         i = m.end()
     out.append(Token("end", "", len(expr) + 1))
     return out
@@ -175,13 +180,13 @@ def parse_pick(expr: str, terms: Sequence[str]) -> Pick:
 
 
 def front_terms(front: pd.DataFrame) -> list[str]:
-    """The columns a pick may name: numeric, not boolean, not ``seed``."""
+    """List the columns a pick may name: numeric, not boolean, not ``seed``."""
     return [c for c in front.columns if c != "seed" and pd.api.types.is_numeric_dtype(front[c])
             and not pd.api.types.is_bool_dtype(front[c])]
 
 
 def pick_row(front: pd.DataFrame, expr: str | Pick, *, terms: Sequence[str] | None = None) -> pd.Series:
-    """The row of ``front`` that ``expr`` selects.
+    """Select the row of ``front`` that ``expr`` names.
 
     Parameters
     ----------

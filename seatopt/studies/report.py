@@ -23,10 +23,10 @@ import base64
 import dataclasses
 import html
 import io
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -44,12 +44,20 @@ from seatopt.run.runner import units as run_units
 from seatopt.studies.pareto import nominal_terms
 from seatopt.studies.sensitivity import tornado_figure
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from seatopt.model.frequency_response import FrequencyResponse
+
 DIGITS = 4  # significant digits shown
 
 
 def fmt(value: Any) -> str:
-    """How a number is shown: a whole number below 10^7 in full (``15162``, a bound or an
-    integer variable), any other with 4 significant digits (``f"{v:.4g}"``); text as is."""
+    """Format a value as the page shows it.
+
+    A whole number below 10^7 in full (``15162``, a bound or an integer variable), any
+    other number with 4 significant digits (``f"{v:.4g}"``); text as is.
+    """
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
     if isinstance(value, (int, np.integer)):
@@ -82,7 +90,7 @@ class Table:
 
     title: str
     frame: pd.DataFrame
-    optima: dict[str, list[str | None]] = field(default_factory=dict)
+    optima: Mapping[str, Sequence[str | None]] = field(default_factory=dict)
     note: str = ""
 
 
@@ -174,7 +182,7 @@ def table_html(t: Table) -> str:
 
 
 def render_report(data: ReportData) -> str:
-    """The page as one HTML string (UTF-8, self-contained)."""
+    """Render the page as one HTML string (UTF-8, self-contained)."""
     figs = "".join(
         f'<figure><img alt="{html.escape(cap)}" src="data:image/png;base64,'
         f'{base64.b64encode(_png(f)).decode()}"><figcaption>{html.escape(cap)}</figcaption></figure>'
@@ -196,22 +204,22 @@ def render_report(data: ReportData) -> str:
 
 def write_report(data: ReportData, path: str | Path) -> Path:
     """Render ``data`` and write it to ``path`` atomically (UTF-8 HTML)."""
-
     return write_text(path, render_report(data))
 
 
 # --------------------------------------------------------------------------- from a run
 
-def curves_figure(fr: Any, bands: Mapping[str, tuple[float, float]] | None = None):
-    """Transmissibility ``|H|`` of every output of a
-    :class:`~seatopt.model.frequency_response.FrequencyResponse`, one panel per output in
-    two columns (log frequency [Hz]), one line per design; ``bands`` shades an output's band.
+def curves_figure(fr: Any, bands: Mapping[str, tuple[float, float]] | None = None) -> Figure:
+    """Plot the transmissibility ``|H|`` of every output of a frequency response.
+
+    ``fr`` is a :class:`~seatopt.model.frequency_response.FrequencyResponse`; one panel
+    per output in two columns (log frequency [Hz]), one line per design; ``bands`` shades
+    an output's band.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-
     n = len(fr.outputs)
     ncol = 2 if n > 1 else 1
     nrow = -(-n // ncol)
@@ -243,26 +251,31 @@ def curves_figure(fr: Any, bands: Mapping[str, tuple[float, float]] | None = Non
     return fig
 
 
-def _curves(exp: Any, x_nom: np.ndarray, x_opt: np.ndarray, labels: list[str]):
-    """The complex response of the nominal and the optimal design on the stored curves'
-    grid (0.1–20 Hz), every model output."""
+def _curves(exp: Any, x_nom: np.ndarray, x_opt: np.ndarray, labels: list[str]) -> FrequencyResponse:
+    """Compute the complex response of the nominal and the optimal design, every output.
 
+    On the stored curves' grid (0.1–20 Hz).
+    """
     overrides = {**{k: float(v) for k, v in exp.config.model.parameters.items()},
                  **{n: np.array([x_nom[j], x_opt[j]]) for j, n in enumerate(exp.names)}}
     return exp.model.frequency_response(CURVE_GRID.points(), overrides, designs=labels)
 
 
 def _locations(exp: Any, given: Mapping[str, str] | None) -> dict[str, str]:
-    """Term name -> where its value is taken: the terms' own ``location`` option (comfort
-    aggregates), then ``given``."""
+    """Map a term's name to where its value is taken.
+
+    The terms' own ``location`` option (comfort aggregates), then ``given``.
+    """
     out = {n: t.options.location for n, t in {**exp.terms, **exp.report}.items()
            if getattr(t.options, "location", None)}
     return {**out, **dict(given or {})}
 
 
 def _sensitivity_for(sensitivity: Any, exp: Any, x: np.ndarray) -> tuple[Any, str]:
-    """The sensitivity when it is of design ``x`` (same variables, same values), else None
-    and a note saying why it is not shown."""
+    """Return the sensitivity when it is of design ``x`` (same variables, same values).
+
+    Else None and a note saying why it is not shown.
+    """
     if sensitivity is None:
         return None, ""
     if list(sensitivity.names) != list(exp.names) or not np.array_equal(np.asarray(sensitivity.x, float), x):
@@ -273,9 +286,9 @@ def _sensitivity_for(sensitivity: Any, exp: Any, x: np.ndarray) -> tuple[Any, st
 
 def _design_report(exp: Any, row: pd.Series, *, what: str, diagnostics: Any, sensitivity: Any,
                    locations: Mapping[str, str] | None, provenance: dict[str, Any], subtitle: str,
-                   seed: int | None, figures_after: list[tuple[str, Any]] = (),
+                   seed: int | None, figures_after: Sequence[tuple[str, Any]] = (),
                    population: str = "seeds") -> ReportData:
-    """The page of one design ``row`` (a row of ``optima.parquet`` or ``pareto.parquet``)."""
+    """Build the page of one design ``row`` (a row of ``optima.parquet`` or ``pareto.parquet``)."""
     units = run_units(exp)
     space = VariableSpace.of(exp, units={n: units.get(n, "") for n in exp.names})
     problem = Problem(exp)
@@ -377,7 +390,7 @@ def _provenance(exp: Any, info: Mapping[str, Any], designs: int, what: str) -> d
 
 def report_data_from_run(run: Any, *, seed: int | None = None, sensitivity: Any = None,
                          locations: Mapping[str, str] | None = None) -> ReportData:
-    """A :class:`ReportData` from a :class:`seatopt.run.result.RunResult`.
+    """Build a :class:`ReportData` from a :class:`seatopt.run.result.RunResult`.
 
     Parameters
     ----------
@@ -424,9 +437,11 @@ def report_data_from_run(run: Any, *, seed: int | None = None, sensitivity: Any 
                  f"{len(optima)}", seed=seed)
 
 
-def front_figure(front: Any, pos: int):
-    """The front on its first two terms: left with the nominal seat (log axes), right zoomed
-    on the front; row ``pos`` marked on both.
+def front_figure(front: Any, pos: int) -> Figure:
+    """Plot the front on its first two terms, row ``pos`` marked.
+
+    Left with the nominal seat (log axes), right zoomed on the front; the row is marked
+    on both.
 
     Returns
     -------
@@ -460,10 +475,13 @@ def front_figure(front: Any, pos: int):
 
 def report_data_from_front(front: Any, *, pick: str | None = None, index: int | None = None,
                            sensitivity: Any = None, locations: Mapping[str, str] | None = None) -> ReportData:
-    """A :class:`ReportData` of one row of a Pareto front (a
-    :class:`seatopt.studies.pareto.ParetoResult`): by ``pick``, ``index`` or, by default,
-    the compromise row (:func:`seatopt.studies.pareto.compromise_index`); the front figure
-    marks it and the nominal seat."""
+    """Build a :class:`ReportData` of one row of a Pareto front.
+
+    ``front`` is a :class:`seatopt.studies.pareto.ParetoResult`; the row is chosen by
+    ``pick``, ``index`` or, by default, the compromise row
+    (:func:`seatopt.studies.pareto.compromise_index`); the front figure marks it and the
+    nominal seat.
+    """
     exp = front.experiment
     pos, row = front.row(pick=pick, index=index)
     units = run_units(exp)

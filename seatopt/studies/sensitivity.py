@@ -46,7 +46,7 @@ import textwrap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import pandas as pd
@@ -59,6 +59,9 @@ from seatopt.io import read_metadata, write_parquet
 from seatopt.plots import plt, save_figure
 from seatopt.run.runner import units as run_units
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 STEP = 1e-3  # log-space step h of the central differences
 TOLERANCE = 0.1  # relative manufacturing tolerance +-t
 SAMPLES = 1000
@@ -66,12 +69,18 @@ BATCH = 256
 
 
 class ProblemLike(Protocol):
+    """What the studies need of a design problem (:class:`~seatopt.design.problem.Problem`)."""
+
     objective_names: list[str]
     constraint_names: list[str]
 
-    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return the objectives F (B, n_obj) and the constraints G (B, n_constr) of ``X``."""
+        ...
 
-    def values(self, X: np.ndarray, names: list[str] | None = None) -> dict[str, np.ndarray]: ...
+    def values(self, X: np.ndarray, names: list[str] | None = None) -> dict[str, np.ndarray]:
+        """Return every named term, report entry and constraint of ``X`` (B,) by name."""
+        ...
 
 
 def _quantities(problem: ProblemLike, X: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
@@ -152,8 +161,10 @@ def elasticities(problem: ProblemLike, x: Sequence[float], names: Sequence[str],
 
 def tolerance_samples(x: Sequence[float], *, tolerance: float = TOLERANCE, samples: int = SAMPLES,
                       seed: int = 0) -> np.ndarray:
-    """The Monte Carlo designs: ``x_i (1 + t u)``, ``u ~ U(-1, 1)`` independent, shape
-    (samples, n_var), from one draw of ``numpy.random.default_rng(seed)``."""
+    """Draw the Monte Carlo designs: ``x_i (1 + t u)``, ``u ~ U(-1, 1)`` independent.
+
+    Shape (samples, n_var), from one draw of ``numpy.random.default_rng(seed)``.
+    """
     x0 = np.asarray(x, float)
     if samples < 1:
         raise ValueError("samples must be >= 1")
@@ -166,7 +177,7 @@ def tolerance_samples(x: Sequence[float], *, tolerance: float = TOLERANCE, sampl
 def tolerance_study(problem: ProblemLike, x: Sequence[float], *, tolerance: float = TOLERANCE,
                     samples: int = SAMPLES, seed: int = 0,
                     batch: int = BATCH) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
-    """The tolerance Monte Carlo (see the module docstring).
+    """Run the tolerance Monte Carlo (see the module docstring).
 
     Parameters
     ----------
@@ -249,8 +260,10 @@ class SensitivityResult:
     label: str = ""
 
     def to_pandas(self) -> dict[str, pd.DataFrame]:
-        """The two tables of ``sensitivity.parquet``: ``{"elasticity": ..., "tolerance": ...}``,
-        each with a ``unit`` column (the quantity's) and, for elasticities, ``x_unit``."""
+        """Return the two tables of ``sensitivity.parquet``: ``{"elasticity": ..., "tolerance": ...}``.
+
+        Each has a ``unit`` column (the quantity's) and, for elasticities, ``x_unit``.
+        """
         e = self.elasticity.copy()
         e.insert(3, "x_unit", [self.units.get(v, "") for v in e["variable"]])
         e.insert(2, "unit", [self.units.get(q, "") for q in e["quantity"]])
@@ -259,10 +272,12 @@ class SensitivityResult:
         return {"elasticity": e, "tolerance": t}
 
     def write(self, path: str | Path, metadata: Mapping[str, Any] | None = None) -> Path:
-        """Write ``sensitivity.parquet`` atomically: both tables stacked, ``table`` naming
-        each row's table. Columns of one unit carry it in their field metadata; the value
-        columns (``nominal``, ``minus``, ``mean``, ...) are in the row's ``unit``."""
+        """Write ``sensitivity.parquet`` atomically: both tables stacked.
 
+        The column ``table`` names each row's table. Columns of one unit carry it in their
+        field metadata; the value columns (``nominal``, ``minus``, ``mean``, ...) are in the
+        row's ``unit``.
+        """
         tables = self.to_pandas()
         frame = pd.concat([t.assign(table=k) for k, t in tables.items()], ignore_index=True)
         frame = frame[["table", *[c for c in frame.columns if c != "table"]]]
@@ -278,8 +293,11 @@ class SensitivityResult:
 
     @classmethod
     def read(cls, path: str | Path) -> SensitivityResult:
-        """A ``sensitivity.parquet`` written by :meth:`write`, read back (the tables without
-        their ``unit`` columns, the units, variables, design and label from the metadata)."""
+        """Read back a ``sensitivity.parquet`` written by :meth:`write`.
+
+        The tables come without their ``unit`` columns; the units, variables, design and
+        label from the metadata.
+        """
         path = Path(path)
         try:
             frame, meta = pd.read_parquet(path), read_metadata(path)
@@ -319,17 +337,18 @@ def sensitivity(problem: ProblemLike, x: Sequence[float], names: Sequence[str], 
     return SensitivityResult(e, t, list(names), np.asarray(x, float), dict(units or {}), label)
 
 
-def tornado_figure(result: SensitivityResult, path: str | Path | None = None, *, max_variables: int = 12):
-    """A tornado chart: per quantity (objective, then each constraint) one panel; per
-    variable one bar pair, the change of the quantity [%] with that variable at
-    ``x (1 - t)`` and ``x (1 + t)``, the others nominal; variables sorted by the objective's
-    largest change (largest at the top). Written as PNG to ``path`` when given.
+def tornado_figure(result: SensitivityResult, path: str | Path | None = None, *,
+                   max_variables: int = 12) -> Figure:
+    """Draw a tornado chart: per quantity (objective, then each constraint) one panel.
+
+    Per variable one bar pair, the change of the quantity [%] with that variable at
+    ``x (1 - t)`` and ``x (1 + t)``, the others nominal; variables sorted by the
+    objective's largest change (largest at the top). Written as PNG to ``path`` when given.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-
     e = result.elasticity
     quantities = list(dict.fromkeys(e["quantity"]))
     t = float(e["tolerance"].iloc[0])
@@ -391,8 +410,10 @@ FILES = ("sensitivity.parquet", "tornado.png")
 
 
 def check_options(*, tolerance: float, samples: int, step: float = STEP) -> None:
-    """Refuse a tolerance outside ``0 < t < 1``, fewer than one sample or more than the
-    resource limit ``samples``, or a step that is not positive (one line each)."""
+    """Refuse a tolerance outside ``0 < t < 1``, a bad sample count or step (one line each).
+
+    The sample count lies in 1 .. the resource limit ``samples``; the step in 0 < h < 0.5.
+    """
     if not (np.isfinite(tolerance) and 0 < tolerance < 1):
         raise ConfigError("the tolerance is relative: 0 < t < 1 (0.1 is +-10%)", field="--tolerance",
                           found=str(tolerance))
@@ -406,9 +427,12 @@ def check_options(*, tolerance: float, samples: int, step: float = STEP) -> None
 
 
 def run_design(run: Any, seed: int | None = None) -> tuple[Any, np.ndarray, str]:
-    """``(experiment, design vector [SI units], label)`` of the optimum of ``seed`` (default:
-    the best, :func:`~seatopt.design.diagnostics.best_position`) of a
-    :class:`~seatopt.run.result.RunResult`."""
+    """Return ``(experiment, design vector [SI units], label)`` of a run's optimum.
+
+    The optimum of ``seed`` (default: the best,
+    :func:`~seatopt.design.diagnostics.best_position`) of a
+    :class:`~seatopt.run.result.RunResult`.
+    """
     optima = run.optima
     if seed is None:
         row = optima.iloc[best_position(optima)]
@@ -423,11 +447,14 @@ def run_design(run: Any, seed: int | None = None) -> tuple[Any, np.ndarray, str]
 
 
 def design_point(design: Any, exp: Any) -> tuple[np.ndarray, str]:
-    """``(design vector [SI units], label)`` of a :class:`~seatopt.design.export.Design`
-    under the resolved experiment ``exp``: its values of the experiment's variables (a
-    variable it does not set keeps the experiment's value). The design must be of the
+    """Return ``(design vector [SI units], label)`` of a design under an experiment.
+
+    ``design`` is a :class:`~seatopt.design.export.Design`, ``exp`` a resolved experiment;
+    the vector holds the design's values of the experiment's variables (a variable it
+    does not set keeps the experiment's value). The design must be of the
     experiment's model, and every other parameter it sets must equal the experiment's value
-    (the problem would not see it otherwise)."""
+    (the problem would not see it otherwise).
+    """
     m = exp.model
     own = design.load_model()
     if own.name != m.name or not set(own.param_names) <= set(m.param_names):
@@ -446,8 +473,10 @@ def design_point(design: Any, exp: Any) -> tuple[np.ndarray, str]:
 
 def study(exp: Any, x: Sequence[float], *, label: str = "", tolerance: float = TOLERANCE,
           samples: int = SAMPLES, seed: int = 0, step: float = STEP) -> SensitivityResult:
-    """:func:`sensitivity` of design ``x`` [SI units] under the resolved experiment ``exp``
-    (its :class:`~seatopt.design.problem.Problem`, the run's units)."""
+    """Run :func:`sensitivity` of design ``x`` [SI units] under the resolved experiment ``exp``.
+
+    With its :class:`~seatopt.design.problem.Problem` and the run's units.
+    """
     check_options(tolerance=tolerance, samples=samples, step=step)
     return sensitivity(Problem(exp), x, exp.names, units=run_units(exp), label=label, step=step,
                        tolerance=tolerance, samples=samples, seed=seed)

@@ -144,8 +144,10 @@ def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] |
 
 
 def _concrete(key: str, cfg: dict, lines: dict) -> list[str]:
-    """The fields a (possibly wildcard) path names in a base experiment's config:
-    ``variables.*.scale`` -> ``variables.k1v.scale``, ``variables.k1h.scale``, ..."""
+    """Expand a (possibly wildcard) path into the fields it names in a base experiment's config.
+
+    ``variables.*.scale`` -> ``variables.k1v.scale``, ``variables.k1h.scale``, ...
+    """
     if "*" not in key:
         return [key]
     found = [""]
@@ -174,8 +176,11 @@ def _spread(values: dict[str, Any], paths_of: dict[str, list[str]]) -> dict[str,
 
 def _resolve_point(p: Point, seeds: Sequence[int] | None, sweep: Sweep, lines: dict,
                    cli: dict[str, Any]) -> Resolved:
-    """Resolve one point; an error caused by a swept or set value is reported against the
-    sweep file (or ``--set``), naming the point."""
+    """Resolve one point.
+
+    An error caused by a swept or set value is reported against the sweep file (or
+    ``--set``), naming the point.
+    """
     try:
         exp = load_experiment(p.base_file, overrides=p.overrides)
         exp = exp.with_seeds(seeds) if seeds else exp
@@ -305,8 +310,10 @@ def run_sweep(source: str | Path, *, seeds: Sequence[int] | None = None,
 
 
 def term_labels(exps: Sequence[Resolved], names: Sequence[str]) -> dict[str, str]:
-    """Each term's quantity for an axis label: ``RMS(sth_x, 1–2 Hz)`` and the output's
-    description, as the (first) experiment that has the term defines them."""
+    """Label each term's quantity for an axis: ``RMS(sth_x, 1–2 Hz)`` and the output's description.
+
+    As the (first) experiment that has the term defines them.
+    """
     out = {}
     for n in names:
         e = next(e for e in exps if n in e.terms)
@@ -318,17 +325,17 @@ def term_labels(exps: Sequence[Resolved], names: Sequence[str]) -> dict[str, str
 
 
 def _metric_columns(table: pd.DataFrame, exps: Sequence[Resolved]) -> list[str]:
-    """The stored metrics (terms, report entries, constraints) that are columns of ``table``."""
+    """List the stored metrics (terms, report entries, constraints) that are columns of ``table``."""
     return [n for n in dict.fromkeys(n for e in exps for n in e.metrics) if n in table]
 
 
 def _cell(v: Any) -> Any:
-    """A swept value as a table cell: numbers and text as they are, others as JSON."""
+    """Write a swept value as a table cell: numbers and text as they are, others as JSON."""
     return v if isinstance(v, (int, float, str, bool)) or v is None else json.dumps(v)
 
 
 def field_unit(exp: Resolved, field: str) -> str | None:
-    """The SI unit of a dotted config field, where the schema or the model says it."""
+    """Return the SI unit of a dotted config field, where the schema or the model says it."""
     parts = field.split(".")
     m = exp.model
     if field in WEIGHTS:
@@ -366,9 +373,11 @@ def _row_units(runs: Sequence[RunResult]) -> dict[str, str]:
 # ----------------------------------------------------------------------------- one row per run
 
 def stored_metrics(config: dict) -> list[str]:
-    """The metrics a run of the experiment ``config`` (as in ``run.json``) stores per
-    design: its terms, report entries and constraints (a config written in the objective's
-    shorthand, by a version before its translation, included)."""
+    """List the metrics a run of the experiment ``config`` (as in ``run.json``) stores per design.
+
+    Its terms, report entries and constraints (a config written in the objective's
+    shorthand, by a version before its translation, included).
+    """
     obj = config.get("objective", {})
     if "terms" in obj:
         names = [*obj["terms"], *obj.get("report", {})]
@@ -379,9 +388,11 @@ def stored_metrics(config: dict) -> list[str]:
 
 
 def optimum_row(optima: pd.DataFrame, info: dict) -> dict[str, Any]:
-    """The optimum of a finished run (its ``optima`` and ``run.json`` mapping ``info``):
-    best, median and worst objective over seeds, the best seed, its variables and its
-    stored metrics."""
+    """Summarise the optimum of a finished run (its ``optima`` and ``run.json`` mapping ``info``).
+
+    Best, median and worst objective over seeds, the best seed, its variables and its
+    stored metrics.
+    """
     y = optima["objective"]
     best = optima.loc[y.idxmin()]
     stored = set(stored_metrics(info["config"]))
@@ -404,8 +415,11 @@ def _flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def _overridden(rj: dict) -> dict[str, Any]:
-    """A run's overridden fields: recorded in run.json, or else found by comparing its
-    config with the config file's (for runs made before overrides were recorded)."""
+    """Return a run's overridden fields.
+
+    Recorded in run.json, or else found by comparing its config with the config file's
+    (for runs made before overrides were recorded).
+    """
     if "overrides" in rj:
         return {k: v for k, v in rj["overrides"].items() if k not in ("name", "output")}
     file = rj.get("config_file")
@@ -434,8 +448,10 @@ def find_runs(dirs: Sequence[str | Path]) -> list[Path]:
 
 
 def collect(dirs: Sequence[str | Path]) -> pd.DataFrame:
-    """The optima of every finished run folder under ``dirs``, one row per run, with the
-    fields each run overrode (one column per dotted path) first."""
+    """Tabulate the optima of every finished run folder under ``dirs``, one row per run.
+
+    The fields each run overrode (one column per dotted path) come first.
+    """
     rows, fields = [], []
     for d in find_runs(dirs):
         rj = json.loads((d / "run.json").read_text())
@@ -460,8 +476,9 @@ def _num(v: Any, nd: int = 4) -> str:
 def report(sweep: Sweep, table: pd.DataFrame, variables: dict[str, list[str]], figure: Path,
            metrics: list[str], *, unweighted: Sequence[set[str]] | None = None,
            idle: Sequence[set[str]] | None = None) -> str:
-    """Markdown summary of a sweep: ``metrics`` and optimal designs per point (``variables``:
-    base experiment -> its design variables).
+    """Write the Markdown summary of a sweep: ``metrics`` and optimal designs per point.
+
+    ``variables`` maps a base experiment to its design variables.
 
     ``unweighted`` and ``idle``, one set per row of ``table``: the terms of weight 0 at that
     point and the variables it did not optimise (``run.json``'s ``decomposition.idle``);
