@@ -1,6 +1,8 @@
-"""The schema of model files (``configs/models/``): parameters, coordinates, inertia,
-elements (with optional end stops and friction), outputs. Validated by
-:func:`seatopt.config.base.validate`, unknown keys rejected."""
+"""The schema of model files (``configs/models/``).
+
+Parameters, coordinates, inertia, elements (with optional end stops and friction),
+outputs. Validated by :func:`seatopt.config.base.validate`, unknown keys rejected.
+"""
 
 from __future__ import annotations
 
@@ -77,8 +79,10 @@ def check_parameter_value(kind: ParameterKind, value: float) -> str | None:
 
 
 def admissible_mask(kinds: list[ParameterKind], P: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`check_parameter_value`: True where ``P[:, j]`` is *not* admissible
-    for ``kinds[j]`` (``P`` of shape (B, len(kinds)))."""
+    """Vectorised :func:`check_parameter_value`: True where ``P[:, j]`` is *not* admissible.
+
+    Admissible for ``kinds[j]``; ``P`` has shape (B, len(kinds)).
+    """
     positive = np.array([k in POSITIVE for k in kinds])
     non_negative = np.array([k in NON_NEGATIVE for k in kinds])
     a = np.abs(P)
@@ -114,6 +118,7 @@ class Parameter(Strict):
 
     @property
     def unit(self) -> str:
+        """The parameter's SI unit (from its kind)."""
         return UNITS[self.kind]
 
 
@@ -126,6 +131,7 @@ class Coordinate(Strict):
 
     @property
     def unit(self) -> str:
+        """``m`` for a translation, ``rad`` for a rotation."""
         return "m" if self.kind == "translation" else "rad"
 
 
@@ -138,8 +144,10 @@ class QuadraticTerm(Strict):
 
 
 class Stops(Strict):
-    """End stops on an element's deflection: ``lower < upper`` [m or rad], stiffness ``k``
-    and damping ``c`` of the buffers (N/m and N*s/m for a translation).
+    """End stops on an element's deflection.
+
+    Limits ``lower < upper`` [m or rad], stiffness ``k`` and damping ``c`` of the buffers
+    (N/m and N*s/m for a translation).
 
     With penetration ``p = delta - upper`` when ``delta > upper``, ``p = delta - lower`` when
     ``delta < lower``, else 0, the stops add the force ``k*p + c*d(delta)/dt`` while
@@ -156,9 +164,11 @@ class Stops(Strict):
 
 
 class Friction(Strict):
-    """Smoothed Coulomb friction on an element: ``force * tanh(d(delta)/dt / velocity)``
-    (``force`` [N or N*m] >= 0, ``velocity`` [m/s or rad/s] > 0: the rate over which the
-    force changes sign)."""
+    """Smoothed Coulomb friction on an element: ``force * tanh(d(delta)/dt / velocity)``.
+
+    ``force`` [N or N*m] >= 0, ``velocity`` [m/s or rad/s] > 0: the rate over which the
+    force changes sign.
+    """
 
     force: Coef
     velocity: Coef
@@ -167,8 +177,11 @@ class Friction(Strict):
 
 def nonlinear_problem(section: str, field: str, value: float, lower: float | None = None
                       ) -> str | None:
-    """Why ``value`` of ``section.field`` (``stops.upper``, ``friction.velocity``, ...) is not
-    admissible, or None. ``lower``: the stops' lower limit, for ``stops.upper``."""
+    """Say why ``value`` of ``section.field`` is not admissible, or return None.
+
+    ``section.field`` is ``stops.upper``, ``friction.velocity``, ...; ``lower`` is the
+    stops' lower limit, for ``stops.upper``.
+    """
     if not math.isfinite(value):
         return f"must be a finite number, found {value!r}"
     if section == "stops" and field == "upper" and lower is not None and not lower < value:
@@ -182,9 +195,11 @@ def nonlinear_problem(section: str, field: str, value: float, lower: float | Non
 
 
 class Element(Strict):
-    """A spring ``k`` and a damper ``c`` in parallel on ``delta = sum_i a_i q_i + sum_j b_j u_j``,
-    optionally with end stops and friction on the same ``delta`` (see :class:`Stops`,
-    :class:`Friction`); such an element makes the model nonlinear (time domain only)."""
+    """A spring ``k`` and a damper ``c`` in parallel on ``delta = sum_i a_i q_i + sum_j b_j u_j``.
+
+    Optionally with end stops and friction on the same ``delta`` (see :class:`Stops`,
+    :class:`Friction`); such an element makes the model nonlinear (time domain only).
+    """
 
     k: Coef | None = None
     c: Coef | None = None
@@ -289,6 +304,7 @@ class ModelSpec(Strict):
     @field_validator("dofs", "inputs", "parameters", "outputs")
     @classmethod
     def _names(cls, value: dict, info: pydantic.ValidationInfo) -> dict:
+        assert info.field_name is not None  # a field validator: pydantic names the field
         for name in value:
             _check_name(name, info.field_name.rstrip("s"))
         return value
@@ -300,70 +316,94 @@ class ModelSpec(Strict):
             clash = sorted(set(getattr(self, a)) & set(getattr(self, b)))
             if clash:
                 raise Located((b, clash[0]), f"name {clash[0]!r} is used in both {a} and {b}")
-        params = set(self.parameters)
-        nominal = {name: p.value for name, p in self.parameters.items()}
-
-        def coef_names(loc: tuple, value: Any) -> None:
-            coef = parse_coefficient(value)
-            unknown = coef.names() - params
-            if unknown:
-                raise Located(loc, f"uses undefined parameter(s) {sorted(unknown)}; "
-                                   f"defined: {sorted(params)}")
-            if isinstance(coef, Expression):
-                v = coef.value(nominal)
-                if not math.isfinite(v):
-                    raise Located(loc, f"coefficient {coef.text!r} is not finite at the nominal "
-                                       f"parameters (it evaluates to {v}); check the domain of "
-                                       "sqrt and the divisions")
-
-        def combo(loc: tuple, comb: dict, allowed: set[str], what: str) -> None:
-            for name, coef in comb.items():
-                if name not in allowed:
-                    raise Located(loc + (name,), f"{name!r} is not a defined {what} "
-                                                 f"(defined: {sorted(allowed)})")
-                coef_names(loc + (name,), coef)
-
-        dofs, coords = set(self.dofs), set(self.dofs) | set(self.inputs)
+        refs = _References(self)
         for section in ("inertia", "stiffness"):
             for name, term in getattr(self, section).items():
-                coef_names((section, name, "coefficient"), term.coefficient)
-                combo((section, name, "of"), term.of, dofs, "DOF")
-        nominal = {p: v.value for p, v in self.parameters.items()}
+                refs.coefficient((section, name, "coefficient"), term.coefficient)
+                refs.combination((section, name, "of"), term.of, refs.dofs, "DOF")
         for name, el in self.elements.items():
-            for attr in ("k", "c"):
-                if getattr(el, attr) is not None:
-                    coef_names(("elements", name, attr), getattr(el, attr))
-            combo(("elements", name, "delta"), el.delta, coords, "DOF or input")
-            if not set(el.delta) & dofs:
-                raise Located(("elements", name, "delta"), "the element moves no DOF")
-            for section in ("stops", "friction"):
-                part = getattr(el, section)
-                if part is None:
-                    continue
-                fields = ("lower", "upper", "k", "c") if section == "stops" else ("force", "velocity")
-                values = {}
-                for f in fields:
-                    loc = ("elements", name, section, f)
-                    coef_names(loc, getattr(part, f))
-                    values[f] = parse_coefficient(getattr(part, f)).value(nominal)
-                    problem = nonlinear_problem(section, f, values[f], values.get("lower"))
-                    if problem:
-                        raise Located(loc, problem + " (at the nominal parameters)")
+            refs.element(name, el)
         for name, out in self.outputs.items():
-            if out.input not in self.inputs:
-                raise Located(("outputs", name, "input"), f"{out.input!r} is not a defined input "
-                                                          f"(defined: {sorted(self.inputs)})")
-            if out.kind == "response":
-                combo(("outputs", name, "response"), out.response, coords, "DOF or input")
-                if not set(out.response) & dofs:
-                    raise Located(("outputs", name, "response"), "the output moves no DOF")
-            elif out.kind == "interface_force":
-                if out.element not in self.elements:
-                    raise Located(("outputs", name, "element"),
-                                  f"{out.element!r} is not a defined element (defined: "
-                                  f"{sorted(self.elements)})")
-            elif not any(out.input in el.delta for el in self.elements.values()):
-                raise Located(("outputs", name, "input"),
-                              f"no element acts on input {out.input!r}: its driving-point force "
-                              "is zero")
+            refs.output(name, out)
         return self
+
+
+class _References:
+    """The cross-reference checks of a model file (:meth:`ModelSpec._references`).
+
+    Each raises :class:`~seatopt.config.base.Located` at the first name used that the
+    file does not define in the right namespace, or a coefficient that is not finite at
+    the nominal parameters.
+    """
+
+    def __init__(self, spec: ModelSpec) -> None:
+        self.spec = spec
+        self.params = set(spec.parameters)
+        self.nominal = {name: p.value for name, p in spec.parameters.items()}
+        self.dofs = set(spec.dofs)
+        self.coords = set(spec.dofs) | set(spec.inputs)
+
+    def coefficient(self, loc: tuple, value: Any) -> None:
+        """Check that a coefficient names defined parameters and is finite at the nominal ones."""
+        coef = parse_coefficient(value)
+        unknown = coef.names() - self.params
+        if unknown:
+            raise Located(loc, f"uses undefined parameter(s) {sorted(unknown)}; "
+                               f"defined: {sorted(self.params)}")
+        if isinstance(coef, Expression):
+            v = coef.value(self.nominal)
+            if not math.isfinite(v):
+                raise Located(loc, f"coefficient {coef.text!r} is not finite at the nominal "
+                                   f"parameters (it evaluates to {v}); check the domain of "
+                                   "sqrt and the divisions")
+
+    def combination(self, loc: tuple, comb: dict, allowed: set[str], what: str) -> None:
+        """Check that a linear combination names only ``allowed`` coordinates, with valid coefficients."""
+        for name, coef in comb.items():
+            if name not in allowed:
+                raise Located(loc + (name,), f"{name!r} is not a defined {what} "
+                                             f"(defined: {sorted(allowed)})")
+            self.coefficient(loc + (name,), coef)
+
+    def element(self, name: str, el: Element) -> None:
+        """Check an element's spring, damper, deflection, end stops and friction."""
+        for attr in ("k", "c"):
+            if getattr(el, attr) is not None:
+                self.coefficient(("elements", name, attr), getattr(el, attr))
+        self.combination(("elements", name, "delta"), el.delta, self.coords, "DOF or input")
+        if not set(el.delta) & self.dofs:
+            raise Located(("elements", name, "delta"), "the element moves no DOF")
+        for section in ("stops", "friction"):
+            part = getattr(el, section)
+            if part is None:
+                continue
+            fields = ("lower", "upper", "k", "c") if section == "stops" else ("force", "velocity")
+            values: dict[str, float] = {}
+            for f in fields:
+                loc = ("elements", name, section, f)
+                self.coefficient(loc, getattr(part, f))
+                values[f] = parse_coefficient(getattr(part, f)).value(self.nominal)
+                problem = nonlinear_problem(section, f, values[f], values.get("lower"))
+                if problem:
+                    raise Located(loc, problem + " (at the nominal parameters)")
+
+    def output(self, name: str, out: Output) -> None:
+        """Check an output's input, and its response combination or element by kind."""
+        spec = self.spec
+        if out.input not in spec.inputs:
+            raise Located(("outputs", name, "input"), f"{out.input!r} is not a defined input "
+                                                      f"(defined: {sorted(spec.inputs)})")
+        if out.kind == "response":
+            assert out.response is not None  # Output requires it of kind 'response'
+            self.combination(("outputs", name, "response"), out.response, self.coords, "DOF or input")
+            if not set(out.response) & self.dofs:
+                raise Located(("outputs", name, "response"), "the output moves no DOF")
+        elif out.kind == "interface_force":
+            if out.element not in spec.elements:
+                raise Located(("outputs", name, "element"),
+                              f"{out.element!r} is not a defined element (defined: "
+                              f"{sorted(spec.elements)})")
+        elif not any(out.input in el.delta for el in spec.elements.values()):
+            raise Located(("outputs", name, "input"),
+                          f"no element acts on input {out.input!r}: its driving-point force "
+                          "is zero")

@@ -1,6 +1,9 @@
-"""The schema of an experiment's objective: the frequency grid, terms (an output, a band or
-load case, an aggregate of :data:`seatopt.config.registry.AGGREGATES`, a weight), the
-paper's w1/w2/bands shorthand translated into terms, and the objective itself."""
+"""The schema of an experiment's objective.
+
+The frequency grid, terms (an output, a band or load case, an aggregate of
+:data:`seatopt.config.registry.AGGREGATES`, a weight), the paper's w1/w2/bands shorthand
+translated into terms, and the objective itself.
+"""
 
 from __future__ import annotations
 
@@ -49,7 +52,7 @@ class Grid(Strict):
         return self
 
     def points(self) -> np.ndarray:
-        """The grid's frequencies [Hz], ``fmin + k * df`` up to ``fmax`` inclusive."""
+        """Return the grid's frequencies [Hz], ``fmin + k * df`` up to ``fmax`` inclusive."""
         n = int(np.floor((self.fmax - self.fmin) / self.df + 1e-9)) + 1
         return self.fmin + self.df * np.arange(n)
 
@@ -58,14 +61,18 @@ TERM_FIELDS = ("output", "aggregate", "band", "load", "weight", "occupants", "ma
 
 
 def _pair(value: Any) -> Any:
-    """A list of two fills a tuple, as in a file's JSON form (the objective's shorthand is
-    translated in Python, where strict validation would refuse a list)."""
+    """Turn a list of two into a tuple, as in a file's JSON form.
+
+    The objective's shorthand is translated in Python, where strict validation would
+    refuse a list.
+    """
     return tuple(value) if isinstance(value, list) else value
 
 
 class Term(BaseModel):
-    """One term of an objective or one constraint: an output, where it is evaluated, an
-    aggregate, a weight, and for a constraint a limit.
+    """One term of an objective or one constraint.
+
+    An output, where it is evaluated, an aggregate, a weight, and for a constraint a limit.
 
     The keys other than :data:`TERM_FIELDS` are the aggregate's own options, validated by
     the option model registered with it (:mod:`seatopt.config.registry`).
@@ -133,10 +140,12 @@ class Term(BaseModel):
 
     @property
     def domain(self) -> str:
-        """The aggregate's own domain (``frequency``, ``static`` or ``time``); a resolved
-        experiment says where each term is evaluated (:attr:`Resolved.domains`: a
+        """The aggregate's own domain (``frequency``, ``static`` or ``time``).
+
+        A resolved experiment says where each term is evaluated (:attr:`Resolved.domains`: a
         frequency aggregate with a time-domain form goes to the time domain on a model
-        with end stops or friction, or for a record input)."""
+        with end stops or friction, or for a record input).
+        """
         return AGGREGATES[self.aggregate].domain
 
     @property
@@ -150,6 +159,7 @@ class Term(BaseModel):
 
 
 def check_term_names(value: dict) -> dict:
+    """Check every key of ``value`` as a term name (a located error at the first bad one)."""
     for name in value:
         try:
             _check_name(name, "term")
@@ -222,7 +232,9 @@ def shorthand_terms(data: dict) -> tuple[dict, dict, dict[str, tuple]]:
     one_output = sh.bands["horizontal"].output == sh.bands["vertical"].output
     other = "max" if sh.aggregate == "rms" else "rms"
     terms, report, origins = {}, {}, {}
-    for d, w in (("horizontal", sh.w1), ("vertical", sh.w2)):
+    directions: tuple[tuple[Literal["horizontal", "vertical"], float], ...] = (
+        ("horizontal", sh.w1), ("vertical", sh.w2))
+    for d, w in directions:
         b = sh.bands[d]
         band = {"output": b.output, "band": [b.fmin, b.fmax]}
         name = d if one_output else f"{sh.aggregate}_{b.output}"
@@ -234,9 +246,11 @@ def shorthand_terms(data: dict) -> tuple[dict, dict, dict[str, tuple]]:
 
 
 def merge_objectives(base: dict, patch: dict) -> dict:
-    """``extends`` for objectives: a recursive merge, the extending file winning, where an
-    objective form given by the extending file replaces the base's other form (terms
-    replace the shorthand, and the other way round)."""
+    """Merge objectives for ``extends``: recursively, the extending file winning.
+
+    An objective form given by the extending file replaces the base's other form (terms
+    replace the shorthand, and the other way round).
+    """
     base = copy.deepcopy(base)
     if "terms" in patch:
         for k in (*SHORTHAND, "terms"):
@@ -248,9 +262,10 @@ def merge_objectives(base: dict, patch: dict) -> dict:
 
 
 class Objective(Strict):
-    """What is minimised: terms, combined as their weighted sum (``combine: sum``, one
-    objective) or kept as a vector (``combine: vector``, one objective per term, for
-    NSGA-II); and what a run reports beside them.
+    """What is minimised, and what a run reports beside it.
+
+    Terms are combined as their weighted sum (``combine: sum``, one objective) or kept as
+    a vector (``combine: vector``, one objective per term, for NSGA-II).
 
     Terms: ``terms: {name: {output, band | load, aggregate, weight, ...}}``.
 
