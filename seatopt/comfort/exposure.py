@@ -1,5 +1,6 @@
-"""ISO 2631-1 vibration total value, where the Annex C comfort scale applies, and the daily
-exposure A(8) of Directive 2002/44/EC.
+"""ISO 2631-1 vibration total value and the daily exposure A(8) of Directive 2002/44/EC.
+
+Also where the Annex C comfort scale applies.
 
 Sources
 -------
@@ -44,9 +45,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from seatopt.comfort.metrics import comfort_category
 from seatopt.errors import ConfigError
@@ -107,7 +109,7 @@ FACTORS: tuple[Factor, ...] = (
 
 
 def multiplying_factor(location: str, axis: str, purpose: str = "comfort") -> Factor:
-    """The ISO 2631-1 multiplying factor of one measuring point, axis and purpose.
+    """Return the ISO 2631-1 multiplying factor of one measuring point, axis and purpose.
 
     Parameters
     ----------
@@ -141,7 +143,7 @@ def multiplying_factor(location: str, axis: str, purpose: str = "comfort") -> Fa
 
 def vibration_total_value(a_w: Mapping[str, np.ndarray | float], *, location: str = "seat_surface",
                           purpose: str = "comfort") -> np.ndarray:
-    """The vibration total value ``a_v = sqrt(sum_i k_i^2 a_wi^2)`` (ISO 2631-1:1997, Eq. (10)).
+    """Compute the vibration total value ``a_v = sqrt(sum_i k_i^2 a_wi^2)`` (ISO 2631-1:1997, Eq. (10)).
 
     Parameters
     ----------
@@ -167,7 +169,7 @@ def vibration_total_value(a_w: Mapping[str, np.ndarray | float], *, location: st
         raise ConfigError(f"unknown axis {unknown[0]!r}", field="a_w", expected="x, y or z")
     if not a_w:
         raise ConfigError("no axis given", field="a_w", expected="at least one of x, y, z")
-    total = 0.0
+    total: float | np.ndarray = 0.0
     for axis, value in a_w.items():
         k = multiplying_factor(location, axis, purpose).k
         total = total + (k * np.asarray(value, float)) ** 2
@@ -234,8 +236,9 @@ WBV_LIMITS = ExposureValues(a8_action=0.5, a8_limit=1.15, vdv_action=9.1, vdv_li
                             source="Directive 2002/44/EC, Article 3(2)")
 
 
-def daily_exposure(a_wx, a_wy, a_wz, exposure_hours) -> np.ndarray:
-    """The daily exposure ``A(8) = max(1.4 a_wx, 1.4 a_wy, a_wz) * sqrt(T / 8 h)``.
+def daily_exposure(a_wx: ArrayLike, a_wy: ArrayLike, a_wz: ArrayLike,
+                   exposure_hours: ArrayLike) -> np.ndarray:
+    """Compute the daily exposure ``A(8) = max(1.4 a_wx, 1.4 a_wy, a_wz) * sqrt(T / 8 h)``.
 
     Directive 2002/44/EC, Annex, Part B, point 1 (seated or standing worker): the highest
     of the seat-surface axes' weighted r.m.s. accelerations with the factor 1.4 on x and y.
@@ -267,18 +270,22 @@ def daily_exposure(a_wx, a_wy, a_wz, exposure_hours) -> np.ndarray:
     return dominant * np.sqrt(t / T0_HOURS)
 
 
-def combined_daily_exposure(partials) -> np.ndarray:
-    """Several operations of one day, one axis: ``A(8) = sqrt(sum_i A_i(8)^2)`` [m/s^2]
-    (Control of Vibration at Work Regulations 2005, Schedule 2, Part I), over the last axis
-    of ``partials`` [m/s^2]."""
+def combined_daily_exposure(partials: ArrayLike) -> np.ndarray:
+    """Combine several operations of one day, one axis: ``A(8) = sqrt(sum_i A_i(8)^2)`` [m/s^2].
+
+    Control of Vibration at Work Regulations 2005, Schedule 2, Part I; over the last axis
+    of ``partials`` [m/s^2].
+    """
     p = np.asarray(partials, float)
     return np.sqrt(np.sum(p**2, axis=-1))
 
 
-def exposure_zone(a8, limits: ExposureValues = WBV_LIMITS) -> np.ndarray:
-    """Where ``A(8)`` [m/s^2] lies against the action and limit values (Article 3(2)):
+def exposure_zone(a8: ArrayLike, limits: ExposureValues = WBV_LIMITS) -> np.ndarray:
+    """Place ``A(8)`` [m/s^2] against the action and limit values (Article 3(2)).
+
     ``"below the action value"``, ``"above the action value"`` (it exceeds 0.5 m/s^2) or
-    ``"above the limit value"`` (it exceeds 1.15 m/s^2)."""
+    ``"above the limit value"`` (it exceeds 1.15 m/s^2).
+    """
     a = np.asarray(a8, float)
     names = np.array(["below the action value", "above the action value", "above the limit value"],
                      dtype=object)
@@ -337,9 +344,9 @@ class DailyExposureValue:
     limits: ExposureValues = WBV_LIMITS
 
 
-def overall_values(measures: Mapping[str, object], values: Mapping[str, float], *,
+def overall_values(measures: Mapping[str, Any], values: Mapping[str, float], *,
                    hours: float = T0_HOURS) -> tuple[list[TotalValue], DailyExposureValue | None, list[str]]:
-    """The vibration total values and the daily exposure of a set of comfort measures.
+    """Compute the vibration total values and the daily exposure of a set of comfort measures.
 
     Every ``a_w`` measure with a ``location`` of ``seat_surface`` or ``backrest`` and an
     ``axis`` enters that point's comfort ``a_v`` (factors :data:`FACTORS`, ISO 2631-1:1997

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -16,15 +17,25 @@ from seatopt.comfort.ride import RideResult, running_rms  # noqa: E402
 from seatopt.comfort.weighting import weighting_magnitude
 from seatopt.plots import Band, Curve, curves_figure, save_figure, ylabels_of  # noqa: E402
 
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+
+    from seatopt.model.core import Model
+
 
 def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator | None, P: np.ndarray,
-                title: str, window: float = 10.0, model=None) -> Path:
-    """Four panels: frame input, weighted accelerations and their 1 s running RMS, travel
-    (with a nonlinear element's deflection and its end stops), and the weighted PSDs: of the
+                title: str, window: float = 10.0, model: Model | None = None) -> Path:
+    """Draw the ride figure's four panels and write it as a PNG to ``path``.
+
+    Frame input, weighted accelerations and their 1 s running RMS, travel (with a
+    nonlinear element's deflection and its end stops), and the weighted PSDs: of the
     spectral computation (``ev``, a linear model) or of the simulated histories (Welch).
+    One of ``ev`` and ``model`` is given.
 
     The time panels show the first ``window`` seconds of the evaluated record when it is
-    longer, and say so (the running RMS and the metrics are over all of it)."""
+    longer, and say so (the running RMS and the metrics are over all of it).
+    """
     import scipy.signal  # deferred: its start-up, for the figure only
 
     h, s = result.histories, result.summary
@@ -34,7 +45,11 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator | None, P: 
     sel = t <= window
     shown = (f"all {span:g} s evaluated" if span <= window else
              f"first {window:g} s of {span:g} s evaluated")
-    inputs = [u for u in (model.inputs if model is not None else ev.inputs) if f"{u}_disp" in h]
+    if model is None:
+        assert ev is not None  # the caller gives the model or the comfort evaluator
+        inputs = [u for u in ev.inputs if f"{u}_disp" in h]
+    else:
+        inputs = [u for u in model.inputs if f"{u}_disp" in h]
     fig, ax = plt.subplots(2, 2, figsize=(12, 7.5))
     fig.subplots_adjust(left=0.06, right=0.99, bottom=0.07, top=0.86, wspace=0.18, hspace=0.34)
     a = ax[0, 0]
@@ -65,21 +80,7 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator | None, P: 
     a.grid(alpha=0.3)
 
     a = ax[1, 0]
-    for _, row in s[s.metric == "travel"].iterrows():
-        a.plot(t[sel], 1e3 * h[row.measure][sel], lw=1,
-               label=f"{row.measure}: RMS {1e3 * row.travel_rms:.3g} mm, max {1e3 * row.travel_max:.3g} mm")
-    elements = [] if model is None else [e for e in model.nonlinear_elements if f"{e}_deflection" in h]
-    for e in elements:
-        d = h[f"{e}_deflection"].to_numpy()
-        line, = a.plot(t[sel], 1e3 * d[sel], lw=1,
-                       label=f"{e} deflection: max |.| {1e3 * np.abs(d).max():.3g} mm")
-        parts = model.nonlinear_parts(P)
-        k = parts.names.index(e)
-        if parts.has_stops[k]:
-            for lim in (parts.lower[0, k], parts.upper[0, k]):
-                a.axhline(1e3 * lim, color=line.get_color(), ls="--", lw=0.9)
-            a.plot([], [], color=line.get_color(), ls="--", lw=0.9,
-                   label=f"{e} end stops {1e3 * parts.lower[0, k]:.3g} / {1e3 * parts.upper[0, k]:.3g} mm")
+    _travel_panel(a, h, s, t, sel, model, P)
     a.set_xlabel("time after the warm-up [s]")
     a.set_ylabel("relative displacement [mm]")
     a.set_title(f"travel ({shown})")
@@ -122,7 +123,7 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator | None, P: 
     cats = ", ".join(f"{row.measure} {row.category}" for _, row in accel.iterrows()
                      if row.metric == "a_w")
     method = {"simulate": "compiled simulator", "lsim": "linear state space"}.get(
-        result.info.get("method"), "")
+        str(result.info.get("method")), "")
     fig.suptitle(f"{title}\n{method}, {result.info.get('warmup_s', 0):g} s warm-up discarded; "
                  f"ISO 2631-1 Annex C (limits "
                  + ", ".join(f"{lo:g}" for _, lo, _ in COMFORT_SCALE[1:]) + f" m/s$^2$): {cats}",
@@ -130,11 +131,36 @@ def ride_figure(path: Path, result: RideResult, ev: ComfortEvaluator | None, P: 
     return save_figure(fig, path, dpi=100)
 
 
-def _distinct(h, rows, column: str):
-    """The rows whose history (column ``column`` names it) differs (beyond 1e-9 of its
-    largest value: lsim rounds two equal rows differently) from every earlier one's
-    (an a_w and a SEAT measure of one location share a history)."""
-    keep, seen = [], []
+def _travel_panel(a: Axes, h: pd.DataFrame, s: pd.DataFrame, t: np.ndarray, sel: np.ndarray,
+                  model: Model | None, P: np.ndarray) -> None:
+    """Draw the travel measures [mm] and a nonlinear element's deflection with its end stops."""
+    for _, row in s[s.metric == "travel"].iterrows():
+        a.plot(t[sel], 1e3 * h[row.measure][sel], lw=1,
+               label=f"{row.measure}: RMS {1e3 * row.travel_rms:.3g} mm, max {1e3 * row.travel_max:.3g} mm")
+    if model is None:
+        return
+    for e in [e for e in model.nonlinear_elements if f"{e}_deflection" in h]:
+        d = h[f"{e}_deflection"].to_numpy()
+        line, = a.plot(t[sel], 1e3 * d[sel], lw=1,
+                       label=f"{e} deflection: max |.| {1e3 * np.abs(d).max():.3g} mm")
+        parts = model.nonlinear_parts(P)
+        k = parts.names.index(e)
+        if parts.has_stops[k]:
+            for lim in (parts.lower[0, k], parts.upper[0, k]):
+                a.axhline(1e3 * lim, color=line.get_color(), ls="--", lw=0.9)
+            a.plot([], [], color=line.get_color(), ls="--", lw=0.9,
+                   label=f"{e} end stops {1e3 * parts.lower[0, k]:.3g} / {1e3 * parts.upper[0, k]:.3g} mm")
+
+
+def _distinct(h: pd.DataFrame, rows: pd.DataFrame, column: str) -> pd.DataFrame:
+    """Keep the rows whose history differs from every earlier one's.
+
+    Column ``column`` names the history; "differs" is beyond 1e-9 of its largest value
+    (lsim rounds two equal rows differently); an a_w and a SEAT measure of one location
+    share a history.
+    """
+    keep: list = []
+    seen: list[np.ndarray] = []
     for i, name in zip(rows.index, rows[column], strict=True):
         x = h[name].to_numpy()
         if not any(np.allclose(x, y, rtol=0, atol=1e-9 * np.abs(y).max()) for y in seen):
@@ -143,15 +169,17 @@ def _distinct(h, rows, column: str):
     return rows.loc[keep]
 
 
-def transmissibility_figure(path: Path, designs: list[tuple[str, object, np.ndarray]],
+def transmissibility_figure(path: Path, designs: list[tuple[str, Model, np.ndarray]],
                             fmin: float = 0.1, fmax: float = 20.0, bands: Sequence[Band] = ()) -> Path:
-    """Every output's transmissibility of several designs on a log frequency axis, with
-    ``bands`` shaded (none unless given: a comfort spec has no objective bands).
+    """Draw every output's transmissibility of several designs on a log frequency axis.
+
+    ``bands`` are shaded (none unless given: a comfort spec has no objective bands).
 
     Drawn by :func:`seatopt.plots.curves_figure` (axis labels from the models' output
     definitions, each curve's peak in the legend). Every curve after the first is dashed
     or dotted, so that two designs with the same response in one direction (a comfort
-    optimum that keeps the nominal fore-aft seat) show both lines."""
+    optimum that keeps the nominal fore-aft seat) show both lines.
+    """
     models = list({id(m): m for _, m, _ in designs}.values())
     outputs = list(dict.fromkeys(o for m in models for o in m.outputs))
     f = np.geomspace(fmin, fmax, 2000)

@@ -20,10 +20,12 @@ holds each spectrum's band edges, so a band-limited input is integrated to its e
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import Field, model_validator
 
 from seatopt.comfort import spectra as sp
@@ -50,8 +52,8 @@ COMFORT_SCALE: list[tuple[str, float, float]] = [
 ]
 
 
-def comfort_category(a_w) -> np.ndarray:
-    """The ISO 2631-1 Annex C category of each ``a_w`` [m/s^2].
+def comfort_category(a_w: ArrayLike) -> np.ndarray:
+    """Return the ISO 2631-1 Annex C category of each ``a_w`` [m/s^2].
 
     Rule for the overlapping ranges: a value takes the **highest** category whose lower
     limit it reaches (limits 0.315, 0.5, 0.8, 1.25, 2 m/s^2), e.g. 0.55 m/s^2 is "fairly
@@ -84,8 +86,8 @@ class ComfortGrid(Strict):
             raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
         return self
 
-    def points(self, edges: list[float] = ()) -> np.ndarray:
-        """The grid, plus each edge inside it and a point just below it (a jump's two sides)."""
+    def points(self, edges: Sequence[float] = ()) -> np.ndarray:
+        """Return the grid [Hz], plus each edge inside it and a point just below it (a jump's two sides)."""
         n = int(math.ceil(math.log10(self.fmax / self.fmin) * self.points_per_decade)) + 1
         f = np.geomspace(self.fmin, self.fmax, n)
         extra = [e * s for e in edges for s in (1.0, 1 - 1e-9) if self.fmin < e * s < self.fmax]
@@ -130,12 +132,16 @@ class Measure(Strict):
 
     @property
     def unit(self) -> str:
+        """The measure's unit: ``m/s^2`` (a_w), ``1`` (seat) or ``m`` (travel)."""
         return UNITS[self.metric]
 
 
 class ComfortSpec(Strict):
-    """Inputs per frame input (spectra, or records for ``seatopt ride``), the integration
-    grid, and the measures to compute."""
+    """What a comfort evaluation computes, and from what.
+
+    Inputs per frame input (spectra, or records for ``seatopt ride``), the integration
+    grid, and the measures to compute.
+    """
 
     name: str = "comfort"
     description: str = ""
@@ -145,7 +151,7 @@ class ComfortSpec(Strict):
 
     @model_validator(mode="after")
     def _one_per_axis(self) -> ComfortSpec:
-        seen: dict[tuple[str, str], str] = {}
+        seen: dict[tuple[str, str | None], str] = {}
         for name, m in self.measures.items():
             if m.metric == "a_w" and m.location in ("seat_surface", "backrest"):
                 key = (m.location, m.axis)
@@ -187,8 +193,10 @@ def _monomial_values(m: Coefficient, P: np.ndarray, index: dict[str, int]) -> np
 
 
 def trapezoid_weights(f: np.ndarray) -> np.ndarray:
-    """Trapezoid weights on the grid ``f`` [Hz]: an integral is ``sum(values * w)`` per
-    design row (batch-independent)."""
+    """Return the trapezoid weights [Hz] on the grid ``f`` [Hz].
+
+    An integral is ``sum(values * w)`` per design row (batch-independent).
+    """
     w = np.zeros_like(f)
     d = np.diff(f)
     w[:-1] += d / 2
@@ -239,8 +247,11 @@ class ComfortEvaluator:
         self.locations = self._location_model()
 
     def _location_model(self) -> Model:
-        """The model with every measure's location over every input with a spectrum as an
-        output (``_m<j>_<k>``): its responses come from the model's own response path."""
+        """Add every measure's location over every input with a spectrum to the model as an output.
+
+        The outputs are named ``_m<j>_<k>``; their responses come from the model's own
+        response path.
+        """
         outputs = {f"_m{j}_{k}": {"response": self.comb[name], "input": u}
                    for j, name in enumerate(self.spec.measures) if self.rows[name]
                    for k, u in enumerate(self.inputs)}
@@ -252,8 +263,11 @@ class ComfortEvaluator:
             if m.output not in model.outputs:
                 raise ConfigError(f"{where}: model {model.name!r} has no output {m.output!r}; {OWN_SPEC}",
                                   field=f"{field}.output", expected=f"one of {', '.join(model.outputs)}")
-            comb = dict(model.spec.outputs[m.output].response)
+            response = model.spec.outputs[m.output].response
+            assert response is not None  # m.output is a response output of the model
+            comb = dict(response)
         else:
+            assert m.of is not None  # Measure: exactly one of output and of
             comb = dict(m.of)
         dof, coef = [], {}
         for q, a in comb.items():
@@ -284,8 +298,10 @@ class ComfortEvaluator:
     def seat_input(self, name: str) -> int:
         """Index (into :attr:`inputs`) of the reference input of a seat measure."""
         m = self.spec.measures[name]
-        ref = m.input or self.model.spec.outputs[m.output].input
-        return self.inputs.index(ref)
+        if m.input:
+            return self.inputs.index(m.input)
+        assert m.output is not None  # _compile refuses a seat of a combination without input
+        return self.inputs.index(self.model.spec.outputs[m.output].input)
 
     def responses(self, P: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Complex response of every measure's location to every input with a spectrum.
@@ -305,6 +321,7 @@ class ComfortEvaluator:
         for name in self.spec.measures:
             if name in names:  # the model adds the output's own input part (z2 - z0 over z0)
                 j = names.index(name)
+                assert H is not None  # names is not empty: want is not either
                 out[name] = H[:, j * U:(j + 1) * U]
             else:  # a location of inputs alone: its coefficient on its own input
                 out[name] = np.zeros((B, U, self.freq.size), complex)
@@ -314,8 +331,11 @@ class ComfortEvaluator:
         return out
 
     def output_psd(self, name: str, H: np.ndarray) -> np.ndarray:
-        """PSD of a measure's location (B, F): weighted acceleration [(m/s^2)^2/Hz] for a_w and
-        seat, displacement [m^2/Hz] for travel, summed over the inputs."""
+        """Compute the PSD of a measure's location (B, F), summed over the inputs.
+
+        Weighted acceleration [(m/s^2)^2/Hz] for a_w and seat, displacement [m^2/Hz] for
+        travel.
+        """
         m = self.spec.measures[name]
         g = np.abs(H) ** 2 * self.G[None]
         if m.metric == "seat":
@@ -346,7 +366,7 @@ class ComfortEvaluator:
         return {u: math.sqrt(float(np.sum(W2 * self.G[k] * self.w))) for k, u in enumerate(self.inputs)}
 
 
-def _edges(s) -> list[float]:
+def _edges(s: object) -> list[float]:
     if isinstance(s, sp.WhiteSpectrum):
         return [s.fmin, s.fmax]
     if isinstance(s, sp.RoadSpectrum):

@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, ClassVar, Literal
+from typing import Annotated, ClassVar, Literal, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import Field, PrivateAttr, model_validator
 
 from seatopt.config import limits
@@ -35,6 +36,9 @@ from seatopt.io import file_digest
 N0 = 0.1  # ISO 8608 reference spatial frequency [cycles/m]
 # ISO 8608 class geometric means of G_d(n0) [m^3] (class limits are x2 and /2 of these).
 ROAD_CLASSES: dict[str, float] = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
+
+
+S = TypeVar("S")
 
 
 def _two_pi_f_4(f: np.ndarray) -> np.ndarray:
@@ -62,18 +66,24 @@ class WhiteSpectrum(Strict):
     @property
     def level(self) -> float:
         """The PSD level [(m/s^2)^2/Hz]."""
-        return self.psd if self.psd is not None else self.rms**2 / (self.fmax - self.fmin)
+        if self.psd is not None:
+            return self.psd
+        assert self.rms is not None  # _level: exactly one of psd and rms
+        return self.rms**2 / (self.fmax - self.fmin)
 
-    def acceleration_psd(self, freq_hz) -> np.ndarray:
+    def acceleration_psd(self, freq_hz: ArrayLike) -> np.ndarray:
+        """One-sided acceleration PSD [(m/s^2)^2/Hz] at ``freq_hz`` [Hz]: the level in the band."""
         f = np.asarray(freq_hz, float)
         return np.where((f >= self.fmin) & (f <= self.fmax), self.level, 0.0)
 
-    def displacement_psd(self, freq_hz) -> np.ndarray:
+    def displacement_psd(self, freq_hz: ArrayLike) -> np.ndarray:
+        """One-sided displacement PSD [m^2/Hz] at ``freq_hz`` [Hz] (0 at 0 Hz)."""
         f = np.asarray(freq_hz, float)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(f > 0, self.acceleration_psd(f) / _two_pi_f_4(f), 0.0)
 
     def describe(self) -> str:
+        """Describe the spectrum in one line."""
         return f"white acceleration {self.level:.4g} (m/s^2)^2/Hz on {self.fmin:g}-{self.fmax:g} Hz"
 
 
@@ -99,7 +109,7 @@ class QuarterCar(Strict):
         den = np.polysub(np.polymul([1.0, c, k2], [mu, c, k2 + k1]), np.polymul([c, k2], [c, k2]))
         return num, den
 
-    def transfer(self, freq_hz) -> np.ndarray:
+    def transfer(self, freq_hz: ArrayLike) -> np.ndarray:
         """Complex ``Zs/Zr`` at ``freq_hz`` [Hz], dimensionless (1 at 0 Hz)."""
         num, den = self.polynomials()
         s = 2j * np.pi * np.asarray(freq_hz, float)
@@ -132,10 +142,14 @@ class RoadSpectrum(Strict):
     @property
     def gd(self) -> float:
         """``G_d(n0)`` [m^3]."""
-        return ROAD_CLASSES[self.road_class] if self.road_class else self.gd_n0
+        if self.road_class:
+            return ROAD_CLASSES[self.road_class]
+        assert self.gd_n0 is not None  # _check: exactly one of road_class and gd_n0
+        return self.gd_n0
 
     @property
     def quarter_car(self) -> QuarterCar | None:
+        """The quarter vehicle the road goes through, or None (the frame on the road)."""
         if self.vehicle == "none":
             return None
         return QuarterCar() if self.vehicle == "golden_car" else self.vehicle
@@ -145,7 +159,7 @@ class RoadSpectrum(Strict):
         """Time-frequency range [Hz] of the road content, ``v * n_min .. v * n_max``."""
         return self.speed * self.n_min, self.speed * self.n_max
 
-    def road_displacement_psd(self, freq_hz) -> np.ndarray:
+    def road_displacement_psd(self, freq_hz: ArrayLike) -> np.ndarray:
         """PSD of the road profile under the wheel [m^2/Hz] (before any vehicle)."""
         f = np.asarray(freq_hz, float)
         lo, hi = self.band
@@ -153,18 +167,19 @@ class RoadSpectrum(Strict):
         with np.errstate(divide="ignore"):
             return np.where(inside, self.gd * N0**2 * self.speed / np.where(inside, f, 1.0) ** 2, 0.0)
 
-    def displacement_psd(self, freq_hz) -> np.ndarray:
+    def displacement_psd(self, freq_hz: ArrayLike) -> np.ndarray:
         """PSD of the frame's displacement [m^2/Hz]."""
         g = self.road_displacement_psd(freq_hz)
         qc = self.quarter_car
         return g if qc is None else g * np.abs(qc.transfer(freq_hz)) ** 2
 
-    def acceleration_psd(self, freq_hz) -> np.ndarray:
+    def acceleration_psd(self, freq_hz: ArrayLike) -> np.ndarray:
         """PSD of the frame's acceleration [(m/s^2)^2/Hz]."""
         f = np.asarray(freq_hz, float)
         return _two_pi_f_4(f) * self.displacement_psd(f)
 
     def describe(self) -> str:
+        """Describe the road, the speed and the vehicle in one line."""
         what = f"class {self.road_class}" if self.road_class else f"G_d(n0) = {self.gd:.4g} m^3"
         how = "on the seat frame as is" if self.quarter_car is None else \
             f"through the quarter car {self.quarter_car.name!r}"
@@ -186,13 +201,14 @@ class TableSpectrum(Strict):
     _digest: str | None = PrivateAttr(default=None)  # of the file read
 
     def path(self, base: Path | None) -> Path:
-        """The table's file, relative to folder ``base`` (the folder of the file naming it)."""
+        """Return the table's file, relative to folder ``base`` (the folder of the file naming it)."""
         p = Path(self.file)
         return p if p.is_absolute() or base is None else Path(base) / p
 
     def prepare(self, base: Path | None = None) -> dict[str, str]:
         """Read and check the table relative to folder ``base``; ``{path: content digest}``."""
         self.load(base)
+        assert self._digest is not None  # load sets it
         return {str(self.path(base)): self._digest}
 
     def load(self, base: Path | None = None) -> TableSpectrum:
@@ -236,22 +252,25 @@ class TableSpectrum(Strict):
         return self
 
     def _interp(self, f: np.ndarray) -> np.ndarray:
-        if self._f is None:
+        tf, tg = self._f, self._g  # set together by load
+        if tf is None or tg is None:
             raise RuntimeError("TableSpectrum.load() was not called")
-        inside = (f >= self._f[0]) & (f <= self._f[-1])
-        fi = np.where(inside, f, self._f[0])
+        inside = (f >= tf[0]) & (f <= tf[-1])
+        fi = np.where(inside, f, tf[0])
         # log-log interpolation; a zero in the table interpolates to zero next to it
         with np.errstate(divide="ignore"):
-            lg = np.log(self._g)
-        val = np.exp(np.interp(np.log(fi), np.log(self._f), lg))
+            lg = np.log(tg)
+        val = np.exp(np.interp(np.log(fi), np.log(tf), lg))
         return np.where(inside, val, 0.0)
 
-    def acceleration_psd(self, freq_hz) -> np.ndarray:
+    def acceleration_psd(self, freq_hz: ArrayLike) -> np.ndarray:
+        """One-sided acceleration PSD [(m/s^2)^2/Hz] at ``freq_hz`` [Hz] (0 outside the table)."""
         f = np.asarray(freq_hz, float)
         g = self._interp(f)
         return g if self.quantity == "acceleration" else _two_pi_f_4(f) * g
 
-    def displacement_psd(self, freq_hz) -> np.ndarray:
+    def displacement_psd(self, freq_hz: ArrayLike) -> np.ndarray:
+        """One-sided displacement PSD [m^2/Hz] at ``freq_hz`` [Hz] (0 outside the table)."""
         f = np.asarray(freq_hz, float)
         g = self._interp(f)
         if self.quantity == "displacement":
@@ -260,15 +279,18 @@ class TableSpectrum(Strict):
             return np.where(f > 0, g / _two_pi_f_4(f), 0.0)
 
     def describe(self) -> str:
+        """Describe the table in one line."""
         return f"{self.quantity} PSD table {self.file}"
 
 
 Spectrum = Annotated[WhiteSpectrum | RoadSpectrum | TableSpectrum, Field(discriminator="kind")]
 
 
-def prepare(spec, base: Path | None = None):
-    """Make a validated input ready to use (reads a table's or a record's file, relative to
-    folder ``base``); returns it."""
+def prepare(spec: S, base: Path | None = None) -> S:
+    """Make a validated input ready to use and return it.
+
+    A table's or a record's file is read, relative to folder ``base``.
+    """
     if hasattr(spec, "prepare"):
         spec.prepare(base)
     return spec

@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from seatopt.errors import ConfigError
 
@@ -68,7 +69,7 @@ class Weighting:
             den.append(np.array([1.0, w[6] / self.q6, w[6] ** 2]))
         return num, den
 
-    def response(self, freq_hz) -> np.ndarray:
+    def response(self, freq_hz: ArrayLike) -> np.ndarray:
         """Complex weighting ``H(j*2*pi*f)`` at ``freq_hz`` [Hz] (any shape), dimensionless."""
         s = 2j * np.pi * np.asarray(freq_hz, float)
         out = np.full(s.shape, self.k, complex)
@@ -115,7 +116,7 @@ WEIGHTINGS: dict[str, Weighting] = {w.name: w for w in (
 
 
 def get(name: str) -> Weighting:
-    """The weighting called ``name`` (``Wk``, ``Wd``, ...); ValueError if unknown."""
+    """Return the weighting called ``name`` (``Wk``, ``Wd``, ...); ValueError if unknown."""
     try:
         return WEIGHTINGS[name]
     except KeyError:
@@ -124,7 +125,7 @@ def get(name: str) -> Weighting:
                           expected=f"one of {', '.join(WEIGHTINGS)}") from None
 
 
-def weighting(name: str, freq_hz) -> np.ndarray:
+def weighting(name: str, freq_hz: ArrayLike) -> np.ndarray:
     """Complex frequency weighting ``name`` at ``freq_hz`` [Hz], dimensionless.
 
     Parameters
@@ -141,7 +142,7 @@ def weighting(name: str, freq_hz) -> np.ndarray:
     return get(name).response(freq_hz)
 
 
-def weighting_magnitude(name: str, freq_hz) -> np.ndarray:
+def weighting_magnitude(name: str, freq_hz: ArrayLike) -> np.ndarray:
     """``|W(f)|`` of weighting ``name`` at ``freq_hz`` [Hz], dimensionless."""
     return np.abs(weighting(name, freq_hz))
 
