@@ -31,6 +31,7 @@ from seatopt.run.result import RunResult
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    """Run ``seatopt validate``: resolve an experiment and print what it is; the exit status."""
     from seatopt.run.runner import check_writable  # deferred: start-up cost (pymoo, numba)
 
     with warnings.catch_warnings(record=True) as caught:
@@ -61,6 +62,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
             print(f"  {kind:10s} {n}: {t.aggregate} of {t.output} {where}{lim} "
                   f"[{exp.units()[n]}]")
     if exp.occupants:
+        assert c.occupants is not None  # a resolved experiment's occupants come from its config
         print(f"  occupants  {', '.join(exp.occupants)} ({c.occupants.aggregate})")
     print(f"  variables  {len(exp.names)}:")
     for n, lo, hi, integer in zip(exp.names, exp.lower, exp.upper, exp.integer, strict=True):
@@ -79,6 +81,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """Run ``seatopt run``: run (or resume) experiments into their run folders; the exit status."""
     from seatopt.run.runner import (  # deferred: start-up cost (pymoo, numba)
         Job,
         check_writable,
@@ -119,6 +122,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    """Run ``seatopt export``: write a run's optimum or a front's row as a design file; the exit status."""
     from seatopt.studies.pareto import ParetoResult, is_pareto_folder  # deferred: matplotlib, pymoo
 
     check_output_path(args.out)  # refused before anything is read

@@ -1,5 +1,7 @@
-"""``seatopt bench``: the evaluation-speed figures (``curves``, ``describe`` and ``target``
-have their own modules)."""
+"""``seatopt bench``: the evaluation-speed figures.
+
+``curves``, ``describe`` and ``target`` have their own modules.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""What the commands share: :func:`add_command`, the option blocks every command that runs
-experiments takes (argparse parent parsers, defined once here), and their parsers.
+"""What the commands share: :func:`add_command`, the option blocks and their parsers.
+
+The option blocks are those every command that runs experiments takes (argparse parent
+parsers, defined once here).
 
 ``--seeds`` (:data:`SEEDS`), ``--set FIELD=VALUE`` (:data:`SET`), ``--workers``
 (:data:`WORKERS`), ``--scheduler`` (:data:`SCHEDULER`), ``--out`` as the root of the run
@@ -11,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -23,8 +26,8 @@ from seatopt.run.executors import default_workers
 
 def add_command(sub: argparse._SubParsersAction, name: str, *, help: str,
                 examples: Sequence[str], description: str | None = None,
-                **kwargs) -> argparse.ArgumentParser:
-    """A subcommand whose ``--help`` ends with worked examples.
+                **kwargs: Any) -> argparse.ArgumentParser:
+    """Add a subcommand whose ``--help`` ends with worked examples.
 
     Every subcommand is made with this helper, and every argument's help says what it is
     and gives an example (``e.g. ...``); ``tests/cli/test_cli_help.py`` checks both.
@@ -91,8 +94,10 @@ def _seed_number(text: str) -> int:
 
 
 def parse_seeds(text: str | None) -> list[int] | None:
-    """``--seeds``: ``N`` (0..N-1), ``A:B`` or a comma list, refused before any list is
-    built when it selects more seeds than the limit ``seeds``."""
+    """Read ``--seeds``: ``N`` (0..N-1), ``A:B`` or a comma list.
+
+    Refused before any list is built when it selects more seeds than the limit ``seeds``.
+    """
     if text is None:
         return None
     cap = limits.get("seeds")
@@ -128,9 +133,11 @@ def parse_seeds(text: str | None) -> list[int] | None:
 
 
 def parse_overrides(items: list[str]) -> dict:
-    """``--set FIELD=VALUE`` on config fields: ``{dotted field: value}``, each value read as
-    YAML under the rules of a file (YAML 1.2, no aliases, no tags)."""
-    out = {}
+    """Read ``--set FIELD=VALUE`` on config fields: ``{dotted field: value}``.
+
+    Each value is read as YAML under the rules of a file (YAML 1.2, no aliases, no tags).
+    """
+    out: dict[str, Any] = {}
     for item in items:
         key, sep, value = item.partition("=")
         key = key.strip()
@@ -159,8 +166,8 @@ def parse_overrides(items: list[str]) -> dict:
 
 # --------------------------------------------------------------------------- option blocks
 
-def _block(*flags: str, **kwargs) -> argparse.ArgumentParser:
-    """A parent parser holding one option."""
+def _block(*flags: str, **kwargs: Any) -> argparse.ArgumentParser:
+    """Make a parent parser holding one option."""
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument(*flags, **kwargs)
     return p

@@ -1,6 +1,7 @@
-"""``seatopt report``: the one-page design report of a run folder or a Pareto front
-(:mod:`seatopt.studies.report`), with the sensitivity of the folder's ``sensitivity.parquet``
-when ``seatopt sensitivity`` wrote one.
+"""``seatopt report``: the one-page design report of a run folder or a Pareto front.
+
+The report is :mod:`seatopt.studies.report`'s, with the sensitivity of the folder's
+``sensitivity.parquet`` when ``seatopt sensitivity`` wrote one.
 
 The command's body imports the report when it runs (``# deferred``): ``seatopt --help`` and
 the other commands do not load matplotlib or the optimiser.
@@ -18,6 +19,7 @@ from seatopt.io import check_output_folder, check_output_path
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    """Run ``seatopt report``: write the HTML report of a run or a front row; the exit status."""
     from seatopt.run.result import RunResult  # deferred: the optimiser's start-up
     from seatopt.studies.pareto import ParetoResult, is_pareto_folder  # deferred: matplotlib
     from seatopt.studies.report import (  # deferred: matplotlib's start-up

@@ -1,5 +1,6 @@
-"""``seatopt sensitivity``: elasticities and the tolerance Monte Carlo of a run's optimum or
-of a design file (:mod:`seatopt.studies.sensitivity`).
+"""``seatopt sensitivity``: elasticities and the tolerance Monte Carlo of a design.
+
+The design is a run's optimum or a design file (:mod:`seatopt.studies.sensitivity`).
 
 The command's body imports the study when it runs (``# deferred``): ``seatopt --help`` and
 the other commands do not load matplotlib or the optimiser.
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,10 +20,15 @@ from seatopt.design.export import load_design
 from seatopt.errors import ConfigError
 from seatopt.io import check_output_folder, provenance
 
+if TYPE_CHECKING:
+    from seatopt.design.experiment import Resolved
+    from seatopt.studies.sensitivity import SensitivityResult
 
-def _target(args: argparse.Namespace):
-    """``(experiment, design vector, label, default output folder, what it is of)``,
-    everything read and checked, nothing written.
+
+def _target(args: argparse.Namespace) -> tuple[Resolved, np.ndarray, str, Path, dict[str, str]]:
+    """Find what the study is of: ``(experiment, design vector, label, default output folder, of)``.
+
+    Everything is read and checked, nothing written; ``of`` says what the design is.
     """
     from seatopt.run.result import RunResult, resolve_run  # deferred: the optimiser's start-up
     from seatopt.studies.pareto import is_pareto_folder  # deferred: matplotlib's start-up
@@ -52,13 +59,14 @@ def _target(args: argparse.Namespace):
     if args.experiment is not None:
         exp = load_experiment(args.experiment)
     else:  # the run (or Pareto front) the design came from, when that folder is still there
-        run = Path(str(design.source.get("run", "")))
-        if run.name and not run.is_absolute():
-            run = design.file.parent / run
-        if run.name and (run / "run.json").is_file():
-            exp = resolve_run(run)
-        elif run.name and is_pareto_folder(run):
-            exp = resolve_run(run, "pareto.json")
+        origin = Path(str(design.source.get("run", "")))
+        if origin.name and not origin.is_absolute():
+            assert design.file is not None  # load_design records the file it read
+            origin = design.file.parent / origin
+        if origin.name and (origin / "run.json").is_file():
+            exp = resolve_run(origin)
+        elif origin.name and is_pareto_folder(origin):
+            exp = resolve_run(origin, "pareto.json")
         else:
             raise ConfigError("which experiment? the design names no run folder that still exists",
                               file=design.file, field="--experiment",
@@ -68,7 +76,7 @@ def _target(args: argparse.Namespace):
     return exp, x, label, out, {"design": str(args.design), "experiment": exp.config.name}
 
 
-def _print(result, files: list[Path]) -> None:
+def _print(result: SensitivityResult, files: list[Path]) -> None:
     e, t, u = result.elasticity, result.tolerance, result.units
 
     def unit(q: str) -> str:
@@ -90,9 +98,9 @@ def _print(result, files: list[Path]) -> None:
             vals.append(f"{r.elasticity:14.4g}" if np.isfinite(r.elasticity) else f"{'–':>14s}")
         x = f"{result.x[j]:.6g}{unit(n)}"
         print(f"  {n:{width}s} {x:>13s}  " + "  ".join(vals))
-    tol, n, seed = float(t["tolerance"].iloc[0]), int(t["samples"].iloc[0]), int(t["seed"].iloc[0])
+    tol, samples, seed = float(t["tolerance"].iloc[0]), int(t["samples"].iloc[0]), int(t["seed"].iloc[0])
     print(f"tolerance ±{tol:.0%}: every variable uniform within x (1 ± {tol:g}), independent, "
-          f"{n} samples, seed {seed}:")
+          f"{samples} samples, seed {seed}:")
     for r in t.itertuples():
         if r.quantity == "any constraint":
             print(f"  {'any constraint':14s} broken in {r.share_broken:.1%} of the samples")
@@ -104,6 +112,7 @@ def _print(result, files: list[Path]) -> None:
 
 
 def cmd_sensitivity(args: argparse.Namespace) -> int:
+    """Run ``seatopt sensitivity``: the study, its files and a printed summary; the exit status."""
     from seatopt.studies.sensitivity import FILES, check_options, study, write_outputs  # deferred: matplotlib
 
     check_options(tolerance=args.tolerance, samples=args.samples, step=args.step)

@@ -1,5 +1,6 @@
-"""``seatopt sweep``, ``collect``, ``pareto``, ``compare``, ``table11`` and ``replay``: the
-studies built from runs.
+"""``seatopt sweep``, ``collect``, ``pareto``, ``compare``, ``table11`` and ``replay``.
+
+The studies built from runs.
 
 The commands' bodies import the study they run when they run (``# deferred``): ``seatopt
 --help`` and the other commands do not load matplotlib, dask or the studies.
@@ -29,6 +30,7 @@ from seatopt.run.executors import make_executor
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run ``seatopt sweep``: every point of a sweep file, then its table and figure; the exit status."""
     from seatopt.studies.sweep import (  # deferred: start-up cost (matplotlib, pymoo, numba)
         load_sweep,
         run_sweep,
@@ -51,6 +53,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_collect(args: argparse.Namespace) -> int:
+    """Run ``seatopt collect``: write one row per finished run folder to a table; the exit status."""
     from seatopt.studies.sweep import collect  # deferred: start-up cost (matplotlib, pymoo, numba)
 
     table = collect(args.dirs)
@@ -63,6 +66,7 @@ def cmd_collect(args: argparse.Namespace) -> int:
 
 
 def cmd_pareto(args: argparse.Namespace) -> int:
+    """Run ``seatopt pareto``: the Pareto fronts of vector-objective experiments; the exit status."""
     from seatopt.run.runner import check_writable  # deferred: start-up cost (pymoo, numba)
     from seatopt.studies.pareto import pareto  # deferred: start-up cost (matplotlib, pymoo, numba)
 
@@ -81,6 +85,7 @@ def cmd_pareto(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    """Run ``seatopt compare``: curves and metrics of runs, designs and models; the exit status."""
     from seatopt.studies.compare import compare  # deferred: start-up cost (matplotlib, pymoo, numba)
 
     table, _ = compare(args.items, experiment=args.experiment, figure=args.out)
@@ -95,6 +100,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_table11(args: argparse.Namespace) -> int:
+    """Run ``seatopt table11``: reproduce the study's Table 11; the exit status."""
     from seatopt.studies.table11 import run_study  # deferred: start-up cost (matplotlib, pymoo, numba)
 
     run_study(args.study, out=args.out, runs_root=args.runs_root, seeds=parse_seeds(args.seeds),
@@ -104,6 +110,7 @@ def cmd_table11(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    """Run ``seatopt replay``: the paper's optima under every reading, ranked; the exit status."""
     from seatopt.studies.replay import run_replay  # deferred: start-up cost (matplotlib, pymoo, numba)
 
     out = run_replay(args.config, out=args.out, our_optima=args.optima,

@@ -109,8 +109,8 @@ def _elasticity_row(y0: float, ym: float, yp: float, x: float, h: float) -> tupl
     return d, d / y0, "ok"
 
 
-def elasticities(problem: ProblemLike, x: Sequence[float], names: Sequence[str], *, step: float = STEP,
-                 tolerance: float = TOLERANCE) -> pd.DataFrame:
+def elasticities(problem: ProblemLike, x: Sequence[float] | np.ndarray, names: Sequence[str], *,
+                 step: float = STEP, tolerance: float = TOLERANCE) -> pd.DataFrame:
     """Local elasticities ``d ln y / d ln x_i`` and the one-at-a-time +-tolerance values.
 
     Parameters
@@ -159,8 +159,8 @@ def elasticities(problem: ProblemLike, x: Sequence[float], names: Sequence[str],
     return pd.DataFrame(rows)
 
 
-def tolerance_samples(x: Sequence[float], *, tolerance: float = TOLERANCE, samples: int = SAMPLES,
-                      seed: int = 0) -> np.ndarray:
+def tolerance_samples(x: Sequence[float] | np.ndarray, *, tolerance: float = TOLERANCE,
+                      samples: int = SAMPLES, seed: int = 0) -> np.ndarray:
     """Draw the Monte Carlo designs: ``x_i (1 + t u)``, ``u ~ U(-1, 1)`` independent.
 
     Shape (samples, n_var), from one draw of ``numpy.random.default_rng(seed)``.
@@ -174,7 +174,7 @@ def tolerance_samples(x: Sequence[float], *, tolerance: float = TOLERANCE, sampl
     return x0[None, :] * (1.0 + tolerance * u)
 
 
-def tolerance_study(problem: ProblemLike, x: Sequence[float], *, tolerance: float = TOLERANCE,
+def tolerance_study(problem: ProblemLike, x: Sequence[float] | np.ndarray, *, tolerance: float = TOLERANCE,
                     samples: int = SAMPLES, seed: int = 0,
                     batch: int = BATCH) -> tuple[pd.DataFrame, dict[str, np.ndarray]]:
     """Run the tolerance Monte Carlo (see the module docstring).
@@ -310,7 +310,7 @@ class SensitivityResult:
         return cls(tables["elasticity"], tables["tolerance"], names, x, units, str(meta.get("label", "")))
 
 
-def sensitivity(problem: ProblemLike, x: Sequence[float], names: Sequence[str], *,
+def sensitivity(problem: ProblemLike, x: Sequence[float] | np.ndarray, names: Sequence[str], *,
                 units: Mapping[str, str] | None = None, label: str = "", step: float = STEP,
                 tolerance: float = TOLERANCE, samples: int = SAMPLES, seed: int = 0,
                 batch: int = BATCH) -> SensitivityResult:
@@ -471,7 +471,7 @@ def design_point(design: Any, exp: Any) -> tuple[np.ndarray, str]:
     return x, design.label
 
 
-def study(exp: Any, x: Sequence[float], *, label: str = "", tolerance: float = TOLERANCE,
+def study(exp: Any, x: Sequence[float] | np.ndarray, *, label: str = "", tolerance: float = TOLERANCE,
           samples: int = SAMPLES, seed: int = 0, step: float = STEP) -> SensitivityResult:
     """Run :func:`sensitivity` of design ``x`` [SI units] under the resolved experiment ``exp``.
 
