@@ -111,13 +111,13 @@ def test_extends_a_shipped_model_by_name(tmp_path):
     a, b = model.assemble(), base.assemble()
     p = dict(zip(base.param_names, base.nominal, strict=True))
     z4, z5 = base.dofs.index("z4"), base.dofs.index("z5")
-    dC = a.C[0] - b.C[0]
-    expected = np.zeros_like(dC)
+    d_c = a.C[0] - b.C[0]
+    expected = np.zeros_like(d_c)
     expected[np.ix_([z4, z5], [z4, z5])] = -p["c54"] * np.array([[1, -1], [-1, 1]])
     expected[z4, z4] -= p["c4v"]
-    np.testing.assert_allclose(dC, expected, rtol=1e-12, atol=1e-9)
-    dK = a.K[0] - b.K[0]
-    assert np.count_nonzero(dK) == 1 and dK[z4, z4] == pytest.approx(-p["k4v"], rel=1e-12)
+    np.testing.assert_allclose(d_c, expected, rtol=1e-12, atol=1e-9)
+    d_k = a.K[0] - b.K[0]
+    assert np.count_nonzero(d_k) == 1 and d_k[z4, z4] == pytest.approx(-p["k4v"], rel=1e-12)
     assert a.Kb[0, z4, 0] == 0 and b.Kb[0, z4, 0] == p["k4v"]
 
 

@@ -115,7 +115,7 @@ def billion_laughs(depth: int) -> str:
     return "\n".join(lines) + "\nname: bomb\n"
 
 
-class Alarm(Exception):
+class Alarm(Exception):  # noqa: N818 - a timer signal, not an error
     pass
 
 

@@ -103,7 +103,7 @@ def assert_frames_bitwise_equal(a: pd.DataFrame, b: pd.DataFrame, ignore=()) -> 
             assert x.tolist() == y.tolist(), col
 
 
-class _Alarm(Exception):
+class _Alarm(Exception):  # noqa: N818 - a timer signal, not an error
     pass
 
 

@@ -142,10 +142,10 @@ def test_double_double_elimination_is_exact_where_the_double_estimate_fails():
     idx, Hr, Hi, est = _hard_points(vals, layout, _BAND)
     assert idx.size >= 2  # the case this is about occurs
     dense = [d[0] for d in layout.dense(vals)]
-    nE = vals.shape[2]
+    n_e = vals.shape[2]
     for n, t in enumerate(idx):
         exact = _exact_response(*dense, _BAND[t])
-        work = [np.zeros(nE) for _ in range(5)]
+        work = [np.zeros(n_e) for _ in range(5)]
         hr, hi, rel = np.zeros(layout.o), np.zeros(layout.o), np.zeros(layout.o)
         kernels._eliminate_dd(vals[0, 0], vals[1, 0], vals[2, 0], _BAND[t], *layout.sched[:6],
                               layout.sched[7], *work, hr, hi, rel)

@@ -133,8 +133,8 @@ def test_generated_elimination_matches_extended_precision_within_its_estimate(na
     for stack in model._fast_stacks(tuple(range(len(model.outputs)))):
         layout = stack.layout
         vals = model._stack_entries(stack, mats)
-        nE = layout.rows.size
-        loads, body = kernels._elimination_code(layout.sched, nE, "    ")
+        n_e = layout.rows.size
+        loads, body = kernels._elimination_code(layout.sched, n_e, "    ")
         corner = [int(c) for c in layout.sched[7]]
         src = ("import numpy as np\n\ndef elim(Kv, Cv, Mv, yt, wt):\n" + "\n".join(loads)
                + "\n" + "\n".join(body) + "\n    return Dr, Di, rD, ("
@@ -143,9 +143,9 @@ def test_generated_elimination_matches_extended_precision_within_its_estimate(na
         exec(compile(src, "elim", "exec"), ns)
         for b in range(vals.shape[1]):
             for w in 2 * np.pi * np.array([0.7, 3.3, 6.1, 17.0]):
-                Dr, Di, rD, corners = ns["elim"](vals[0, b], vals[1, b], vals[2, b], w * w, w)
+                Dr, Di, rd, corners = ns["elim"](vals[0, b], vals[1, b], vals[2, b], w * w, w)
                 D, cor = _longdouble_node_values(vals[:, b], layout, w * w, w)
-                assert abs(complex(Dr, Di) - D) <= 4 * np.finfo(float).eps * rD * abs(D) + 1e-300
+                assert abs(complex(Dr, Di) - D) <= 4 * np.finfo(float).eps * rd * abs(D) + 1e-300
                 for (cr, ci), ref in zip(corners, cor, strict=True):
                     assert abs(complex(cr, ci) - ref) <= 1e-10 * abs(ref)
 

@@ -119,10 +119,10 @@ def simulate_steady_state(M, C, K, Kb, Cb, r, inp, f, periods=2):
     Returns the complex amplitudes a + j b of the last and of the previous window (their
     difference shows whether the transient has died out)."""
     n = M.shape[0]
-    Minv = np.linalg.inv(M)
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
-    bk = Minv @ Kb[:, inp]
-    bc = Minv @ Cb[:, inp]
+    m_inv = np.linalg.inv(M)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-m_inv @ K, -m_inv @ C]])
+    bk = m_inv @ Kb[:, inp]
+    bc = m_inv @ Cb[:, inp]
     w = 2 * np.pi * f
 
     def rhs(t, x):

@@ -111,7 +111,7 @@ def test_suspension_seat_matches_solve_ivp():
     ix = np.ix_(keep, keep)
     M, C, K = mats.M[0][ix], mats.C[0][ix], mats.K[0][ix]
     kb, cb = mats.Kb[0][keep, 0], mats.Cb[0][keep, 0]
-    Minv = np.linalg.inv(M)
+    m_inv = np.linalg.inv(M)
     n = len(keep)
     zs, z5 = res.info["dofs"].index("zs"), res.info["dofs"].index("z5")
     P = dict(zip(model.param_names, model.nominal, strict=True))
@@ -125,7 +125,7 @@ def test_suspension_seat_matches_solve_ivp():
         z0, w0 = floor.disp(tt), floor.vel(tt)
         g = np.zeros(n)
         g[zs] = force(q[zs] - z0, w[zs] - w0)
-        return np.concatenate([w, Minv @ (kb * z0 + cb * w0 - C @ w - K @ q - g)])
+        return np.concatenate([w, m_inv @ (kb * z0 + cb * w0 - C @ w - K @ q - g)])
 
     x0 = np.concatenate([np.linalg.solve(K, kb * h.disp[0]), np.linalg.solve(K, kb * h.vel[0])])
     sol = scipy.integrate.solve_ivp(rhs, (0, h.t[-1]), x0, method="DOP853", t_eval=h.t,
@@ -337,7 +337,7 @@ def test_discretise_matches_a_quadrature_of_the_convolution():
     F = rng.normal(size=(4, 4)) - 2 * np.eye(4)
     Bz = rng.normal(size=(4, 2))
     h = 0.05
-    Phi, P0, P1 = discretise(F, Bz, h)
+    phi, P0, P1 = discretise(F, Bz, h)
     s = np.linspace(0, h, 201)
     import scipy.linalg
 
@@ -346,7 +346,7 @@ def test_discretise_matches_a_quadrature_of_the_convolution():
     kern = np.array([(V * np.exp(w * (h - si))) @ Vi @ Bz for si in s]).real  # (S, 4, 2)
     G1 = scipy.integrate.simpson(kern * (s / h)[:, None, None], x=s, axis=0)
     G0 = scipy.integrate.simpson(kern, x=s, axis=0)
-    np.testing.assert_allclose(Phi, scipy.linalg.expm(F * h), rtol=1e-12)
+    np.testing.assert_allclose(phi, scipy.linalg.expm(F * h), rtol=1e-12)
     np.testing.assert_allclose(P1, G1, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(P0, G0 - G1, rtol=1e-9, atol=1e-12)
 

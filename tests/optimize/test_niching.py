@@ -58,9 +58,9 @@ def test_clearing_keeps_the_best_of_each_niche_ahead_of_a_crowded_better_niche()
     # one per niche: the niches' leaders
     np.testing.assert_array_equal(niche_leaders(U, F, CV, ENC.xl, ENC.xu, 0.2, 3), [0, 11])
     # an infeasible design never heads a niche before a feasible one
-    CV2 = CV.copy()
-    CV2[0] = 1.0
-    assert clearing(U, F, CV2, ENC.xl, ENC.xu, 0.2, 1)[0][0] == 1
+    cv2 = CV.copy()
+    cv2[0] = 1.0
+    assert clearing(U, F, cv2, ENC.xl, ENC.xu, 0.2, 1)[0][0] == 1
 
 
 @pytest.mark.parametrize("radius", [0.0, 0.3])

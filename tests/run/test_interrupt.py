@@ -443,7 +443,7 @@ def _write_slowly(path: str, report) -> None:
         time.sleep(60)
 
 
-class _StopNow(Exception):
+class _StopNow(Exception):  # noqa: N818 - a control-flow signal, not an error
     pass
 
 
