@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -23,10 +23,17 @@ from matplotlib.ticker import FixedLocator, NullFormatter  # noqa: E402
 
 from seatopt.io import atomic_open  # noqa: E402
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from seatopt.model.core import Model
+    from seatopt.model.frequency_response import FrequencyResponse
+
 LOG_TICKS = [0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100]
 
 
-def save_figure(fig, path: str | Path, *, dpi: int = 110) -> Path:
+def save_figure(fig: Figure, path: str | Path, *, dpi: int = 110) -> Path:
     """Write ``fig`` as PNG atomically (never a half-written file) and close it."""
     try:
         with atomic_open(path, "wb") as fh:
@@ -40,9 +47,11 @@ def _unit(unit: str | None) -> str:
     return f" [{unit}]" if unit else ""
 
 
-def panel_grid(n: int, *, width: float, height: float, max_cols: int = 3):
-    """A figure of ``n`` panels in rows of at most ``max_cols`` (a row of six is too wide to
-    read at normal size); the unused cells of the last row are hidden.
+def panel_grid(n: int, *, width: float, height: float, max_cols: int = 3) -> tuple[Figure, list[Axes]]:
+    """Make a figure of ``n`` panels in rows of at most ``max_cols``.
+
+    A row of six is too wide to read at normal size; the unused cells of the last row are
+    hidden. ``width`` and ``height`` are one panel's size [in].
 
     Returns
     -------
@@ -65,9 +74,11 @@ _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">")
 def sweep_figure(path: Path, table: pd.DataFrame, axes: list[str], terms: list[str], *,
                  units: dict[str, str] | None = None, title: str = "",
                  labels: dict[str, str] | None = None, weights: pd.DataFrame | None = None) -> Path:
-    """A sweep's optima against its first swept field: one panel for the objective at the
-    optimum (best seed, with a bar to the worst seed) and one per term of the objective at
-    the best seed; one marker series per base experiment (and value of the other axes).
+    """Plot a sweep's optima against its first swept field.
+
+    One panel for the objective at the optimum (best seed, with a bar to the worst seed)
+    and one per term of the objective at the best seed; one marker series per base
+    experiment (and value of the other axes).
 
     Every point is an optimisation of its own (another weighting, another parameter): the
     points are a family of optima, not the curve of one design, so they are drawn as
@@ -163,8 +174,11 @@ class Band:
 
 
 def term_bands(terms: dict[str, Any]) -> list[Band]:
-    """The bands of an experiment's frequency terms (``{name: Term}``), to shade on their
-    outputs' panels; terms without a band (static, or on their own frequencies) have none."""
+    """List the bands of an experiment's frequency terms (``{name: Term}``) to shade.
+
+    Each is shaded on its output's panels; terms without a band (static, or on their own
+    frequencies) have none.
+    """
     return [Band(t.output, t.band[0], t.band[1],
                  f"{name} band {t.band[0]:g}–{t.band[1]:g} Hz (weight {t.weight:g})")
             for name, t in terms.items() if t.band is not None]
@@ -179,7 +193,7 @@ def _peak_text(f: np.ndarray, y: np.ndarray) -> str:
 
 def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: Sequence[str],
                   ylabels: dict[str, str], title: str, bands: Sequence[Band] = (),
-                  logx: bool = True, dpi: int = 110, key: bool = False):
+                  logx: bool = True, dpi: int = 110, key: bool = False) -> Figure:
     """One panel per output, one line per curve; written atomically as PNG if ``path``.
 
     Parameters
@@ -245,9 +259,12 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
     return fig
 
 
-def ylabels_of(*models) -> dict[str, str]:
-    """Axis labels from the models' own output definitions: the output's description,
-    then its formula; where models define an output differently, each model's formula."""
+def ylabels_of(*models: Model) -> dict[str, str]:
+    """Label the axes from the models' own output definitions.
+
+    The output's description, then its formula; where models define an output
+    differently, each model's formula.
+    """
     out = {}
     for o in dict.fromkeys(o for m in models for o in m.output_names):
         texts = {m.name: (m.spec.outputs[o].description or o, m.output_label(o) + _unit(m.output_unit(o)))
@@ -260,8 +277,9 @@ def ylabels_of(*models) -> dict[str, str]:
     return out
 
 
-def response_figure(series, path: str | Path | None = None, *, title: str | None = None,
-                    bands: Sequence[Band] = (), logx: bool = True):
+def response_figure(series: Sequence[tuple[str, FrequencyResponse]], path: str | Path | None = None,
+                    *, title: str | None = None, bands: Sequence[Band] = (),
+                    logx: bool = True) -> Figure:
     """Overlay :class:`~seatopt.model.frequency_response.FrequencyResponse` objects.
 
     Parameters
@@ -269,7 +287,9 @@ def response_figure(series, path: str | Path | None = None, *, title: str | None
     series : list of (label, FrequencyResponse)
         One line per design of each response.
     """
-    curves, outputs, ylabels = [], [], {}
+    curves: list[Curve] = []
+    outputs: list[str] = []
+    ylabels: dict[str, str] = {}
     for label, fr in series:
         for o in fr.outputs:
             if o not in outputs:
@@ -284,7 +304,7 @@ def response_figure(series, path: str | Path | None = None, *, title: str | None
                          title=title or f"transmissibility of {', '.join(models)}")
 
 
-def _log_axis(ax, fmin: float, fmax: float) -> None:
+def _log_axis(ax: Axes, fmin: float, fmax: float) -> None:
     if fmin > 0:
         ax.set_xscale("log")
         ax.xaxis.set_major_locator(FixedLocator([t for t in LOG_TICKS if fmin <= t <= fmax]))
@@ -296,9 +316,12 @@ def _log_axis(ax, fmin: float, fmax: float) -> None:
 
 
 def target_figure(path: str | Path | None, *, curves: Sequence[tuple[str, np.ndarray, np.ndarray,
-                  np.ndarray]], target: dict[str, Any], ylabel: str, title: str, dpi: int = 110):
-    """A model's curve against a target curve and its range: modulus (and phase, where the
-    target has one) over frequency; written atomically as PNG if ``path``.
+                  np.ndarray]], target: dict[str, Any], ylabel: str, title: str,
+                  dpi: int = 110) -> Figure:
+    """Plot a model's curve against a target curve and its range.
+
+    Modulus (and phase, where the target has one) over frequency; written atomically as
+    PNG if ``path``.
 
     Parameters
     ----------
