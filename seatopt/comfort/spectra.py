@@ -72,7 +72,7 @@ class WhiteSpectrum(Strict):
         return self.rms**2 / (self.fmax - self.fmin)
 
     def acceleration_psd(self, freq_hz: ArrayLike) -> np.ndarray:
-        """One-sided acceleration PSD [(m/s^2)^2/Hz] at ``freq_hz`` [Hz]: the level in the band."""
+        """One-sided acceleration PSD [(m/s^2)^2/Hz] at ``freq_hz`` [Hz]: the level in the band, 0 outside."""
         f = np.asarray(freq_hz, float)
         return np.where((f >= self.fmin) & (f <= self.fmax), self.level, 0.0)
 

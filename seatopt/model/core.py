@@ -1248,7 +1248,7 @@ class Model:
             {"freq_hz": "Hz", **{o: self.output_unit(o) for o in names}})
 
     def __repr__(self) -> str:
-        """Show the model's name, file, DOFs, outputs and natural frequencies."""
+        """Show the model's name, file, DOFs, inputs, outputs, sizes and lowest natural frequency."""
         fn = self.natural_frequencies()
         src = f", file={self.source.name!r}" if self.source else ""
         return (f"Model({self.name!r}{src}: {len(self.dofs)} DOFs [{' '.join(self.dofs)}], "

@@ -161,7 +161,7 @@ class FrequencyResponse:
                                path=path, **kwargs)
 
     def __repr__(self) -> str:
-        """Show the model, designs, outputs, grid and the largest peaks."""
+        """Show the model, designs, outputs, grid and the first peaks (eight at most)."""
         f = self.frequency
         grid = (f"{f.size} frequencies {f.min():g}–{f.max():g} Hz" if f.size else "no frequencies")
         outs = ", ".join(self.outputs)
