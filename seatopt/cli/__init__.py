@@ -5,7 +5,7 @@ One module per command group (:data:`GROUPS`): :mod:`~seatopt.cli.curves`,
 curves and targets, its description), :mod:`~seatopt.cli.models` (bench),
 :mod:`~seatopt.cli.experiments` (run, validate, export),
 :mod:`~seatopt.cli.studies` (sweep, collect, pareto, compare, table11, replay),
-:mod:`~seatopt.cli.comfort` (ride, comfort), :mod:`~seatopt.cli.sensitivity`,
+:mod:`~seatopt.cli.comfort` (ride, comfort), :mod:`~seatopt.cli.seat_test`, :mod:`~seatopt.cli.sensitivity`,
 :mod:`~seatopt.cli.report`; the options they share are defined once, as parent parsers, in
 :mod:`~seatopt.cli.options`.
 
@@ -23,12 +23,24 @@ import sys
 from collections.abc import Sequence
 from importlib import metadata
 
-from seatopt.cli import comfort, curves, describe, experiments, models, report, sensitivity, studies, target
+from seatopt.cli import (
+    comfort,
+    curves,
+    describe,
+    experiments,
+    models,
+    report,
+    seat_test,
+    sensitivity,
+    studies,
+    target,
+)
 from seatopt.errors import SeatoptError
 
 DESCRIPTION = "seatopt: vehicle seat design on lumped-parameter seated-occupant models."
 # The command groups, one module each, in the order of `seatopt --help`.
-GROUPS = (curves, describe, target, models, experiments, studies, comfort, sensitivity, report)
+GROUPS = (curves, describe, target, models, experiments, studies, comfort, seat_test, sensitivity,
+          report)
 
 
 def build_parser() -> argparse.ArgumentParser:

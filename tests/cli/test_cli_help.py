@@ -22,7 +22,8 @@ COMMANDS = _subcommands()
 
 def test_the_commands_are_all_there():
     assert set(COMMANDS) == {"curves", "describe", "target", "bench", "run", "validate", "export", "sweep",
-                             "collect", "pareto", "compare", "table11", "replay", "ride", "comfort"}
+                             "collect", "pareto", "compare", "table11", "replay", "ride", "comfort",
+                             "seat-test", "report", "sensitivity"}
 
 
 @pytest.mark.parametrize("name", sorted(COMMANDS))
