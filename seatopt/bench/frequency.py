@@ -15,13 +15,21 @@ For each model, on the same random seat designs (springs and dampers log-uniform
   optimiser's magnitude path (``Model._magnitudes``, what :mod:`seatopt.design.problem` calls);
 * the largest relative difference between the two evaluators on those designs;
 * the wall time of one GA run (population 50, 300 generations), split into evaluation
-  and optimiser overhead (:func:`ga_run_seconds`).
+  and optimiser overhead (:func:`ga_run_seconds`), and the CPU time of one GA seed of the
+  time-domain experiment ``suspension_seat_vdv`` at its full budget
+  (:func:`seatopt.bench.timedomain.ga_seed_seconds`);
+* the time-domain simulator against ``solve_ivp`` on the suspension seat
+  (:func:`seatopt.bench.timedomain.bench_timedomain`) and one seed of seatopt against the
+  afternoon baseline (:func:`baseline_comparison`), each side timed alternately
+  ``--repeats`` times (2) and the best CPU time of each taken.
 
 One core: BLAS/OpenMP thread pools are limited to one thread, with ``threadpoolctl`` if
 it is installed, otherwise by setting ``OMP_NUM_THREADS`` etc. to 1 and re-executing
 ``python -m seatopt.bench`` (the pools read them when numpy loads), and the process is
 pinned to one CPU (``os.sched_setaffinity``). The last line is machine-readable:
-``bench headrest10 grid400 evals_per_s=<n> ratio_vs_reference=<r>``.
+``bench headrest10 grid400 evals_per_s=<n> ratio_vs_reference=<r>``, then
+``bench timedomain suspension_seat designs=N seconds=T steps_per_s=S ratio_vs_solve_ivp=R
+max_rel_diff=E``.
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from seatopt.bench import timedomain
 from seatopt.config.paths import available
 from seatopt.design.experiment import load_experiment
 from seatopt.design.problem import Problem
@@ -64,6 +73,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random designs' seed (0)")
     p.add_argument("--baseline-evals", type=int, default=15000,
                    help="budget of the baseline comparison, per seed (15000; 0 skips it)")
+    p.add_argument("--repeats", type=int, default=2,
+                   help="alternating repeats of the baseline and the time-domain comparisons, "
+                   "best of each side (2)")
+    p.add_argument("--timedomain-designs", type=int, default=2,
+                   help="suspension-seat designs of the time-domain comparison (2; 0 skips it)")
     p.add_argument("--skip-ga", action="store_true", help="do not time the GA runs")
     p.add_argument("--no-pin", action="store_true",
                    help="do not limit BLAS threads or pin the CPU (measures the machine as is)")
@@ -183,26 +197,32 @@ def _load_baseline():
     return mod
 
 
-def baseline_comparison(name: str = "harsha9_rms_w0.5", evals: int = 15000, seed: int = 0
-                        ) -> dict[str, float]:
+def baseline_comparison(name: str = "harsha9_rms_w0.5", evals: int = 15000, seed: int = 0,
+                        repeats: int = 2) -> dict[str, float]:
     """One seed of seatopt against one seed of the afternoon baseline, same budget, CPU time.
 
     seatopt: the cell's own settings, as ``seatopt run`` runs them
     (:func:`seatopt.optimize.api.minimize`: per group of variables, GA and polish), with the
     budget ``population * max_generations + polish.budget`` capped at ``evals``; the baseline:
     ``benchmarks/baseline.py`` (pymoo's GA, integer operators, ``numpy.linalg.solve`` per
-    design on the same band points). Both are timed in this process.
+    design on the same band points). Both are timed in this process, alternately
+    ``repeats`` times (seatopt, baseline, seatopt, ...); the best CPU time of each is kept,
+    so that the ratio holds on a loaded machine (each repeat computes the same seed).
     """
 
     opt0 = load_experiment(name).config.optimizer
     overrides: dict = {"optimizer.seeds": [seed]}
     if opt0.population * opt0.max_generations + opt0.polish.budget > evals:
         overrides["optimizer.max_generations"] = max(1, (evals - opt0.polish.budget) // opt0.population)
-    c0 = time.process_time()
-    exp = load_experiment(name, overrides=overrides)
-    (res,) = minimize(Problem(exp), exp.config.optimizer)
-    ours = time.process_time() - c0
-    f_base, theirs, n_base = _load_baseline().run_baseline(name, evals, seed)
+    baseline = _load_baseline()
+    ours = theirs = float("inf")
+    for _ in range(max(1, repeats)):
+        c0 = time.process_time()
+        exp = load_experiment(name, overrides=overrides)
+        (res,) = minimize(Problem(exp), exp.config.optimizer)
+        ours = min(ours, time.process_time() - c0)
+        f_base, cpu, n_base = baseline.run_baseline(name, evals, seed)
+        theirs = min(theirs, cpu)
     return {"cpu": ours, "cpu_baseline": theirs, "f": res.f, "f_baseline": f_base,
             "n_eval": res.n_eval, "n_eval_baseline": n_base}
 
@@ -303,11 +323,24 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"ga run {name}: {total:.2f} s wall for {gens} generations, {n} evaluations: "
                   f"evaluation {ev:.2f} s ({ev / total:.0%}), optimiser {total - ev:.2f} s "
                   f"({(total - ev) / total:.0%})")
+    if not args.skip_ga:
+        g = timedomain.ga_seed_seconds(0)
+        print(f"ga run suspension_seat_vdv: seed 0 at its full budget, {g['cpu_s']:.1f} s CPU "
+              f"({g['wall_s']:.1f} s wall), {g['n_eval']} evaluations, head VDV {g['f']:.4f} m/s^1.75")
+    td = None
+    if args.timedomain_designs > 0:
+        td = timedomain.bench_timedomain(args.timedomain_designs, args.repeats, seed=args.seed)
+        r = timedomain.GA_RECORD
+        print(f"timedomain: suspension_seat on an ISO 8608 class {r['road_class']} road at "
+              f"{r['speed']:g} m/s ({r['vehicle']}), {r['duration']:g} s after a {r['warmup']:g} s "
+              f"warm-up at {r['fs']:g} Hz; the simulator and solve_ivp (RK45, rtol 1e-6) "
+              f"alternately, best CPU time of {args.repeats} repeats each")
     if args.baseline_evals > 0:
-        b = baseline_comparison("harsha9_rms_w0.5", args.baseline_evals, 0)
+        b = baseline_comparison("harsha9_rms_w0.5", args.baseline_evals, 0, args.repeats)
         print(f"baseline harsha9_rms_w0.5, seed 0, budget {args.baseline_evals}: seatopt "
               f"{b['cpu']:.2f} s CPU ({b['n_eval']} evaluations), afternoon baseline "
-              f"{b['cpu_baseline']:.2f} s CPU ({b['n_eval_baseline']} evaluations)")
+              f"{b['cpu_baseline']:.2f} s CPU ({b['n_eval_baseline']} evaluations); best of "
+              f"{args.repeats} alternating repeats each")
         print(f"bench baseline harsha9_rms_w0.5 cpu_ratio={b['cpu_baseline'] / b['cpu']:.1f} "
               f"objective={b['f']:.4f} baseline_objective={b['f_baseline']:.4f}")
     print("  fallback: share of block-designs whose error bound exceeded rtol even where their "
@@ -321,6 +354,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"bench {label} grid{args.points} evals_per_s={r['fast']:.0f} "
                   f"ratio_vs_reference={r['ratio']:.1f} fallback={r['fallback']:.4f} "
                   f"fixes={r['fixes']:.5f} dd={r['dd']:.6f}")
+    if td is not None:
+        print(td)
     return 0
 
 

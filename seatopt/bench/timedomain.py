@@ -5,7 +5,10 @@ user would write instead (the equations of motion from ``Model.assemble``, the e
 and friction by hand, ``scipy.integrate.solve_ivp``) on the same designs of the shipped
 ``suspension_seat`` under the same input, and compares the head's ISO 2631-1 a_w (Wk) of
 the two. The two sides run alternately, ``repeats`` times, and the best time of each is
-kept, so that the ratio holds on a shared, loaded machine.
+kept, in CPU time of this process (``time.process_time``: the time other processes take
+from the core does not count), so that the ratio holds on a shared, loaded machine.
+:func:`ga_seed_seconds` times one GA seed of the shipped experiment
+``suspension_seat_vdv`` at its full budget.
 
 The input is the record chosen for one GA seed of the suspension seat (:data:`GA_RECORD`):
 an ISO 8608 class D road at 20 m/s under the Golden Car quarter vehicle (it drives the
@@ -115,10 +118,11 @@ def bench_timedomain(designs: int = 2, repeats: int = 3, *, seed: int = 0, rtol:
     """One line: ``bench timedomain suspension_seat designs=N seconds=T steps_per_s=S
     ratio_vs_solve_ivp=R max_rel_diff=E``.
 
-    ``T``: the simulator's best time [s] for the ``N`` designs (compilation excluded: a
-    first call compiles); ``S``: integration steps per second (designs x steps / T);
-    ``R``: solve_ivp's best time (RK45, ``rtol``, ``atol = rtol * 1e-3``) over ``T``;
-    ``E``: the largest relative difference of the head a_w of the two over the designs.
+    ``T``: the simulator's best CPU time [s] for the ``N`` designs (compilation excluded: a
+    first call compiles); ``S``: integration steps per CPU second (designs x steps / T);
+    ``R``: solve_ivp's best CPU time (RK45, ``rtol``, ``atol = rtol * 1e-3``) over ``T``,
+    the two timed alternately ``repeats`` times; ``E``: the largest relative difference of
+    the head a_w of the two over the designs.
     """
 
     r = {**GA_RECORD, **(record or {})}
@@ -130,14 +134,14 @@ def bench_timedomain(designs: int = 2, repeats: int = 3, *, seed: int = 0, rtol:
     ours = simulate(model, P[:1], {"z0": h}, fs, chans, warmup=warm)  # compiles, if needed
     best_ours = best_ivp = math.inf
     ivp: list[dict[str, float]] = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+    for _ in range(repeats):  # the two sides alternate; the best CPU time of each
+        t0 = time.process_time()
         ours = simulate(model, P, {"z0": h}, fs, chans, warmup=warm)
-        best_ours = min(best_ours, time.perf_counter() - t0)
-        t0 = time.perf_counter()
+        best_ours = min(best_ours, time.process_time() - t0)
+        t0 = time.process_time()
         ivp = [solve_ivp_head(model, P[b], h, fs, warm, ours.info["dofs"], rtol=rtol)
                for b in range(designs)]
-        best_ivp = min(best_ivp, time.perf_counter() - t0)
+        best_ivp = min(best_ivp, time.process_time() - t0)
     steps = designs * (h.t.size - 1) * ours.info["step_s"] ** -1 / fs
     E = max(abs(ours.rms["head"][b] / ivp[b]["a_w"] - 1) for b in range(designs))
     return (f"bench timedomain suspension_seat designs={designs} seconds={best_ours:.4g} "
@@ -195,3 +199,21 @@ def accuracy_table(substeps: tuple[int, ...] = (1, 2, 4, 8), *, seed: int = 0,
                      **{f"err_{k}": abs(mine[k] / ref[k] - 1) for k in mine},
                      "us_per_step": 1e6 * best / (batch.shape[0] * (h.t.size - 1) * sub)})
     return rows
+
+
+def ga_seed_seconds(seed: int = 0) -> dict[str, float]:
+    """One GA seed of the shipped ``suspension_seat_vdv`` at its full budget, in this process.
+
+    The experiment's own optimiser settings (GA and polish, as ``seatopt run`` runs a seed),
+    timed in CPU and wall-clock time. Returns ``cpu_s``, ``wall_s``, ``n_eval`` and the
+    seed's objective ``f`` [m/s^1.75].
+    """
+    from seatopt.design.experiment import load_experiment  # the bench's GA line only
+    from seatopt.design.problem import Problem
+    from seatopt.optimize.api import minimize
+
+    c0, w0 = time.process_time(), time.perf_counter()
+    exp = load_experiment("suspension_seat_vdv", overrides={"optimizer.seeds": [seed]})
+    (res,) = minimize(Problem(exp), exp.config.optimizer)
+    return {"cpu_s": time.process_time() - c0, "wall_s": time.perf_counter() - w0,
+            "n_eval": res.n_eval, "f": float(res.f)}
