@@ -605,6 +605,11 @@ def _with_outputs(model: Model, cfg: Experiment, file: Path | None, lines: Lines
         raise _err(file, lines, tuple((exc.field or "outputs").split(".")), exc.message) from None
 
 
+def mass_parameters(model: Model) -> list[str]:
+    """Return the names of the model's parameters of kind mass, in model order."""
+    return [n for n, k in zip(model.param_names, model.kinds, strict=True) if k == ParameterKind.mass]
+
+
 def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str],
                file: Path | None, lines: Lines) -> dict[str, np.ndarray]:
     """Each occupant's full parameter row: segment masses scaled, then explicit overrides."""
@@ -612,17 +617,12 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
     if occ is None:
         return {}
 
-    if occ.masses is None:
-        masses = [i for i, k in enumerate(model.kinds) if k == ParameterKind.mass]
-    else:
-        masses = []
-        for j, p in enumerate(occ.masses):
-            if p not in model.param_index or model.kinds[model.param_index[p]] != ParameterKind.mass:
-                raise _err(file, lines, ("occupants", "masses", j), f"{p!r} is not a mass parameter "
-                           f"of model {model.name!r}", expected="one of " + ", ".join(
-                               n for n, k in zip(model.param_names, model.kinds, strict=True)
-                               if k == ParameterKind.mass))
-            masses.append(model.param_index[p])
+    known = mass_parameters(model)
+    for j, p in enumerate(occ.masses or ()):
+        if p not in known:
+            raise _err(file, lines, ("occupants", "masses", j), f"{p!r} is not a mass parameter "
+                       f"of model {model.name!r}", expected="one of " + ", ".join(known))
+    masses = [model.param_index[p] for p in (known if occ.masses is None else occ.masses)]
     out = {}
     for name, o in occ.members.items():
         row = base.copy()

@@ -52,6 +52,7 @@ from seatopt.config import paths
 from seatopt.config.base import Strict, folder_name, validate
 from seatopt.config.modelspec import Coef, ParameterKind
 from seatopt.config.yamlio import Lines, load_yaml, locate
+from seatopt.design.experiment import mass_parameters
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError, SeatoptError
 from seatopt.io import config_hash, provenance, write_json, write_parquet, write_text
@@ -282,14 +283,12 @@ def load_seat_test(source: str | Path, *, design: str | None = None) -> SeatTest
 
 def _person_rows(spec: SeatTestSpec, model: Model, row: np.ndarray, file: Path,
                  lines: Lines) -> np.ndarray:
-    idx = []
+    known = mass_parameters(model)
     for j, p in enumerate(spec.persons.masses):
-        if p not in model.param_index or model.kinds[model.param_index[p]] != ParameterKind.mass:
+        if p not in known:
             raise _fail(file, lines, ("persons", "masses", j), f"{p!r} is not a mass parameter of "
-                        f"model {model.name!r}", expected="one of " + ", ".join(
-                            n for n, k in zip(model.param_names, model.kinds, strict=True)
-                            if k == ParameterKind.mass))
-        idx.append(model.param_index[p])
+                        f"model {model.name!r}", expected="one of " + ", ".join(known))
+    idx = [model.param_index[p] for p in spec.persons.masses]
     if len(set(idx)) != len(idx):
         raise _fail(file, lines, ("persons", "masses"), "a mass parameter is named twice")
     rows = np.repeat(row[None, :], len(spec.persons.members), axis=0)
