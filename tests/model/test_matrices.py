@@ -34,6 +34,7 @@ MODELS = {
     "headrest10_table7": True,
     "headrest10_vertical_links": True,
     "suspension_seat": False,
+    "suspension_seat_inert_mass": False,
     "dri_spine": False,
     "fairley_griffin1989_sdof": False,
 }
@@ -105,7 +106,9 @@ def test_gravity_is_the_only_indefinite_part(name):
         assert_psd(K, "K")
 
 
-@pytest.mark.parametrize("name", sorted(set(MODELS) - PUBLISHED))
+# The damping-test rig has none of the seat variables the random designs vary (its one
+# spring is the suspension's ks): its batch would not vary.
+@pytest.mark.parametrize("name", sorted(set(MODELS) - PUBLISHED - {"suspension_seat_inert_mass"}))
 def test_random_batch_structure(name):
     model = load_model(name)
     P = random_designs(model, 64, seed=zlib.crc32(name.encode()))

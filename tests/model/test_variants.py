@@ -179,10 +179,12 @@ def test_variant_outputs(name):
 
 def test_variant_list_covers_every_variant_file():
     models = ROOT / "configs" / "models"
-    # Not readings of the paper: suspension_seat (another seat, time domain),
+    # Not readings of the paper: suspension_seat (another seat, time domain) and its
+    # damping-test rig suspension_seat_inert_mass (tests/studies/test_seat_test.py),
     # harsha9_reclined_backrest (an example of expressions: tests/config/test_coefficient_expressions.py)
     # and the published occupants (other models: tests/model/test_published_occupants.py)
-    not_readings = {"harsha9", "headrest10", "suspension_seat", "harsha9_reclined_backrest",
+    not_readings = {"harsha9", "headrest10", "suspension_seat", "suspension_seat_inert_mass",
+                    "harsha9_reclined_backrest",
                     "dri_spine", "fairley_griffin1989_sdof"}
     variants = {p.stem for p in models.glob("*.yaml")} - not_readings
     assert variants == set(VARIANTS)

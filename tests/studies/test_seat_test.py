@@ -181,3 +181,17 @@ def test_a_bad_spec_is_one_located_line(tmp_path, capsys, old, new, words):
     cap = capsys.readouterr()
     assert_error_line(rc, cap.err, *words, out=cap.out)
     assert not (tmp_path / "out").exists()
+
+
+def test_a_design_file_replaces_the_spec_model_in_both_tests(tmp_path):
+    path = linear_setup(tmp_path)
+    design = tmp_path / "best.yaml"
+    design.write_text(f"seatopt_design: 1\nmodel: {tmp_path / 'linear.yaml'}\nparameters:\n"
+                      "  ks: {value: 4000, unit: N/m}\n  cs: {value: 900, unit: N*s/m}\n")
+    t = load_seat_test(path, design=str(design))
+    i, r = t.model.param_index, t.rig.param_index
+    assert (t.persons[:, i["ks"]] == 4000).all() and (t.persons[:, i["cs"]] == 900).all()
+    # the rig takes the design's suspension and the spec's inert mass
+    assert t.rig_row[0, r["ks"]] == 4000 and t.rig_row[0, r["cs"]] == 900
+    assert t.rig_row[0, r["minert"]] == 60
+    assert seat_test_id(t) != seat_test_id(load_seat_test(path))
