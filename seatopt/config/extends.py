@@ -14,12 +14,12 @@ from pathlib import Path
 from typing import Any
 
 from seatopt.config import paths
-from seatopt.config.yamlio import Lines, load_yaml
+from seatopt.config.yamlio import FileLines, load_yaml
 from seatopt.errors import SeatoptError
 
 
 def read_chain(path: str | Path, kind: str, error: type[SeatoptError],
-               what: str) -> list[tuple[Path, dict[str, Any], Lines]]:
+               what: str) -> list[tuple[Path, dict[str, Any], FileLines]]:
     """Files of an ``extends`` chain, root base first, each ``(path, mapping, lines)``.
 
     Parameters
@@ -38,7 +38,7 @@ def read_chain(path: str | Path, kind: str, error: type[SeatoptError],
     list of (Path, dict, dict)
         Each file's resolved path, its mapping (``extends`` removed) and its field lines.
     """
-    chain: list[tuple[Path, dict[str, Any], Lines]] = []
+    chain: list[tuple[Path, dict[str, Any], FileLines]] = []
     seen: list[Path] = []
     problem = paths.not_a_file(Path(path))
     if problem and problem != "does not exist":  # (a missing file keeps load_yaml's message)
@@ -63,7 +63,7 @@ def read_chain(path: str | Path, kind: str, error: type[SeatoptError],
     return chain[::-1]
 
 
-def _base_path(base: Any, file: Path, lines: Lines, kind: str, error: type[SeatoptError],
+def _base_path(base: Any, file: Path, lines: FileLines, kind: str, error: type[SeatoptError],
                what: str) -> Path:
     where: dict[str, Any] = {"file": file, "field": "extends", "line": lines.get(("extends",))}
     a = "an" if what[0] in "aeiou" else "a"
@@ -84,7 +84,7 @@ def _base_path(base: Any, file: Path, lines: Lines, kind: str, error: type[Seato
 
 
 def resolve(path: str | Path, kind: str, error: type[SeatoptError], what: str,
-            merge: Callable[[dict, dict, Path, Lines], dict]) -> tuple[dict, list]:
+            merge: Callable[[dict, dict, Path, FileLines], dict]) -> tuple[dict, list]:
     """Read ``path``'s chain and fold it with ``merge(base, patch, file, lines)``.
 
     Returns the merged mapping and the chain (see :func:`read_chain`).
@@ -107,7 +107,7 @@ def _at(mapping: dict, path: tuple[str, ...]) -> Any:
 
 
 def remove_entries(base: dict, remove: Any, sections: dict[str, tuple[str, ...]], file: Path,
-                   lines: Lines, error: type[SeatoptError], what: str, *,
+                   lines: FileLines, error: type[SeatoptError], what: str, *,
                    written: dict | None = None, hints: dict[str, str] | None = None) -> dict:
     """Return ``base`` without the inherited entries an extending file's ``remove:`` names.
 
@@ -150,7 +150,8 @@ def remove_entries(base: dict, remove: Any, sections: dict[str, tuple[str, ...]]
                     found=repr(remove) if not isinstance(remove, dict) else "{}")
     out = copy.deepcopy(base)
     for section, names in remove.items():
-        where = {"file": file, "field": f"remove.{section}", "line": lines.get(("remove", section))}
+        where: dict[str, Any] = {"file": file, "field": f"remove.{section}",
+                                 "line": lines.get(("remove", section))}
         if section not in sections:
             raise error(f"cannot remove entries of {section!r}", **where,
                         expected=f"one of {', '.join(sections)}")
@@ -162,8 +163,8 @@ def remove_entries(base: dict, remove: Any, sections: dict[str, tuple[str, ...]]
         have = list(entries) if isinstance(entries, dict) else []
         mine = _at(written or {}, path)
         for i, name in enumerate(names):
-            at = {"file": file, "field": f"remove.{section}.{i}",
-                  "line": lines.get(("remove", section, i)) or where["line"]}
+            at: dict[str, Any] = {"file": file, "field": f"remove.{section}.{i}",
+                                  "line": lines.get(("remove", section, i)) or where["line"]}
             if name not in have:
                 known = ", ".join(have) if have else "none"
                 hint = (hints or {}).get(section, "")
@@ -176,7 +177,7 @@ def remove_entries(base: dict, remove: Any, sections: dict[str, tuple[str, ...]]
     return out
 
 
-def refuse_empty(base: dict, patch: dict, file: Path, lines: Lines, error: type[SeatoptError],
+def refuse_empty(base: dict, patch: dict, file: Path, lines: FileLines, error: type[SeatoptError],
                  sections: dict[str, tuple[str, ...]], loc: tuple = ()) -> None:
     """Refuse what an extending file writes that would silently change nothing.
 

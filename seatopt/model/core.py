@@ -35,7 +35,7 @@ from seatopt.config.modelspec import (
     check_parameter_value,
     nonlinear_problem,
 )
-from seatopt.config.yamlio import Lines
+from seatopt.config.yamlio import FileLines, Lines
 from seatopt.errors import ModelError, SeatoptError
 from seatopt.model import biodynamic, modes, response
 from seatopt.model.frequency_response import FrequencyResponse
@@ -64,7 +64,7 @@ def _line(lines: Lines, key: tuple) -> int | None:
     return hit[1] if isinstance(hit, tuple) else hit
 
 
-def _merge(base: dict, patch: dict, file: Path, lines: Lines) -> dict:
+def _merge(base: dict, patch: dict, file: Path, lines: FileLines) -> dict:
     if not base:  # the root of the chain
         if "remove" in patch:
             raise ModelError("'remove' needs 'extends'", file=file, field="remove",
