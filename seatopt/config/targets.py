@@ -1,5 +1,7 @@
-"""Target curves as data: a measured or standardised curve a model output is fitted to or
-compared with (``aggregate: fit``, ``seatopt curves --target``).
+"""Target curves as data.
+
+A target is a measured or standardised curve a model output is fitted to or compared with
+(``aggregate: fit``, ``seatopt curves --target``).
 
 A target is two files side by side:
 
@@ -129,17 +131,20 @@ class Target:
 
     @property
     def has_envelope(self) -> bool:
+        """Whether the table has the ``lower`` and ``upper`` envelope."""
         return self.lower is not None
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The table's columns present, in :data:`COLUMNS` order."""
+        """Return the table's columns present, in :data:`COLUMNS` order."""
         cols = {"frequency": self.frequency, "modulus": self.modulus, "phase": self.phase_deg,
                 "lower": self.lower, "upper": self.upper}
         return {k: v for k, v in cols.items() if v is not None}
 
     def digest(self) -> str:
-        """SHA-256 of the numbers (bit patterns) and of the quantity and unit: what a fit
-        term's numbers depend on (it enters the run id in place of the file's path).
+        """Hash the numbers (bit patterns), the quantity and the unit with SHA-256.
+
+        What a fit term's numbers depend on: it enters the run id in place of the file's
+        path.
         """
         h = hashlib.sha256(f"{self.quantity}\0{self.unit}\0".encode())
         for name, col in self.columns().items():
@@ -148,12 +153,13 @@ class Target:
         return h.hexdigest()
 
     def to_pandas(self) -> pd.DataFrame:
-        """The table, units in ``attrs["units"]``."""
+        """Return the table as a DataFrame, the columns' units in ``attrs["units"]``."""
         df = pd.DataFrame(self.columns())
         df.attrs["units"] = {c: COLUMN_UNITS.get(c, self.unit) for c in df.columns}
         return df
 
     def __repr__(self) -> str:
+        """Show the quantity, unit, grid, phase and envelope present, file and source."""
         f = self.frequency
         extra = [x for x, v in (("phase", self.phase_deg), ("envelope", self.lower)) if v is not None]
         return (f"Target({self.quantity} [{self.unit}], {f.size} points {f[0]:g}–{f[-1]:g} Hz"
@@ -162,13 +168,14 @@ class Target:
 
 
 def sidecar_path(table: str | Path) -> Path:
-    """The sidecar of a target table: the same name with the suffix ``.yaml``."""
+    """Return the sidecar of a target table: the same name with the suffix ``.yaml``."""
     return Path(table).with_suffix(".yaml")
 
 
 def _read_table(path: Path) -> tuple[pd.DataFrame, int]:
-    """The table and the line offset of its first data row (2 for a CSV: the header is
-    line 1; 0 for Parquet, which has no lines).
+    """Read the table, and the line offset of its first data row.
+
+    The offset is 2 for a CSV (the header is line 1) and 0 for Parquet, which has no lines.
     """
     try:
         if path.suffix.lower() == ".parquet":
@@ -202,6 +209,20 @@ def load_target(path: str | Path) -> Target:
         source, a unit that is not the quantity's.
     """
     path = Path(path)
+    meta = _read_sidecar(path)
+    df, first = _read_table(path)
+    _check_columns(df, path)
+    cols: dict[str, np.ndarray] = {}
+    for c in df.columns:
+        cols[c] = _numbers(df[c], path, c, first)
+    _check_curve(cols, path, first, meta.unit)
+    return Target(path, meta.quantity, meta.unit, meta.source, meta.description,
+                  cols["frequency"], cols["modulus"], cols.get("phase"), cols.get("lower"),
+                  cols.get("upper"), meta.output)
+
+
+def _read_sidecar(path: Path) -> Sidecar:
+    """Check that the table ``path`` and its sidecar exist, and return the sidecar, checked."""
     if path.suffix.lower() not in SUFFIXES:
         raise ConfigError(f"a target table is .csv or .parquet, not {path.suffix or 'no suffix'!r}",
                           file=path, expected=COLUMNS_TEXT)
@@ -213,7 +234,11 @@ def load_target(path: str | Path) -> Target:
                           expected="seatopt_target: 1, quantity, unit and source beside the table")
     data, lines = load_yaml(side)
     meta: Sidecar = validate(Sidecar, data, file=side, lines=lines)
-    df, first = _read_table(path)
+    return meta
+
+
+def _check_columns(df: pd.DataFrame, path: Path) -> None:
+    """Refuse an unknown or missing column, half an envelope, or a table without rows."""
     unknown = [c for c in df.columns if c not in COLUMNS]
     if unknown:
         raise ConfigError(f"unknown column {unknown[0]!r}", file=path, field=str(unknown[0]),
@@ -228,9 +253,14 @@ def load_target(path: str | Path) -> Target:
                           field=miss)
     if len(df) == 0:
         raise ConfigError("the target table has no rows", file=path, expected="at least one row")
-    cols: dict[str, np.ndarray] = {}
-    for c in df.columns:
-        cols[c] = _numbers(df[c], path, c, first)
+
+
+def _check_curve(cols: dict[str, np.ndarray], path: Path, first: int, unit: str) -> None:
+    """Refuse a curve whose numbers are wrong, naming the first bad row (its line in a CSV).
+
+    Wrong are a negative or non-increasing frequency, a modulus <= 0 and an envelope that
+    does not hold the modulus.
+    """
     f, m = cols["frequency"], cols["modulus"]
 
     def bad(c: str, i: int, message: str, expected: str) -> ConfigError:
@@ -247,20 +277,18 @@ def load_target(path: str | Path) -> Target:
                   "each frequency above the one before")
     if (m <= 0).any():
         raise bad("modulus", int(np.flatnonzero(m <= 0)[0]), "a modulus is not > 0",
-                  f"a modulus > 0 {meta.unit}")
+                  f"a modulus > 0 {unit}")
     lower, upper = cols.get("lower"), cols.get("upper")
-    if lower is not None:
+    if lower is not None and upper is not None:
         for c, wrong, says in (("lower", (lower < 0) | (lower > m), "0 <= lower <= modulus"),
                                ("upper", upper < m, "upper >= modulus")):
             if wrong.any():
                 raise bad(c, int(np.flatnonzero(wrong)[0]), "the envelope does not hold the modulus",
                           says)
-    return Target(path, meta.quantity, meta.unit, meta.source, meta.description, f, m,
-                  cols.get("phase"), lower, upper, meta.output)
 
 
 def _numbers(col: pd.Series, path: Path, name: str, first: int) -> np.ndarray:
-    """A column as finite floats, or the first bad row named."""
+    """Return a column as finite floats, or refuse it naming the first bad row."""
     values = pd.to_numeric(col, errors="coerce").to_numpy(float)
     wrong = ~np.isfinite(values)
     if wrong.any():
