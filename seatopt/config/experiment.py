@@ -1,6 +1,9 @@
-"""The schema of experiment files (``configs/experiments/``): the model reference, design
-variables, objective (:mod:`seatopt.config.terms`), extra outputs, load cases,
-constraints, occupants and the optimizer (:mod:`seatopt.config.optimizer`)."""
+"""The schema of experiment files (``configs/experiments/``).
+
+An experiment names the model reference, design variables, objective
+(:mod:`seatopt.config.terms`), extra outputs, load cases, constraints, occupants and the
+optimizer (:mod:`seatopt.config.optimizer`).
+"""
 
 from __future__ import annotations
 
@@ -41,7 +44,12 @@ class Variable(Strict):
             raise ValueError("give both lower and upper")
         if not explicit and self.scale is None:
             raise ValueError("give lower and upper, or scale: [low, high]")
-        lo, hi = (self.lower, self.upper) if explicit else self.scale
+        if explicit:
+            assert self.lower is not None and self.upper is not None  # both given: checked above
+            lo, hi = self.lower, self.upper
+        else:
+            assert self.scale is not None  # neither bound: scale given, checked above
+            lo, hi = self.scale
         if lo >= hi:
             raise ValueError(f"lower bound {lo} must be below upper bound {hi}")
         if lo < 0:
@@ -68,8 +76,10 @@ class LoadCase(Strict):
 
 
 class Occupant(Strict):
-    """One occupant: a body mass (the model's segment masses scaled) and/or explicit
-    parameter overrides (SI units)."""
+    """One occupant: a body mass and/or explicit parameter overrides (SI units).
+
+    A body mass scales the model's segment masses.
+    """
 
     body_mass: float | None = Field(default=None, gt=0, description="[kg]")
     parameters: dict[str, float] = Field(default_factory=dict)
@@ -115,8 +125,10 @@ class Occupants(Strict):
 
 
 class Experiment(Strict):
-    """An experiment file: one model, its design variables, one objective, the GA; and
-    optionally extra outputs, static load cases, constraints and occupants."""
+    """An experiment file: one model, its design variables, one objective, the GA.
+
+    Optionally also extra outputs, static load cases, constraints and occupants.
+    """
 
     name: str
     description: str = ""
@@ -136,7 +148,8 @@ class Experiment(Strict):
 
     @model_validator(mode="after")
     def _terms(self) -> Experiment:
-        terms = {("objective", "terms", k): t for k, t in self.objective.terms.items()}
+        terms: dict[tuple[str, ...], Term] = {
+            ("objective", "terms", k): t for k, t in self.objective.terms.items()}
         terms.update({("objective", "report", k): t for k, t in self.objective.report.items()})
         terms.update({("constraints", k): t for k, t in self.constraints.items()})
         for loc, t in terms.items():
@@ -167,8 +180,13 @@ class Experiment(Strict):
         return out
 
     def batch_values(self) -> int:
-        """How many values one generation evaluates in one call: seeds x population x the
-        band points of the terms and constraints."""
+        """Count the values one generation evaluates in one call.
+
+        Returns
+        -------
+        int
+            Seeds x population x the band points of the terms and constraints.
+        """
         g, o = self.objective.grid, self.optimizer
         terms = [*self.objective.terms.values(), *self.constraints.values()]
         points = sum(int((t.band[1] - t.band[0]) / g.df) + 1 for t in terms if t.band is not None)
@@ -176,7 +194,7 @@ class Experiment(Strict):
 
     @model_validator(mode="after")
     def _batch_limit(self) -> Experiment:
-        """The size of a generation's call is known (and refused) before any array is made."""
+        """Refuse a generation's call too large, before any array is made."""
         values = self.batch_values()
         if values > limits.get("batch_values"):
             raise Located(("optimizer", "population"), limits.message("batch_values", values))
