@@ -43,14 +43,17 @@ from seatopt.config.base import Located, first_error
 
 
 class Registry(MutableMapping[str, Any]):
-    """Names to plug-ins; built-ins given as ``"module:attribute"`` are imported on first
-    lookup. ``kind`` names the plug-in in error messages (``"aggregate"``)."""
+    """Names to plug-ins; built-ins given as ``"module:attribute"`` are imported on first lookup.
+
+    ``kind`` names the plug-in in error messages (``"aggregate"``).
+    """
 
     def __init__(self, kind: str, builtins: dict[str, str]) -> None:
         self.kind = kind
         self._entries: dict[str, Any] = dict(builtins)
 
     def __getitem__(self, name: str) -> Any:
+        """Return the plug-in ``name``, importing a built-in on its first lookup."""
         entry = self._entries[name]
         if isinstance(entry, str):  # a built-in not loaded yet
             module, attribute = entry.split(":")
@@ -58,18 +61,23 @@ class Registry(MutableMapping[str, Any]):
         return entry
 
     def __setitem__(self, name: str, value: Any) -> None:
+        """Set ``name`` to ``value`` (replacing an entry; :meth:`register` refuses that)."""
         self._entries[name] = value
 
     def __delitem__(self, name: str) -> None:
+        """Remove the entry ``name``."""
         del self._entries[name]
 
     def __iter__(self) -> Iterator[str]:
+        """Iterate over the registered names, in the order they were added."""
         return iter(self._entries)
 
     def __len__(self) -> int:
+        """Return the number of registered names."""
         return len(self._entries)
 
     def __contains__(self, name: object) -> bool:
+        """Whether ``name`` is registered (without importing a built-in)."""
         return name in self._entries
 
     def register(self, name: str, value: Any) -> Any:
@@ -80,8 +88,13 @@ class Registry(MutableMapping[str, Any]):
         return value
 
     def check(self, name: Any, loc: tuple = ()) -> Any:
-        """The plug-in registered as ``name``; else a :class:`~seatopt.config.base.Located`
-        error at ``loc`` listing the registered names."""
+        """Return the plug-in registered as ``name``, or refuse the name.
+
+        Raises
+        ------
+        Located
+            At ``loc``, listing the registered names, when ``name`` is not one of them.
+        """
         if not isinstance(name, str) or name not in self._entries:
             names = [repr(n) for n in self]
             listed = ", ".join(names[:-1]) + f" or {names[-1]}" if len(names) > 1 else "".join(names)
@@ -102,10 +115,19 @@ class AggregateOptions(BaseModel):
     DOMAIN_FIELDS: ClassVar[dict[str, tuple[str, ...]]] = {}
 
     def prepare(self, base: Path | None) -> dict[str, str]:
-        """Read the files the options name (an input table, a record), relative to the
-        folder ``base`` of the file that wrote them, and check them; returns ``{file:
-        content digest}`` (what the run id adds, so that another file's content is another
-        run). Nothing to read by default."""
+        """Read and check the files the options name (an input table, a record).
+
+        Parameters
+        ----------
+        base : Path or None
+            The folder of the file that wrote the options; their paths are relative to it.
+
+        Returns
+        -------
+        dict
+            ``{file: content digest}``: what the run id adds, so that another file's
+            content is another run. Nothing to read by default.
+        """
         return {}
 
 
@@ -113,15 +135,18 @@ class NoOptions(AggregateOptions):
     """An aggregate without options."""
 
 
-Evaluate = Callable[[np.ndarray, np.ndarray | None, AggregateOptions], np.ndarray]
-Points = Callable[[tuple[float, float] | None, np.ndarray, AggregateOptions], np.ndarray]
+# The ``opts`` an aggregate's callables receive are its own options model (a subclass of
+# AggregateOptions): a callable's parameters are contravariant, so the aliases say Any.
+Evaluate = Callable[[np.ndarray, np.ndarray | None, Any], np.ndarray]
+Points = Callable[[tuple[float, float] | None, np.ndarray, Any], np.ndarray]
 Domain = Literal["frequency", "static", "time"]
 
 
 @dataclass(frozen=True)
 class TimeDomain:
-    """How an aggregate is computed from a time-domain simulation
-    (:func:`seatopt.model.timedomain.simulate`), for a term of one output.
+    """How an aggregate is computed from a time-domain simulation, for a term of one output.
+
+    The simulation is :func:`seatopt.model.timedomain.simulate`.
 
     Attributes
     ----------
@@ -143,9 +168,9 @@ class TimeDomain:
 
     channels: Callable[..., list]
     reduce: Callable[..., np.ndarray]
-    required: Callable[[AggregateOptions], bool] = lambda opts: False
+    required: Callable[[Any], bool] = lambda opts: False
 # (options, model, output name) -> options ready to evaluate (what they name read and checked)
-Prepare = Callable[[AggregateOptions, Any, str], AggregateOptions]
+Prepare = Callable[[Any, Any, str], AggregateOptions]
 
 
 @dataclass(frozen=True)
@@ -203,8 +228,19 @@ class Aggregate:
     prepare: Prepare | None = None
 
     def domain_for(self, opts: AggregateOptions, nonlinear: bool) -> Domain:
-        """The domain a term of this aggregate is evaluated in, on a model that is
-        ``nonlinear`` (has end stops or friction) or not, with options ``opts``."""
+        """Return the domain a term of this aggregate is evaluated in.
+
+        Parameters
+        ----------
+        opts : AggregateOptions
+            The term's options.
+        nonlinear : bool
+            Whether the model has end stops or friction.
+
+        Returns
+        -------
+        {"frequency", "static", "time"}
+        """
         if self.domain == "frequency" and self.time is not None and (
                 nonlinear or self.time.required(opts)):
             return "time"
@@ -226,8 +262,7 @@ def register_aggregate(name: str, evaluate: Evaluate | None, *,
                        unit: str | None = None, time: TimeDomain | None = None,
                        values: Literal["modulus", "complex"] = "modulus",
                        files: tuple[str, ...] = (), prepare: Prepare | None = None) -> Aggregate:
-    """Make an :class:`Aggregate` and add it to :data:`AGGREGATES` (a name may be
-    registered once).
+    """Make an :class:`Aggregate` and add it to :data:`AGGREGATES` (a name may be registered once).
 
     Parameters
     ----------
