@@ -30,7 +30,7 @@ evaluator's tiers solved is counted in :attr:`Problem.counts`; the designs simul
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -94,9 +94,11 @@ class Problem:
         self.over_occupants.update({n: t.occupants or "worst" for n, t in self.constraints.items()})
 
     def _complex(self, t: Term) -> bool:
-        """Whether a frequency term is solved complex (by
-        :func:`seatopt.model.biodynamic.evaluate_output`): its aggregate takes the complex
-        response, or its output is of a biodynamic kind; else ``|H|`` by the fast path."""
+        """Whether a frequency term is solved complex, else ``|H|`` by the fast path.
+
+        It is (by :func:`seatopt.model.biodynamic.evaluate_output`) when its aggregate takes
+        the complex response, or its output is of a biodynamic kind.
+        """
         return (AGGREGATES[t.aggregate].values == "complex"
                 or self.model.output_kinds[t.output] != "response")
 
@@ -108,8 +110,10 @@ class Problem:
         return P
 
     def occupant_params(self, X: np.ndarray) -> np.ndarray:
-        """Parameter rows for every design and occupant, (B * O, P), design-major; the
-        nominal occupant alone (B, P) when the experiment lists none."""
+        """Return parameter rows for every design and occupant, (B * O, P), design-major.
+
+        The nominal occupant alone, (B, P), when the experiment lists none.
+        """
         X = np.asarray(X, float)
         if self.occupant_rows is None:
             return self.params(X)
@@ -119,8 +123,13 @@ class Problem:
 
     # ----------------------------------------------------------------- terms
     def per_occupant(self, X: np.ndarray, names: list[str] | None = None) -> dict[str, np.ndarray]:
-        """Each term's (report entry's, constraint's) value before aggregating over occupants,
-        ``{name: (B, O)}`` (O = 1 without occupants)."""
+        """Return each term's (report entry's, constraint's) value before aggregating over occupants.
+
+        Returns
+        -------
+        dict
+            ``{name: (B, O)}`` (O = 1 without occupants).
+        """
         X = np.asarray(X, float)
         B = X.shape[0]
         allterms = {**self.terms, **self.report, **self.constraints}
@@ -155,6 +164,7 @@ class Problem:
         static_names = [n for n in names if self.domains[n] == "static"]
         for case in dict.fromkeys(allterms[n].load for n in static_names):
             these = [n for n in static_names if allterms[n].load == case]
+            assert case is not None  # a static term names its load case (Term checks it)
             values = self.static(P, case, [allterms[n].output for n in these])
             for j, n in enumerate(these):
                 t = allterms[n]
@@ -163,8 +173,10 @@ class Problem:
         return {n: out[n].reshape(B, n_occ) for n in names}
 
     def simulated_terms(self, P: np.ndarray, terms: dict[str, Term]) -> dict[str, np.ndarray]:
-        """Time-domain terms for parameter rows ``P`` (B, P): ``{name: (B,)}``, one
-        simulation per input and time settings (the histories made once per problem)."""
+        """Compute time-domain terms for parameter rows ``P`` (B, P): ``{name: (B,)}``.
+
+        One simulation per input and time settings (the histories made once per problem).
+        """
         groups: dict[tuple, list[str]] = {}
         for n, t in terms.items():
             u = self.model.spec.outputs[t.output].input
@@ -192,10 +204,14 @@ class Problem:
         return out
 
     def static(self, P: np.ndarray, case: str, outputs: list[str]) -> np.ndarray:
-        """Static outputs [m, rad] under load case ``case`` for parameter rows ``P``,
-        shape (len(P), len(outputs))."""
+        """Solve the static outputs [m, rad] under load case ``case`` for parameter rows ``P``.
+
+        Returns
+        -------
+        ndarray, shape (len(P), len(outputs))
+        """
         lc = self.exp.config.load_cases[case]
-        acc = dict(lc.frame_acceleration)
+        acc: dict[str, float] = {k: v for k, v in lc.frame_acceleration.items()}  # str keys
         acc["vertical"] = acc.get("vertical", 0.0) + lc.gravity
         return self.model.static_response(P, acc, outputs)
 
@@ -208,27 +224,32 @@ class Problem:
         return v.min(axis=1) if limit and limit[0] == "min" else v.max(axis=1)
 
     def values(self, X: np.ndarray, names: list[str] | None = None) -> dict[str, np.ndarray]:
-        """Each term's, report entry's and constraint's value per design, aggregated over the occupants,
-        ``{name: (B,)}``."""
+        """Return each term's, report entry's and constraint's value per design.
+
+        Each is aggregated over the occupants: ``{name: (B,)}``.
+        """
         return {n: self._over_occupants(n, v) for n, v in self.per_occupant(X, names).items()}
 
     def violations(self, values: dict[str, np.ndarray]) -> np.ndarray:
         """G (B, n_constr) from constraint values: ``value - max`` or ``min - value``."""
         cols = []
         for n, t in self.constraints.items():
+            assert t.limit is not None  # a constraint has exactly one of max and min
             kind, lim = t.limit
             cols.append(values[n] - lim if kind == "max" else lim - values[n])
         B = len(next(iter(values.values()))) if values else 0
         return np.stack(cols, axis=1) if cols else np.zeros((B, 0))
 
     def combine(self, metrics: dict[str, np.ndarray]) -> np.ndarray:
-        """The weighted sum of the objective terms from :meth:`metrics`."""
-        return sum(t.weight * metrics[n] for n, t in self.terms.items())
+        """Return the weighted sum of the objective terms from :meth:`metrics`."""
+        # (B,) arrays, at least one term (Objective checks it): the sum is an array
+        return cast(np.ndarray, sum(t.weight * metrics[n] for n, t in self.terms.items()))
 
     # ----------------------------------------------------------------- what optimisers call
     def __call__(self, X: np.ndarray) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-        """The GA's scalar path: the weighted sum of the terms with non-zero weight (B,),
-        and, when the experiment has constraints, G (B, n_constr) beside it.
+        """Evaluate the GA's scalar path: the weighted sum of the terms with non-zero weight (B,).
+
+        When the experiment has constraints, G (B, n_constr) is returned beside it.
 
         A design whose response is not finite (a singular system) gets ``inf`` or ``nan``;
         :mod:`seatopt.optimize` penalises and counts it.
@@ -245,24 +266,28 @@ class Problem:
         return (y, self.violations(vals)) if self.n_constr else y
 
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """F (B, n_obj) and G (B, n_constr), as pymoo's ``Problem`` returns them."""
+        """Return F (B, n_obj) and G (B, n_constr), as pymoo's ``Problem`` returns them."""
         X = np.asarray(X, float)
         if not self.vector:
             out = self(X)
-            y, G = out if self.n_constr else (out, np.zeros((X.shape[0], 0)))
+            y, G = out if isinstance(out, tuple) else (out, np.zeros((X.shape[0], 0)))
             return y[:, None], G
         vals = self.values(X)
         return np.stack([vals[n] for n in self.term_names], axis=1), self.violations(vals)
 
     # ----------------------------------------------------------------- stored metrics
     def metrics(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """What a run stores per design: every term, report entry and constraint by name,
-        each aggregated over the occupants, ``{name: (B,)}``."""
+        """Return what a run stores per design: every term, report entry and constraint by name.
+
+        Each is aggregated over the occupants: ``{name: (B,)}``.
+        """
         return self.values(X)
 
     def feasibility(self, values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Per constraint ``<name>_ok`` (it holds), plus ``feasible`` and ``violation``
-        (the sum of positive G), from constraint values."""
+        """Return per constraint ``<name>_ok`` (it holds), plus ``feasible`` and ``violation``.
+
+        From constraint values; ``violation`` is the sum of positive G.
+        """
         G = self.violations(values)
         out = {f"{n}_ok": G[:, j] <= 0 for j, n in enumerate(self.constraint_names)}
         out["violation"] = np.maximum(G, 0).sum(axis=1)
