@@ -1,5 +1,6 @@
-"""The ``fit`` aggregate: how far a model output sits from a target curve, and where it
-leaves the target's envelope.
+"""The ``fit`` aggregate: how far a model output sits from a target curve.
+
+Also where a curve leaves the target's envelope (:func:`envelope_excursions`).
 
 A term::
 
@@ -82,15 +83,29 @@ class FitOptions(AggregateOptions):
         return 1.0 if self.loaded.phase_deg is not None else 0.0
 
     def identity(self) -> dict[str, Any]:
-        """What the run id hashes in place of the written options: the target's content
-        (not its path: the same numbers elsewhere are the same run).
+        """Return what the run id hashes in place of the written options: the target's content.
+
+        Not its path: the same numbers elsewhere are the same run.
         """
         return {"target": f"sha256:{self.loaded.digest()}"}
 
 
 def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
-    """Read the term's target and check it against the output (kind, unit, phase,
-    envelope); returns the options holding it.
+    """Read the term's target and check it against the output (kind, unit, phase, envelope).
+
+    Parameters
+    ----------
+    opts : FitOptions
+        The term's options as written (``target`` made absolute).
+    model : Model
+        The experiment's model.
+    output : str
+        The term's output.
+
+    Returns
+    -------
+    FitOptions
+        A copy of ``opts`` holding the target (:attr:`FitOptions.loaded`).
 
     Raises
     ------
@@ -121,8 +136,10 @@ def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
     if opts.scale == "envelope":
         if not target.has_envelope:
             raise Located(("scale",), "scale 'envelope' needs the target's lower and upper columns")
-        if (target.upper <= target.lower).any():
-            i = int(np.flatnonzero(target.upper <= target.lower)[0])
+        lower, upper = target.lower, target.upper
+        assert lower is not None and upper is not None  # load_target: both or neither
+        if (upper <= lower).any():
+            i = int(np.flatnonzero(upper <= lower)[0])
             raise Located(("scale",), f"scale 'envelope': the target's range is empty at "
                           f"{target.frequency[i]:g} Hz (upper = lower)")
     out = opts.model_copy()
@@ -131,7 +148,7 @@ def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
 
 
 def _points(band: tuple[float, float] | None, grid: np.ndarray, opts: FitOptions) -> np.ndarray:
-    """The target's frequencies inside ``band`` (all without one) [Hz]."""
+    """Return the target's frequencies inside ``band`` (all without one) [Hz]."""
     f = opts.loaded.frequency
     if band is None:
         return f.copy()
@@ -146,15 +163,16 @@ def _index(target: Target, freq: np.ndarray) -> np.ndarray:
     return idx
 
 
-def fit_error(values: np.ndarray, freq: np.ndarray, opts: FitOptions) -> np.ndarray:
-    """The fit of the module docstring, per design.
+def fit_error(values: np.ndarray, freq: np.ndarray | None, opts: FitOptions) -> np.ndarray:
+    """Compute the fit of the module docstring, per design.
 
     Parameters
     ----------
     values : ndarray, shape (B, F), complex
         The output at ``freq`` [its unit].
     freq : ndarray, shape (F,)
-        Target frequencies [Hz] (those :func:`_points` chose).
+        Target frequencies [Hz] (those :func:`_points` chose); never None (that is for a
+        static aggregate).
     opts : FitOptions
         Prepared options.
 
@@ -164,13 +182,19 @@ def fit_error(values: np.ndarray, freq: np.ndarray, opts: FitOptions) -> np.ndar
         ``sqrt(E_mod^2 + (phase_weight E_phase)^2)`` [1]; NaN for a design whose response
         is not finite.
     """
+    assert freq is not None  # a frequency aggregate is given its points
     t = opts.loaded
     i = _index(t, freq)
     m = t.modulus[i]
-    s = m if opts.scale == "modulus" else (t.upper[i] - t.lower[i]) / 2
+    if opts.scale == "modulus":
+        s = m
+    else:
+        assert t.lower is not None and t.upper is not None  # prepare: envelope needs both
+        s = (t.upper[i] - t.lower[i]) / 2
     err = np.mean(((np.abs(values) - m) / s) ** 2, axis=1)
     w = opts.weight_of_phase
     if w > 0:
+        assert t.phase_deg is not None  # prepare: a phase weight needs the target's phase
         d = np.angle(values * np.exp(-1j * np.radians(t.phase_deg[i])))
         err = err + w**2 * np.mean(d**2, axis=1)
     return np.sqrt(err)
@@ -216,6 +240,7 @@ class Excursions:
         for a, b, side in self.intervals:
             span = f"{a:g} Hz" if a == b else f"{a:g}-{b:g} Hz"
             lines.append(f"  {span}: {side} the range")
+        assert self.largest is not None  # an interval has a largest excursion
         f, v, bound, rel = self.largest
         lines.append(f"largest excursion (relative to the bound it passes) at {f:g} Hz: {v:.4g}{u} "
                      f"against {bound:.4g}{u} ({100 * rel:+.1f} %)")
@@ -223,8 +248,18 @@ class Excursions:
 
 
 def envelope_excursions(target: Target, values: np.ndarray) -> Excursions:
-    """Where ``values`` (the curve's modulus at the target's frequencies, shape (N,))
-    leaves the target's range ``[lower, upper]``.
+    """Find where a curve leaves the target's range ``[lower, upper]``.
+
+    Parameters
+    ----------
+    target : Target
+        A target with an envelope.
+    values : array_like, shape (N,)
+        The curve's modulus at the target's frequencies [the target's unit].
+
+    Returns
+    -------
+    Excursions
 
     Raises
     ------
@@ -233,10 +268,12 @@ def envelope_excursions(target: Target, values: np.ndarray) -> Excursions:
     """
     if not target.has_envelope:
         raise ValueError("the target has no lower/upper envelope")
+    lower, upper = target.lower, target.upper
+    assert lower is not None and upper is not None  # load_target: both or neither
     v = np.asarray(values, float)
     if v.shape != target.frequency.shape:
         raise ValueError(f"values must have shape {target.frequency.shape}, not {v.shape}")
-    above, below = v > target.upper, v < target.lower
+    above, below = v > upper, v < lower
     side = np.where(above, 1, np.where(below, -1, 0))
     intervals: list[tuple[float, float, str]] = []
     start = None
@@ -250,7 +287,7 @@ def envelope_excursions(target: Target, values: np.ndarray) -> Excursions:
             start = i
     largest = None
     if intervals:
-        bound = np.where(above, target.upper, target.lower)
+        bound = np.where(above, upper, lower)
         with np.errstate(divide="ignore", invalid="ignore"):
             rel = np.where(side != 0, (v - bound) / bound, 0.0)
         k = int(np.argmax(np.abs(np.where(side != 0, rel, 0.0))))
