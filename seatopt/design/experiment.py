@@ -27,7 +27,7 @@ from seatopt.config.optimizer import optimizer_fields
 from seatopt.config.overrides import apply, blamed, culprit, run_name, with_weights
 from seatopt.config.registry import AGGREGATES
 from seatopt.config.terms import Grid, Term, merge_objectives, shorthand_terms
-from seatopt.config.yamlio import Lines, locate, parse_yaml, tag_lines
+from seatopt.config.yamlio import FileLines, Lines, locate, parse_yaml, tag_lines
 from seatopt.design.export import load_design
 from seatopt.design.terms import term_unit
 from seatopt.errors import ConfigError, SeatoptError
@@ -56,15 +56,18 @@ REMOVABLE: dict[str, tuple[str, ...]] = {
 }
 
 
-def _merge_experiment(base: dict, patch: dict, file: Path | None = None, lines: Lines | None = None
+def _merge_experiment(base: dict, patch: dict, file: Path, lines: FileLines | None = None
                       ) -> dict:
-    """``extends`` for experiments: the inherited entries the extending file's ``remove:``
-    names are deleted (:func:`seatopt.config.extends.remove_entries`), then the file is
-    merged recursively, the extending file winning; an objective form given by the
-    extending file replaces the base's other form; an ``optimizer.algorithm`` other than the
-    base's keeps only the base's optimizer fields that algorithm has. What would change
-    nothing (``constraints: {}`` over a base's constraints) is an error
-    (:func:`seatopt.config.extends.refuse_empty`)."""
+    """Merge one extending experiment file (``patch``, with its ``lines``) into its ``base``.
+
+    The inherited entries the extending file's ``remove:`` names are deleted
+    (:func:`seatopt.config.extends.remove_entries`), then the file is merged recursively,
+    the extending file winning; an objective form given by the extending file replaces the
+    base's other form; an ``optimizer.algorithm`` other than the base's keeps only the
+    base's optimizer fields that algorithm has. What would change nothing
+    (``constraints: {}`` over a base's constraints) is an error
+    (:func:`seatopt.config.extends.refuse_empty`).
+    """
     lines = lines or {}
     patch = dict(patch)
     remove = patch.pop("remove", None)
@@ -87,10 +90,13 @@ def _merge_experiment(base: dict, patch: dict, file: Path | None = None, lines: 
     return _deep_merge(base, patch)
 
 
-def _remove(base: dict, remove: Any, patch: dict, file: Path | None, lines: Lines) -> dict:
-    """``base`` without the entries ``remove:`` names; removing every occupant drops the
-    ``occupants`` section (the terms are then evaluated at the model's own parameters)."""
-    objective = patch.get("objective") if isinstance(patch.get("objective"), dict) else {}
+def _remove(base: dict, remove: Any, patch: dict, file: Path, lines: FileLines) -> dict:
+    """Return ``base`` without the entries ``remove:`` names.
+
+    Removing every occupant drops the ``occupants`` section (the terms are then evaluated
+    at the model's own parameters).
+    """
+    objective = patch["objective"] if isinstance(patch.get("objective"), dict) else {}
     if isinstance(remove, dict) and "objective.terms" in remove and "terms" in objective:
         raise ConfigError("this file's objective.terms replace all of the base's terms: nothing "
                           "inherited is left to remove", file=file, field="remove.objective.terms",
@@ -185,15 +191,19 @@ class Resolved:
     files: dict[str, str] = dataclasses.field(default_factory=dict)  # field -> content digest
 
     def domain(self, name: str) -> str:
-        """Where the term, report entry or constraint ``name`` is evaluated: ``frequency``,
-        ``static`` or ``time`` (a frequency aggregate with a time-domain form is simulated
-        on a model with end stops or friction, or for a record input)."""
+        """Return where the term, report entry or constraint ``name`` is evaluated.
+
+        ``frequency``, ``static`` or ``time``: a frequency aggregate with a time-domain
+        form is simulated on a model with end stops or friction, or for a record input.
+        """
         return self.domains.get(name) or self.metrics[name].domain
 
     @property
     def hash(self) -> str:
-        """The run id: the hash of :meth:`identity` and of the code
-        (:func:`seatopt.io.provenance.code_identity`). Other code, other run folder."""
+        """The run id: the hash of :meth:`identity` and of the code.
+
+        The code is :func:`seatopt.io.provenance.code_identity`: other code, other run folder.
+        """
         return config_hash({"config": self.config_hash, "code": provenance.code_identity()})
 
     @property
@@ -202,7 +212,7 @@ class Resolved:
         return config_hash(self.identity())
 
     def identity(self) -> dict[str, Any]:
-        """What determines the numbers: config minus seeds and output, plus the model."""
+        """Return what determines the numbers: config minus seeds and output, plus the model."""
         cfg = self.config.model_dump(mode="json")
         cfg["optimizer"].pop("seeds")
         cfg.pop("output")
@@ -219,8 +229,10 @@ class Resolved:
 
     @property
     def problem_hash(self) -> str:
-        """Hash of the optimisation problem alone (model, variables, objective): what a
-        best-known value belongs to, whatever optimiser found it."""
+        """Hash of the optimisation problem alone (model, variables, objective).
+
+        What a best-known value belongs to, whatever optimiser found it.
+        """
         ident = self.identity()
         ident.pop("optimizer")
         ident.pop("name")
@@ -228,11 +240,12 @@ class Resolved:
 
     @property
     def run_dir(self) -> Path:
+        """The run folder, ``<output>/<name>/<run id>``."""
         return Path(self.config.output) / self.config.name / self.hash
 
     # ----------------------------------------------------------------- variants
     def with_seeds(self, seeds: Any) -> Resolved:
-        """The same experiment with other seeds (validated: distinct, >= 0, the limits)."""
+        """Return the same experiment with other seeds (validated: distinct, >= 0, the limits)."""
         data = self.config.optimizer.model_dump(mode="json")
         data["seeds"] = [int(s) for s in seeds]
         try:
@@ -248,8 +261,11 @@ class Resolved:
         return dataclasses.replace(self, config=cfg)
 
     def with_grid(self, *, df: float) -> Resolved:
-        """The same experiment on a grid of step ``df`` [Hz] (the limits lifted: it serves
-        a check of one design at a time, e.g. the grid check of an optimum)."""
+        """Return the same experiment on a grid of step ``df`` [Hz].
+
+        The limits are lifted: it serves a check of one design at a time, e.g. the grid
+        check of an optimum.
+        """
         objective = self.config.objective
         with limits.lifted():
             grid = Grid(fmin=objective.grid.fmin, fmax=objective.grid.fmax, df=df)
@@ -262,21 +278,28 @@ class Resolved:
     # ----------------------------------------------------------------- what it stores
     @property
     def metrics(self) -> dict[str, Term]:
-        """Everything a run stores per design beside the objective: the terms, the report
-        entries and the constraints, by name."""
+        """Everything a run stores per design beside the objective, by name.
+
+        The terms, the report entries and the constraints.
+        """
         return {**self.terms, **self.report, **self.constraints}
 
     @property
     def objective_unit(self) -> str:
-        """The unit of the objective: that of its weighted terms when they share one,
-        else ``mixed``."""
+        """The unit of the objective: that of its weighted terms when they share one.
+
+        Else ``mixed``.
+        """
         units = {term_unit(t, self.model) for t in self.terms.values() if t.weight > 0}
         return units.pop() if len(units) == 1 else "mixed"
 
     def units(self) -> dict[str, str]:
-        """The unit of every column a run stores about a design: ``objective``, each term,
-        report entry and constraint (:func:`seatopt.design.terms.term_unit`), the total
-        constraint ``violation`` and each variable."""
+        """Return the unit of every column a run stores about a design.
+
+        ``objective``, each term, report entry and constraint
+        (:func:`seatopt.design.terms.term_unit`), the total constraint ``violation`` and
+        each variable.
+        """
         m = self.model
         out = {"objective": self.objective_unit,
                **{n: term_unit(t, m) for n, t in self.metrics.items()}}
@@ -287,11 +310,14 @@ class Resolved:
         return out
 
     def error(self, loc: tuple, message: str, **kw: Any) -> ConfigError:
-        """A :class:`ConfigError` located at the field ``loc`` of the experiment (its file
-        and line, a base file's for an inherited field)."""
+        """Make a :class:`ConfigError` located at the field ``loc`` of the experiment.
+
+        Its file and line: a base file's for an inherited field.
+        """
         return _err(self.source, self.lines, loc, message, **kw)
 
     def __repr__(self) -> str:
+        """Show the name, source, model, objective, variables, optimizer and run folder."""
         c, o = self.config, self.config.optimizer
         src = f" from {self.source}" if self.source else ""
         seeds = o.seeds if len(o.seeds) <= 6 else f"[{o.seeds[0]}, ..., {o.seeds[-1]}] ({len(o.seeds)})"
@@ -305,8 +331,10 @@ class Resolved:
 
 
 def objective_text(objective: Any) -> str:
-    """The objective as a formula, ``y = 0.5*RMS(sth_x, 1-2 Hz) + 0.5*RMS(sth, 4-8 Hz)``;
-    a vector objective as ``minimise (RMS(sth_x, 1-2 Hz), RMS(sth, 4-8 Hz))``."""
+    """Write the objective as a formula, ``y = 0.5*RMS(sth_x, 1-2 Hz) + 0.5*RMS(sth, 4-8 Hz)``.
+
+    A vector objective as ``minimise (RMS(sth_x, 1-2 Hz), RMS(sth, 4-8 Hz))``.
+    """
     vector = objective.combine == "vector"
     terms = []
     for t in objective.terms.values():
@@ -318,8 +346,11 @@ def objective_text(objective: Any) -> str:
 
 
 def term_text(term: Term) -> str:
-    """A term as its aggregate of its output, ``RMS(sth, 4–8 Hz)``, ``abs(pelvis_sag, load
-    gravity)``, ``a_w(sth)``: over its band, under its load case, or as its aggregate says."""
+    """Write a term as its aggregate of its output.
+
+    ``RMS(sth, 4–8 Hz)``, ``abs(pelvis_sag, load gravity)``, ``a_w(sth)``: over its band,
+    under its load case, or as its aggregate says.
+    """
     where = (f", {term.band[0]:g}–{term.band[1]:g} Hz" if term.band is not None else
              f", load {term.load}" if term.load is not None else "")
     return f"{_AGGREGATE_TEXT.get(term.aggregate, term.aggregate)}({term.output}{where})"
@@ -328,13 +359,14 @@ def term_text(term: Term) -> str:
 _AGGREGATE_TEXT = {"rms": "RMS", "max": "max"}
 
 
-def _origin(lines: dict, loc: tuple, file: Path | None) -> Path | None:
-    """The file that wrote the field at ``loc`` (a base file, for an inherited field)."""
+def _origin(lines: Lines, loc: tuple, file: Path | None) -> Path | None:
+    """Return the file that wrote the field at ``loc`` (a base file, for an inherited field)."""
     where = locate(lines, loc)
     return Path(where[0]) if where and where[0] else file
 
 
-def _err(resolved_file, lines, loc: tuple, message: str, **kw) -> ConfigError:
+def _err(resolved_file: Path | None, lines: Lines, loc: tuple, message: str, **kw: Any
+         ) -> ConfigError:
     where = locate(lines, loc)
     return ConfigError(message, file=(where[0] if where and where[0] else resolved_file),
                        field=".".join(map(str, loc)), line=where[1] if where else None, **kw)
@@ -369,6 +401,8 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
     ConfigError, ModelError
         Located errors (file, field, line).
     """
+    lines: Lines
+    file: Path | None
     if isinstance(source, dict):
         data, lines, file = copy.deepcopy(source), {}, None
     else:
@@ -395,59 +429,14 @@ def _resolve(data: dict, lines: Lines, file: Path | None, model_file: str | Path
     _apply_design(data, lines, file)
     _absolute_files(data, lines, file)
     cfg: Experiment = validate(Experiment, data, file=file, lines=lines)
-    model_name = cfg.model.name
-    if paths.looks_like_path(model_name):
-        # A model path is relative to the experiment file that names it (never the cwd).
-        origin = _origin(lines, ("model", "name"), file)
-        p = Path(model_name)
-        if model_file is not None:
-            p = Path(model_file)
-        elif not p.is_absolute() and origin is not None:
-            p = origin.parent / p
-        problem = paths.not_a_file(p)
-        if problem:
-            raise _err(file, lines, ("model", "name"), f"the model file {problem}: {p}",
-                       expected="a model name or a path relative to this file")
-        model_name = str(p)
-    try:
-        model = load_model(model_name)
-    except SeatoptError as exc:
-        if exc.file is None:
-            raise _err(file, lines, ("model", "name"), exc.message, expected=exc.expected) from None
-        raise
+    model = _model(cfg, lines, file, model_file)
     if cfg.outputs:
         model = _with_outputs(model, cfg, file, lines)
     try:
         base = np.asarray(model.params(cfg.model.parameters))[0]  # plain floats for numerics
     except SeatoptError as exc:
         raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
-
-    names, lower, upper, integer = [], [], [], []
-    # Variables in name order: the GA's numbers then depend on the config's content, not
-    # on the order its keys were written in (the config hash ignores key order too).
-    for name, var in sorted(cfg.variables.items()):
-        if name not in model.param_index:
-            raise _err(file, lines, ("variables", name),
-                       f"variable {name!r} is not a parameter of model {model.name!r}",
-                       expected=f"one of {', '.join(model.param_names)}")
-        nominal = base[model.param_index[name]]
-        lo, hi = (var.lower, var.upper) if var.scale is None else (var.scale[0] * nominal,
-                                                                   var.scale[1] * nominal)
-        if var.integer:
-            lo, hi = float(np.ceil(lo)), float(np.floor(hi))
-            if lo > hi:
-                raise _err(file, lines, ("variables", name),
-                           f"no integer lies between the bounds {lo} and {hi}")
-        if not lo <= nominal <= hi:
-            warnings.warn(f"{file or 'config'}: variables.{name}: nominal value {nominal:g} lies "
-                          f"outside the bounds [{lo:g}, {hi:g}]", NominalOutsideBounds, stacklevel=3)
-        if cfg.optimizer.encoding == "log" and lo <= 0:
-            raise _err(file, lines, ("variables", name), "log encoding needs a lower bound > 0",
-                       found=f"{lo:g}")
-        names.append(name)
-        lower.append(lo)
-        upper.append(hi)
-        integer.append(var.integer)
+    names, lower, upper, integer = _variables(cfg, model, base, file, lines)
 
     obj = cfg.objective
     where = {**{n: ("objective", "terms", n) for n in obj.terms},
@@ -477,10 +466,84 @@ def _resolve(data: dict, lines: Lines, file: Path | None, model_file: str | Path
                     applied, domains, files)
 
 
+def _model(cfg: Experiment, lines: Lines, file: Path | None, model_file: str | Path | None
+           ) -> Model:
+    """Load the experiment's model: a name in ``configs/models``, or a path.
+
+    A model path is relative to the experiment file that names it, or is ``model_file``
+    when given.
+    """
+    model_name = cfg.model.name
+    if paths.looks_like_path(model_name):
+        # A model path is relative to the experiment file that names it (never the cwd).
+        origin = _origin(lines, ("model", "name"), file)
+        p = Path(model_name)
+        if model_file is not None:
+            p = Path(model_file)
+        elif not p.is_absolute() and origin is not None:
+            p = origin.parent / p
+        problem = paths.not_a_file(p)
+        if problem:
+            raise _err(file, lines, ("model", "name"), f"the model file {problem}: {p}",
+                       expected="a model name or a path relative to this file")
+        model_name = str(p)
+    try:
+        model = load_model(model_name)
+    except SeatoptError as exc:
+        if exc.file is None:
+            raise _err(file, lines, ("model", "name"), exc.message, expected=exc.expected) from None
+        raise
+    return model
+
+
+def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | None, lines: Lines
+               ) -> tuple[list[str], list[float], list[float], list[bool]]:
+    """Return the design variables' names, lower and upper bounds [SI units] and integer flags.
+
+    A bound given as a scale multiplies the nominal value of ``base``; an integer
+    variable's bounds are rounded inwards.
+    """
+    names: list[str] = []
+    lower: list[float] = []
+    upper: list[float] = []
+    integer: list[bool] = []
+    # Variables in name order: the GA's numbers then depend on the config's content, not
+    # on the order its keys were written in (the config hash ignores key order too).
+    for name, var in sorted(cfg.variables.items()):
+        if name not in model.param_index:
+            raise _err(file, lines, ("variables", name),
+                       f"variable {name!r} is not a parameter of model {model.name!r}",
+                       expected=f"one of {', '.join(model.param_names)}")
+        nominal = base[model.param_index[name]]
+        if var.scale is None:
+            assert var.lower is not None and var.upper is not None  # Variable: bounds or scale
+            lo, hi = var.lower, var.upper
+        else:
+            lo, hi = var.scale[0] * nominal, var.scale[1] * nominal
+        if var.integer:
+            lo, hi = float(np.ceil(lo)), float(np.floor(hi))
+            if lo > hi:
+                raise _err(file, lines, ("variables", name),
+                           f"no integer lies between the bounds {lo} and {hi}")
+        if not lo <= nominal <= hi:
+            warnings.warn(f"{file or 'config'}: variables.{name}: nominal value {nominal:g} lies "
+                          f"outside the bounds [{lo:g}, {hi:g}]", NominalOutsideBounds, stacklevel=4)
+        if cfg.optimizer.encoding == "log" and lo <= 0:
+            raise _err(file, lines, ("variables", name), "log encoding needs a lower bound > 0",
+                       found=f"{lo:g}")
+        names.append(name)
+        lower.append(lo)
+        upper.append(hi)
+        integer.append(var.integer)
+    return names, lower, upper, integer
+
+
 def _domains(cfg: Experiment, model: Model, where: dict[str, tuple], file: Path | None,
              lines: Lines) -> tuple[dict[str, str], dict[str, str]]:
-    """Where each term, report entry and constraint is evaluated, with its input files read
-    (relative to the file that wrote them) and checked; ``(domains, {field: digest})``.
+    """Return where each term, report entry and constraint is evaluated, and its input files.
+
+    The input files are read (relative to the file that wrote them) and checked; the
+    result is ``(domains, {field: digest})``.
 
     A frequency aggregate with a time-domain form (``a_w``, ``seat``, ``travel``) is
     simulated on a model with end stops or friction, or for a record input; any other
@@ -530,9 +593,12 @@ def _domains(cfg: Experiment, model: Model, where: dict[str, tuple], file: Path 
 
 
 def _prepared(t: Term, model: Model, loc: tuple, file: Path | None, lines: Lines) -> Term:
-    """The term with its aggregate's options prepared (a target read and checked against
-    the output, :attr:`seatopt.config.registry.Aggregate.prepare`); the term itself when
-    its aggregate prepares nothing."""
+    """Return the term with its aggregate's options prepared.
+
+    E.g. a target read and checked against the output
+    (:attr:`seatopt.config.registry.Aggregate.prepare`); the term itself when its
+    aggregate prepares nothing.
+    """
     agg = AGGREGATES[t.aggregate]
     if agg.prepare is None:
         return t
@@ -546,10 +612,13 @@ def _prepared(t: Term, model: Model, loc: tuple, file: Path | None, lines: Lines
 
 
 def _absolute_files(data: dict, lines: Lines, file: Path | None) -> None:
-    """The paths a term's aggregate options name (:attr:`Aggregate.files`, e.g. a fit's
-    target), made relative to the file that wrote them (the working directory for a
-    mapping), in place: the config then holds absolute paths, as a run's record needs."""
-    sections = []
+    """Make the paths a term's aggregate options name absolute, in place.
+
+    These are :attr:`Aggregate.files`, e.g. a fit's target, relative to the file that
+    wrote them (the working directory for a mapping): the config then holds absolute
+    paths, as a run's record needs.
+    """
+    sections: list[tuple[tuple[str, ...], Any]] = []
     objective = data.get("objective")
     if isinstance(objective, dict):
         sections += [(("objective", k), objective.get(k)) for k in ("terms", "report")]
@@ -572,9 +641,11 @@ def _absolute_files(data: dict, lines: Lines, file: Path | None) -> None:
 def _term_frequencies(terms: dict[str, Term], g: Grid, freq: np.ndarray, where: dict[str, tuple],
                       file: Path | None, lines: Lines, domains: dict[str, str]
                       ) -> dict[str, np.ndarray]:
-    """The frequencies [Hz] of every frequency term (``terms``: resolved, their options
-    prepared): the grid's points in its band, or the aggregate's own
-    (:attr:`seatopt.config.registry.Aggregate.points`)."""
+    """Return the frequencies [Hz] of every frequency term.
+
+    ``terms`` are resolved, their options prepared: the grid's points in the term's band,
+    or the aggregate's own (:attr:`seatopt.config.registry.Aggregate.points`).
+    """
     out = {}
     for name, t in terms.items():
         if domains.get(name, t.domain) != "frequency":
@@ -585,6 +656,7 @@ def _term_frequencies(terms: dict[str, Term], g: Grid, freq: np.ndarray, where: 
             if f.size == 0:
                 raise _err(file, lines, where[name], "the term's frequencies hold no point")
         else:
+            assert t.band is not None  # Term: a frequency aggregate without points has a band
             tol = 1e-9 * max(1.0, g.df)
             f = freq[(freq >= t.band[0] - tol) & (freq <= t.band[1] + tol)]
             if f.size == 0:
@@ -595,7 +667,7 @@ def _term_frequencies(terms: dict[str, Term], g: Grid, freq: np.ndarray, where: 
 
 
 def _with_outputs(model: Model, cfg: Experiment, file: Path | None, lines: Lines) -> Model:
-    """The model with the experiment's own outputs added (validated as a model's outputs)."""
+    """Return the model with the experiment's own outputs added (validated as a model's outputs)."""
     clash = sorted(set(cfg.outputs) & set(model.output_names))  # every kind of output
     if clash:
         raise _err(file, lines, ("outputs", clash[0]), f"model {model.name!r} already has an "
@@ -628,6 +700,7 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
     for name, o in occ.members.items():
         row = base.copy()
         if o.body_mass is not None:
+            assert occ.reference_body_mass is not None  # Occupants: body_mass needs it
             row[masses] = base[masses] * (o.body_mass / occ.reference_body_mass)
         for p, v in o.parameters.items():
             loc = ("occupants", "members", name, "parameters", p)
