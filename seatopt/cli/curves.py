@@ -1,6 +1,7 @@
-"""``seatopt curves``: a model's or a design's curves (modulus and phase of every output),
-and with ``--target`` how far one output sits from a target curve and where it leaves the
-target's range.
+"""``seatopt curves``: a model's or a design's curves (modulus and phase of every output).
+
+With ``--target``, also how far one output sits from a target curve and where it leaves
+the target's range.
 """
 
 from __future__ import annotations
@@ -20,9 +21,10 @@ from seatopt.run.result import CURVE_GRID
 
 
 def target_output(model: Model, target: Target, name: str | None) -> str:
-    """The output a target is compared with: ``name``; else the sidecar's ``output``, or
-    the output named like the target's quantity, when the model has it; else the only
-    output of the target's kind and unit.
+    """Return the output a target is compared with.
+
+    ``name``; else the sidecar's ``output``, or the output named like the target's
+    quantity, when the model has it; else the only output of the target's kind and unit.
     """
     if name is not None:
         if name not in model.output_kinds:
@@ -45,8 +47,10 @@ def target_output(model: Model, target: Target, name: str | None) -> str:
 
 def compare_target(model: Model, params: dict[str, float], label: str, target: Target,
                    output: str, fine: np.ndarray, plot: str | None) -> list[str]:
-    """The lines ``curves --target`` prints: the fit (as the ``fit`` aggregate computes
-    it) and, with an envelope, where the output leaves the range; the figure if ``plot``.
+    """Return the lines ``curves --target`` prints, and draw the figure if ``plot``.
+
+    The lines are the fit (as the ``fit`` aggregate computes it) and, with an envelope,
+    where the output leaves the range.
     """
     opts = prepare(FitOptions(target=str(target.file)), model, output)  # the same checks as a term
     at = model.frequency_response(target.frequency, params or None, outputs=[output])
@@ -91,6 +95,7 @@ def compare_target(model: Model, params: dict[str, float], label: str, target: T
 
 
 def cmd_curves(args: argparse.Namespace) -> int:
+    """Run ``seatopt curves``: write a design's curves and/or compare one with a target; the exit status."""
     model, params, label = resolve_design(args.model)
     params = {**params, **parse_parameters(args.set)}
     if args.out is None and args.target is None:
@@ -115,6 +120,7 @@ def cmd_curves(args: argparse.Namespace) -> int:
                           f"at {df.freq_hz[df[o].idxmax()]:.3f} Hz" for o in fr.outputs)
         print(f"wrote {args.out}: {len(df)} frequencies, modulus and phase [deg] of every output; {peaks}")
     if target is not None:
+        assert output is not None  # chosen with the target above
         print("\n".join(compare_target(model, params, label, target, output, f, args.plot)))
     elif args.plot:
         from seatopt.plots import response_figure  # deferred: matplotlib's start-up, for --plot only

@@ -1,5 +1,7 @@
-"""``seatopt describe``: a model's or a design's DOFs, elements, outputs, natural
-frequencies, damped modes, M and K, as plain text or (``--json``) as data for scripts.
+"""``seatopt describe``: what a model or a design is, as text or (``--json``) data.
+
+Its DOFs, elements, outputs, natural frequencies, damped modes, M and K; ``--json``
+writes them as data for scripts.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from seatopt.io import write_json
 
 
 def cmd_describe(args: argparse.Namespace) -> int:
+    """Run ``seatopt describe``: print (or write as JSON) a model's or design's summary; the exit status."""
     model, params, label = resolve_design(args.model)
     if args.json is not None:
         data = {**model.summary(params or None), "design": {"label": label, "parameters": params}}

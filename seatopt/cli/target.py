@@ -1,6 +1,7 @@
-"""``seatopt target``: write a target curve (table and sidecar) from one output of a model or
-a design, for a synthetic calibration: the worked example of docs/guide/occupants.md, or an
-identification check of a model's parameters.
+"""``seatopt target``: write a target curve (table and sidecar) from one output of a model.
+
+The model may be a design's. It serves a synthetic calibration: the worked example of
+docs/guide/occupants.md, or an identification check of a model's parameters.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from seatopt.errors import ConfigError
 
 
 def cmd_target(args: argparse.Namespace) -> int:
+    """Run ``seatopt target``: write one output's curve as a target table and sidecar; the exit status."""
     model, params, label = resolve_design(args.model)
     params = {**params, **parse_parameters(args.set)}
     if args.output not in model.output_kinds:
