@@ -1356,14 +1356,16 @@ class Model:
         for name, d in s.inputs.items():
             lines.append(f"  {name:8s} {d.kind:11s} {d.direction:10s} [{d.unit}]  {d.description}")
         lines.append(f"\nelements ({len(s.elements)}):")
+        w = max((len(n) for n in s.elements), default=6)  # names aligned, however long
         for name, e in s.elements.items():
             delta = " ".join(_term(a, q) for q, a in e.delta.items()).lstrip("+ ")
-            lines.append(f"  {name:6s} k={e.k!s:8s} c={e.c!s:8s} on {delta}  {e.description}")
+            lines.append(f"  {name:{w}s} k={e.k!s:8s} c={e.c!s:8s} on {delta}  {e.description}"
+                         .rstrip())
             if e.stops is not None:
                 st = e.stops
-                lines.append(f"         stops [{st.lower}, {st.upper}] k={st.k} c={st.c}")
+                lines.append(f"  {'':{w}s} stops [{st.lower}, {st.upper}] k={st.k} c={st.c}")
             if e.friction is not None:
-                lines.append(f"         friction {e.friction.force}*tanh(rate/{e.friction.velocity})")
+                lines.append(f"  {'':{w}s} friction {e.friction.force}*tanh(rate/{e.friction.velocity})")
         if s.stiffness:
             lines.append("\nextra stiffness terms:")
             for name, t in s.stiffness.items():
