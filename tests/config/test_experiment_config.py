@@ -99,12 +99,12 @@ def test_every_shipped_experiment_validates(path):
         exp = load_experiment(path)
     assert exp.source == path
     table = TABLE4 if exp.model.name == "headrest10" else TABLE5
-    if set(exp.names).isdisjoint(table):  # a calibration: the occupant's parameters, continuous
+    if exp.model.is_nonlinear:  # the suspension seat: its suspension's own variables
+        assert not set(exp.names) & set(table) and exp.integer.all()
+    elif set(exp.names).isdisjoint(table):  # a calibration: the occupant's parameters, continuous
         assert np.all(exp.lower > 0) and not exp.integer.any()
     elif path.stem in CELLS or "base" in path.parts:
         assert len(exp.names) == len(table)
-    elif exp.model.is_nonlinear:  # the suspension seat: its suspension's own variables
-        assert not set(exp.names) & set(table)
     else:  # other studies (e.g. comfort) may vary a subset, within the paper's bounds
         assert bounds(exp) == {n: tuple(map(float, table[n])) for n in exp.names}
     assert np.all(exp.lower < exp.upper)
