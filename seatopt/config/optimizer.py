@@ -83,6 +83,36 @@ class Niching(Strict):
         "one goes on with what is left (0: equal shares)")
 
 
+def without_inert(optimizer: dict[str, Any]) -> dict[str, Any]:
+    """Return a dumped optimizer config without the fields that do nothing in it.
+
+    What a run id hashes (:meth:`seatopt.design.experiment.Resolved.identity`): a field
+    that cannot change a number must not give another run folder. Inert are
+    ``polish.share`` unless ``polish.method`` is ``cma``, the ``islands`` migration
+    settings with one island, and ``decompose.handoff_patience`` when ``decompose`` is off.
+
+    Parameters
+    ----------
+    optimizer : dict
+        ``Experiment.optimizer`` dumped to JSON types (``model_dump(mode="json")``).
+
+    Returns
+    -------
+    dict
+        A copy without those fields (the others as given).
+    """
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in optimizer.items()}
+    polish, islands, decompose = out.get("polish"), out.get("islands"), out.get("decompose")
+    if isinstance(polish, dict) and polish.get("method") != "cma":
+        polish.pop("share", None)
+    if isinstance(islands, dict) and islands.get("count", 1) == 1:
+        islands.pop("migration_fraction", None)
+        islands.pop("migration_interval", None)
+    if isinstance(decompose, dict) and not decompose.get("enabled", False):
+        decompose.pop("handoff_patience", None)
+    return out
+
+
 class _Evolutionary(Strict):
     """What every optimiser has: the integer genome, its operators and the seeds."""
 

@@ -23,7 +23,7 @@ from seatopt.config import extends, limits, paths
 from seatopt.config.base import Located, validate
 from seatopt.config.experiment import Experiment
 from seatopt.config.modelspec import ParameterKind, check_parameter_value
-from seatopt.config.optimizer import optimizer_fields
+from seatopt.config.optimizer import optimizer_fields, without_inert
 from seatopt.config.overrides import apply, blamed, culprit, run_name, with_weights
 from seatopt.config.registry import AGGREGATES
 from seatopt.config.terms import Grid, Term, merge_objectives, shorthand_terms
@@ -215,6 +215,7 @@ class Resolved:
         """Return what determines the numbers: config minus seeds and output, plus the model."""
         cfg = self.config.model_dump(mode="json")
         cfg["optimizer"].pop("seeds")
+        cfg["optimizer"] = without_inert(cfg["optimizer"])  # a field that does nothing: not hashed
         cfg.pop("output")
         cfg.pop("description")
         cfg["model_spec"] = self.model.spec.model_dump(mode="json")

@@ -57,6 +57,32 @@ def test_the_optimizer_config_is_discriminated_on_algorithm():
     assert ga["niching"] == {"radius": 0, "capacity": 1, "polish": 1, "probe": 0}
 
 
+
+@pytest.mark.parametrize("override, inert", [
+    ({"optimizer.polish.share": 0.5}, True),  # the base's orthogonal polish has no share
+    ({"optimizer.islands.migration_fraction": 0.5}, True),  # one island: nothing migrates
+    ({"optimizer.islands.migration_interval": 7}, True),
+    ({"optimizer.polish.method": "cma", "optimizer.polish.share": 0.5}, False),
+    ({"optimizer.islands.count": 2, "optimizer.islands.migration_fraction": 0.5}, False),
+    ({"optimizer.decompose.handoff_patience": 900}, False),  # the base decomposes: it acts
+])
+def test_a_field_that_does_nothing_does_not_change_the_run_id(override, inert):
+    """Issue 20: a config field that cannot change a number is not hashed, so it gives
+    no other run id; the same field where it acts does."""
+    base = load_experiment("harsha9_rms_w0.5")
+    changed = load_experiment("harsha9_rms_w0.5", overrides=override)
+    assert base.config.optimizer != changed.config.optimizer  # the field was set
+    reference = base
+    if not inert:  # compare with the same acting setting but the field at its old value
+        keys = [k for k in override if not k.endswith(("share", "migration_fraction", "handoff_patience"))]
+        reference = load_experiment("harsha9_rms_w0.5", overrides={k: override[k] for k in keys})
+    # what the run id hashes of the optimizer (the run's name also carries the override)
+    assert (changed.identity()["optimizer"] == reference.identity()["optimizer"]) is inert
+    off = load_experiment("harsha9_rms_w0.5", overrides={"optimizer.decompose.enabled": False})
+    off2 = load_experiment("harsha9_rms_w0.5", overrides={"optimizer.decompose.enabled": False,
+                                                          "optimizer.decompose.handoff_patience": 900})
+    assert off.identity()["optimizer"] == off2.identity()["optimizer"]  # decompose off: patience inert
+
 def test_a_file_that_switches_algorithm_keeps_only_the_base_fields_the_new_one_has():
     exp = load_experiment("harsha9_pareto_rms")  # extends the GA base, sets algorithm: nsga2
     o = exp.config.optimizer
