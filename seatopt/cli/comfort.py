@@ -17,7 +17,7 @@ from seatopt.comfort.metrics import ComfortEvaluator, comfort_categories, load_c
 from seatopt.config.base import folder_name
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
-from seatopt.io import config_hash, provenance, write_json, write_parquet
+from seatopt.io import check_table_path, config_hash, provenance, write_json, write_parquet, write_table
 from seatopt.model.core import load_model
 
 
@@ -228,6 +228,8 @@ def cmd_comfort(args: argparse.Namespace) -> int:
     if not (np.isfinite(args.hours) and 0 < args.hours <= 24):
         raise ConfigError("the daily exposure time must lie in 0 < T <= 24 h", field="--hours",
                           found=str(args.hours))
+    if args.out:
+        check_table_path(args.out)  # .parquet or .csv, before anything is computed
     sets = parse_parameters(args.set)
     rows, curves, printed = [], [], []
     for target in args.target:  # everything is computed before anything is printed or written
@@ -274,9 +276,9 @@ def cmd_comfort(args: argparse.Namespace) -> int:
     print("ISO 2631-1 Annex C categories are given only for the seat-surface a_v (the overall value "
           "at the seat surface): the head, backrest, SEAT and travel lines carry none.")
     if args.out:
-        write_parquet(pd.DataFrame(rows), args.out, units={"value": "see the unit column"},
-                      metadata={"targets": args.target, "comfort": args.comfort, "hours": args.hours,
-                                "exposure_values": WBV_LIMITS.__dict__, **provenance.record()})
+        write_table(pd.DataFrame(rows), args.out, units={"value": "see the unit column"},
+                    metadata={"targets": args.target, "comfort": args.comfort, "hours": args.hours,
+                              "exposure_values": WBV_LIMITS.__dict__, **provenance.record()})
         print(f"wrote {args.out}")
     if args.figure:
         from seatopt.comfort.figures import transmissibility_figure  # deferred: matplotlib's start-up

@@ -25,7 +25,7 @@ from seatopt.cli.options import (
 )
 from seatopt.design.experiment import load_experiment
 from seatopt.errors import ConfigError
-from seatopt.io import provenance, write_parquet, write_table
+from seatopt.io import check_table_path, provenance, write_table
 from seatopt.run.executors import make_executor
 
 
@@ -56,11 +56,12 @@ def cmd_collect(args: argparse.Namespace) -> int:
     """Run ``seatopt collect``: write one row per finished run folder to a table; the exit status."""
     from seatopt.studies.sweep import collect  # deferred: start-up cost (matplotlib, pymoo, numba)
 
+    check_table_path(args.out)  # .parquet or .csv, before any folder is read
     table = collect(args.dirs)
     if table.empty:
         raise ConfigError("no finished run folder (run.json beside optima.parquet) under "
                           + ", ".join(args.dirs), field="DIR")
-    write_parquet(table, args.out, metadata={"collected_from": args.dirs, **provenance.record()})
+    write_table(table, args.out, metadata={"collected_from": args.dirs, **provenance.record()})
     print(f"wrote {args.out}: {len(table)} run(s)")
     return 0
 
@@ -88,6 +89,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """Run ``seatopt compare``: curves and metrics of runs, designs and models; the exit status."""
     from seatopt.studies.compare import compare  # deferred: start-up cost (matplotlib, pymoo, numba)
 
+    if args.table:
+        check_table_path(args.table, "--table")  # refused before the figure is written
     table, _ = compare(args.items, experiment=args.experiment, figure=args.out)
     with pd.option_context("display.width", 200, "display.max_columns", 30):
         print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))

@@ -189,6 +189,36 @@ def write_json(path: str | Path, obj: Any, *, sort_keys: bool = True) -> Path:
 TABLE_FORMATS = {".parquet": "Parquet", ".csv": "CSV"}
 
 
+def check_table_path(path: str | Path, field: str = "--out") -> str:
+    """Refuse, before any work, a table file that :func:`write_table` could not write.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its suffix names the format (``.parquet`` or ``.csv``).
+    field : str
+        The option or field that names it, for the error.
+
+    Returns
+    -------
+    str
+        The format, ``"Parquet"`` or ``"CSV"``.
+
+    Raises
+    ------
+    ConfigError
+        Another suffix, or a path :func:`check_output_path` refuses (a device, a FIFO, a
+        folder).
+    """
+    path = Path(path)
+    check_output_path(path)  # a device, FIFO or folder is refused before anything else
+    fmt = TABLE_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise ConfigError(f"cannot tell the output format from the suffix {path.suffix!r}",
+                          file=path, field=field, expected=" or ".join(TABLE_FORMATS))
+    return fmt
+
+
 def write_table(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | None = None,
                 metadata: dict[str, Any] | None = None) -> Path:
     """Write ``df`` atomically in the format its suffix names.
@@ -216,11 +246,7 @@ def write_table(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | N
         Any other suffix.
     """
     path = Path(path)
-    check_output_path(path)  # a device, FIFO or folder is refused before anything else
-    fmt = TABLE_FORMATS.get(path.suffix.lower())
-    if fmt is None:
-        raise ConfigError(f"cannot tell the output format from the suffix {path.suffix!r}",
-                          file=path, field="--out", expected=" or ".join(TABLE_FORMATS))
+    fmt = check_table_path(path)
     if fmt == "Parquet":
         return write_parquet(df, path, units=units, metadata=metadata)
     return write_text(path, df.to_csv(index=False))  # floats as shortest round-trip text
