@@ -248,7 +248,12 @@ class Resolved:
     def with_seeds(self, seeds: Any) -> Resolved:
         """Return the same experiment with other seeds (validated: distinct, >= 0, the limits)."""
         data = self.config.optimizer.model_dump(mode="json")
-        data["seeds"] = [int(s) for s in seeds]
+        given = list(seeds)
+        bad = [s for s in given if isinstance(s, bool) or not isinstance(s, (int, np.integer))]
+        if bad:  # 0.5 must not run seed 0
+            raise ConfigError("seeds are whole numbers >= 0", file=self.source,
+                              field="optimizer.seeds", found=repr(bad[0]))
+        data["seeds"] = [int(s) for s in given]
         try:
             opt = validate(type(self.config.optimizer), data, file=self.source)
         except SeatoptError as exc:

@@ -543,6 +543,20 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1, progress: Callable[[str],
                         seeds_per_unit=seeds_per_unit, live=live, label=label)
 
 
+def check_workers(workers: object) -> int:
+    """Return ``workers`` (processes), refusing what is not a whole number >= 1.
+
+    Raises
+    ------
+    ConfigError
+        ``0``, ``-3``, ``1.5``, ``True``: before any folder is made.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ConfigError("workers is a whole number >= 1 (processes)", field="workers",
+                          found=repr(workers))
+    return int(workers)
+
+
 def run_resolved(exps: Sequence[Resolved], *, workers: int = 1,
                  progress: Callable[[str], None] | None = print, executor: Executor | None = None,
                  seeds_per_unit: int | None = None, live: bool | None = None,
@@ -558,6 +572,7 @@ def run_resolved(exps: Sequence[Resolved], *, workers: int = 1,
                           "the GA; run it with `seatopt pareto`", expected="combine: sum")
     own = executor is None
     if executor is None:
+        check_workers(workers)
         executor = SerialExecutor() if workers <= 1 else ProcessExecutor(workers)
     try:
         # One process at a time per run folder (a second one stops with the first's pid);
@@ -689,6 +704,7 @@ def run_experiment(source: str | Path | dict, *, seeds: Sequence[int] | None = N
     workers : int
         Processes; results do not depend on it.
     """
+    check_workers(workers)  # before anything is resolved, made or deleted
     ov = dict(overrides or {})
     if out is not None:
         ov["output"] = str(out)
