@@ -1,5 +1,7 @@
-"""``python -m seatopt.bench``: :func:`seatopt.bench.frequency.main` (the form ``seatopt
-bench`` re-executes itself in to pin BLAS to one thread)."""
+"""``python -m seatopt.bench``: :func:`seatopt.bench.frequency.main`.
+
+The form ``seatopt bench`` re-executes itself in to pin BLAS to one thread.
+"""
 
 import sys
 

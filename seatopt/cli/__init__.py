@@ -20,8 +20,10 @@ import errno
 import os
 import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from importlib import metadata
+from types import FrameType
+from typing import Any
 
 from seatopt.cli import (
     comfort,
@@ -44,7 +46,7 @@ GROUPS = (curves, describe, target, models, experiments, studies, comfort, seat_
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``seatopt`` parser, with the commands of every module of :data:`GROUPS`."""
+    """Return the ``seatopt`` parser, with the commands of every module of :data:`GROUPS`."""
     p = argparse.ArgumentParser(
         prog="seatopt", description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -62,15 +64,17 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class Terminated(BaseException):
-    """SIGTERM, raised in the main thread so that it unwinds like Ctrl-C: temporary files
-    are removed and the workers stopped; finished seeds are kept."""
+    """SIGTERM, raised in the main thread so that it unwinds like Ctrl-C.
+
+    Temporary files are removed and the workers stopped; finished seeds are kept.
+    """
 
 
 def _raise_terminated(signum: int, frame: object) -> None:
     raise Terminated
 
 
-def _on_sigterm():
+def _on_sigterm() -> Callable[[int, FrameType | None], Any] | int | None:
     """Turn SIGTERM into :class:`Terminated` (main thread only); returns the old handler."""
     try:
         return signal.signal(signal.SIGTERM, _raise_terminated)

@@ -1,5 +1,7 @@
-"""Input histories: a frame input's motion over time, and its seeded synthesis from a
-spectrum (harmonic superposition, summed exactly by an inverse real FFT). Used by
+"""Input histories: a frame input's motion over time, and its seeded synthesis.
+
+The synthesis from a spectrum is a harmonic superposition, summed exactly by an inverse real
+FFT. Used by
 :mod:`seatopt.comfort.ride`, :mod:`seatopt.comfort.records` and
 :mod:`seatopt.comfort.inputs`, which all build or read :class:`InputHistory`.
 """
@@ -18,8 +20,10 @@ __all__ = ["InputHistory", "synthesise"]
 
 @dataclass(frozen=True)
 class InputHistory:
-    """A frame input's history on ``t`` [s]: displacement [m], velocity [m/s], acceleration
-    [m/s^2], for a road the profile under the wheel [m], and the sampling rate [Hz].
+    """A frame input's history on ``t`` [s].
+
+    Displacement [m], velocity [m/s], acceleration [m/s^2], for a road the profile under the
+    wheel [m], and the sampling rate [Hz].
     """
 
     t: np.ndarray
@@ -30,8 +34,9 @@ class InputHistory:
     fs: float | None = None
 
 
-def synthesise(spectrum, duration: float, fs: float, seed: int | tuple = 0) -> InputHistory:
-    """A seeded, periodic history of the frame motion described by ``spectrum``.
+def synthesise(spectrum: sp.Spectrum, duration: float, fs: float,
+               seed: int | tuple[int, ...] = 0) -> InputHistory:
+    """Return a seeded, periodic history of the frame motion described by ``spectrum``.
 
     Parameters
     ----------
@@ -42,14 +47,20 @@ def synthesise(spectrum, duration: float, fs: float, seed: int | tuple = 0) -> I
         Sampling rate [Hz]; content above ``fs/2`` is not synthesised.
     seed : int or tuple of int
         Seeds :func:`numpy.random.default_rng` for the phases.
+
+    Returns
+    -------
+    InputHistory
+        ``round(duration * fs)`` samples from ``t = 0`` [s]; for a road spectrum ``road`` is
+        the profile [m] and the motion is the quarter car's (if it has one).
     """
     n = int(round(duration * fs))
     if n < 4:
         raise ConfigError("the record is too short", field="--duration", found=f"{duration} s at {fs} Hz")
     f = np.fft.rfftfreq(n, 1 / fs)
     df = f[1] - f[0]
-    road = isinstance(spectrum, sp.RoadSpectrum)
-    G = spectrum.road_displacement_psd(f) if road else spectrum.displacement_psd(f)
+    road = spectrum if isinstance(spectrum, sp.RoadSpectrum) else None
+    G = spectrum.displacement_psd(f) if road is None else road.road_displacement_psd(f)
     G[0] = 0.0
     if n % 2 == 0:
         G[-1] = 0.0  # the Nyquist bin carries no phase; leave it empty
@@ -57,9 +68,9 @@ def synthesise(spectrum, duration: float, fs: float, seed: int | tuple = 0) -> I
     phase = np.random.default_rng(seed).uniform(0, 2 * np.pi, f.size)
     X = amp * np.exp(1j * phase) * (n / 2)  # z(t) = sum_k amp_k cos(2 pi f_k t + phase_k)
     road_x = None
-    if road:
+    if road is not None:
         road_x = np.fft.irfft(X, n)
-        qc = spectrum.quarter_car
+        qc = road.quarter_car
         if qc is not None:
             X = X * qc.transfer(f)
     jw = 2j * np.pi * f

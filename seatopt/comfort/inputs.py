@@ -1,5 +1,7 @@
-"""Input histories for the time domain, from any input kind of
-:data:`seatopt.config.registry.INPUTS`: a spectrum synthesised with a seed, or a record.
+"""Input histories for the time domain, from any input kind of the input registry.
+
+An input of :data:`seatopt.config.registry.INPUTS` is a spectrum synthesised with a seed, or
+a record.
 
 * A **spectrum** (``white``, ``iso8608``, ``table``: ``spectral`` kinds) is synthesised
   (:func:`seatopt.comfort.history.synthesise`: a periodic history of ``duration`` seconds,
@@ -73,7 +75,7 @@ def check_steps(steps: float, what: str, field: str | None = None) -> None:
 
 def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None,
                   what: str = "input") -> tuple[InputHistory, float]:
-    """The history of one input, warm-up first, and its sampling rate [Hz].
+    """Return the history of one input, warm-up first, and its sampling rate [Hz].
 
     Parameters
     ----------
@@ -119,4 +121,5 @@ def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None
                           field="duration", found=repr(s.duration))
     h = load_record(spec, base, fs=s.fs, warmup=s.warmup)
     check_steps(h.t.size * s.substeps, what, "substeps")
+    assert h.fs is not None  # load_record gives the rate it sampled at
     return h, float(h.fs)

@@ -93,7 +93,7 @@ def get(name: str) -> int:
     return value
 
 
-def message(name: str, value: int | float) -> str:
+def message(name: str, value: int | float | str) -> str:
     """Return ``"... exceeds the limit N ... SEATOPT_MAX_X=N"`` for ``value`` of limit ``name``."""
     what = DEFAULTS[name][1]
     return (f"{value} {what} exceeds the limit {get(name)} (a resource limit; lift it with "
