@@ -96,16 +96,21 @@ class RecordInput(Strict):
     _digest: str | None = PrivateAttr(default=None)  # of the file, when prepared
 
     def path(self, base: Path | None = None) -> Path:
-        """The record's file, relative to folder ``base`` (the folder of the file naming it;
-        default: the folder :meth:`prepare` was given)."""
+        """Return the record's file, relative to folder ``base``.
+
+        ``base`` is the folder of the file naming it; default: the folder :meth:`prepare`
+        was given.
+        """
         base = self._base if base is None else base
         p = Path(self.file)
         return p if p.is_absolute() or base is None else Path(base) / p
 
     def prepare(self, base: Path | None = None) -> dict[str, str]:
-        """Bind the record to folder ``base`` (later loads read it there) and check that its
-        file exists; ``{path: content digest}``. The columns are checked when it is loaded
-        at a rate and warm-up (:meth:`load`)."""
+        """Bind the record to folder ``base`` and check that its file exists.
+
+        Later loads read it there. Returns ``{path: content digest}``. The columns are
+        checked when it is loaded at a rate and warm-up (:meth:`load`).
+        """
         self._base = None if base is None else Path(base)
         path = self.path()
         if not path.is_file():
@@ -114,6 +119,7 @@ class RecordInput(Strict):
         return {str(path): self._digest}
 
     def describe(self) -> str:
+        """Return one line naming the record, its column and its high-pass."""
         return (f"{self.quantity} record {self.file} (column {self.column}, high-pass "
                 f"{self.highpass:g} Hz)")
 
@@ -125,7 +131,7 @@ class RecordInput(Strict):
 
 
 def _count_rows(path: Path) -> int:
-    """Data rows of a CSV (lines after the header, streamed) or a Parquet file (metadata)."""
+    """Count the data rows of a CSV (lines after the header, streamed) or a Parquet file (metadata)."""
     if path.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 
@@ -140,7 +146,7 @@ def _count_rows(path: Path) -> int:
 
 
 def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """The time and value columns as floats; errors name the file and the column."""
+    """Read the time and value columns as floats; errors name the file and the column."""
     import pandas as pd
 
     if not path.is_file():
@@ -191,7 +197,7 @@ def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _uniform(t: np.ndarray, path: Path) -> float:
-    """The sampling rate [Hz] of strictly increasing, evenly sampled time stamps."""
+    """Return the sampling rate [Hz] of strictly increasing, evenly sampled time stamps."""
     if t.size < 2:
         raise ConfigError(f"the record has {t.size} row(s); a history needs at least two",
                           file=path, field="time")
@@ -217,8 +223,10 @@ def _derivative(x: np.ndarray, fs: float) -> np.ndarray:
 
 
 def highpass_gain(f: np.ndarray, fc: float) -> np.ndarray:
-    """Gain of the drift removal's zero-phase high-pass at ``f`` [Hz], cut-off ``fc`` [Hz]:
-    ``(f/fc)^4 / (1 + (f/fc)^4)`` (dimensionless, real: no phase)."""
+    """Gain of the drift removal's zero-phase high-pass at ``f`` [Hz], cut-off ``fc`` [Hz].
+
+    ``(f/fc)^4 / (1 + (f/fc)^4)`` (dimensionless, real: no phase).
+    """
     r = (np.asarray(f, float) / fc) ** FILTER_ORDER
     return r / (1.0 + r)
 
@@ -272,7 +280,7 @@ def integrate(values: np.ndarray, fs: float, quantity: str, highpass: float,
     p, q = (1, 1) if fs_out is None else _rate_ratio(fs_out, fs, path or Path("record"))
     pad = int(math.ceil(1.5 * FILTER_ORDER / highpass * fs / q)) * q  # a multiple of q
     L = int(math.ceil((N + 2 * pad) / (2 * q))) * 2 * q  # even, a multiple of q
-    L_out = L * p // q
+    length_out = L * p // q
     f = np.fft.rfftfreq(L, 1.0 / fs)
     G = highpass_gain(f, highpass)
     jw = 2j * np.pi * f
@@ -291,11 +299,11 @@ def integrate(values: np.ndarray, fs: float, quantity: str, highpass: float,
     start = pad * p // q
     out = []
     for X in spectra[::-1]:  # displacement, velocity, acceleration
-        Y = np.zeros(L_out // 2 + 1, complex)
+        Y = np.zeros(length_out // 2 + 1, complex)
         k = min(Y.size, X.size)
         Y[:k] = X[:k]
         Y[-1] = 0.0
-        y = np.fft.irfft(Y, L_out) * (L_out / L)
+        y = np.fft.irfft(Y, length_out) * (length_out / L)
         out.append(np.ascontiguousarray(y[start:start + n_out]))
     return out[0], out[1], out[2]
 
@@ -352,8 +360,10 @@ def load_record(spec: RecordInput, base: Path | None = None, *, fs: float | None
 
 
 def with_warmup(history: InputHistory, warmup: float, fs: float) -> InputHistory:
-    """A periodic history (:func:`seatopt.comfort.history.synthesise`) with its periodic
-    continuation prepended as the warm-up (``round(warmup * fs)`` samples), times from 0.
+    """Prepend a periodic history's periodic continuation as its warm-up.
+
+    The history is :func:`seatopt.comfort.history.synthesise`'s; the warm-up is
+    ``round(warmup * fs)`` samples, and the times run from 0.
 
     A simulation started from rest over this warm-up is, at the record's start, close to the
     periodic steady state; a measured record's warm-up is its own start instead.
