@@ -1,5 +1,6 @@
-"""Comfort aggregates for experiment terms and constraints (listed in
-:data:`seatopt.config.registry.AGGREGATES`), in the frequency or the time domain.
+"""Comfort aggregates for experiment terms and constraints, in the frequency or the time domain.
+
+They are listed in :data:`seatopt.config.registry.AGGREGATES`.
 
 **Frequency domain** (a linear model under an input spectrum): each aggregate turns ``|H|``
 of the term's output over its input (the output's acceleration over the frame's, or a
@@ -57,11 +58,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from pydantic import Field, PrivateAttr, model_validator
 
+from seatopt.comfort.history import InputHistory
 from seatopt.comfort.inputs import (
     DEFAULT_DURATION,
     DEFAULT_FS,
@@ -78,7 +80,7 @@ from seatopt.config.registry import Aggregate, AggregateOptions, InputSpec, Time
 from seatopt.model.timedomain import Channel, TimeResponse
 
 WeightingName = Literal["Wk", "Wd", "Wf", "Wc", "We", "Wj", "Wb"]
-assert set(WeightingName.__args__) == set(WEIGHTINGS)
+assert set(get_args(WeightingName)) == set(WEIGHTINGS)
 
 FREQUENCY_OPTIONS = ("fmin", "fmax", "points_per_decade")
 TIME_OPTIONS = ("duration", "warmup", "fs", "seed", "substeps")
@@ -107,23 +109,32 @@ class TimeOptions(AggregateOptions):
 
     @property
     def settings(self) -> TimeSettings:
+        """How the input becomes a simulated history (these options' time settings)."""
         return TimeSettings(self.duration, self.warmup, self.fs, self.seed, self.substeps)
 
-    def simulation(self, input: str) -> tuple:
-        """What a simulation of this term shares with others (a hashable key): the input
-        it drives, the input's description and file folder, the time settings."""
+    def simulation(self, input: str) -> tuple[str, str, str, TimeSettings]:
+        """Return what a simulation of this term shares with others (a hashable key).
+
+        The key is the input it drives, the input's description and file folder, and the
+        time settings.
+        """
         return (input, json.dumps(self.spectrum.model_dump(mode="json"), sort_keys=True),
                 str(self._base), self.settings)
 
-    def history(self, what: str = "input"):
-        """``(InputHistory with its warm-up first, fs [Hz], warm-up [s], substeps)``; the
-        warm-up rounded to whole samples."""
+    def history(self, what: str = "input") -> tuple[InputHistory, float, float, int]:
+        """Return the input history with its warm-up first, and how to simulate it.
+
+        Returns ``(InputHistory, fs [Hz], warm-up [s], substeps)``; the warm-up rounded to
+        whole samples.
+        """
         h, fs = input_history(self.spectrum, self.settings, base=self._base, what=what)
         return h, fs, round(self.warmup * fs) / fs, self.substeps
 
     def check_history(self, what: str) -> None:
-        """Check the input can be simulated (the limits; a record's columns, length and
-        sampling) without keeping the history."""
+        """Check the input can be simulated, without keeping the history.
+
+        Checked: the limits; a record's columns, length and sampling.
+        """
         s = self.settings
         if is_spectral(self.spectrum):
             steps = ((s.duration or DEFAULT_DURATION) + s.warmup) * (s.fs or DEFAULT_FS) * s.substeps
@@ -133,8 +144,7 @@ class TimeOptions(AggregateOptions):
 
 
 class SpectralOptions(TimeOptions):
-    """The input, the integration grid of the frequency domain, the settings of the time
-    domain."""
+    """The input, the integration grid of the frequency domain, the settings of the time domain."""
 
     DOMAIN_FIELDS = {"frequency": FREQUENCY_OPTIONS, "time": TIME_OPTIONS}
 
@@ -152,12 +162,14 @@ class SpectralOptions(TimeOptions):
         return self
 
     def freq(self) -> np.ndarray:
-        """The integration grid [Hz] (a table's file must have been read: :meth:`prepare`)."""
+        """Return the integration grid [Hz] (a table's file must have been read: :meth:`prepare`)."""
         grid = ComfortGrid(fmin=self.fmin, fmax=self.fmax, points_per_decade=self.points_per_decade)
         return grid.points(_edges(self.spectrum))
 
 
 class WeightedOptions(SpectralOptions):
+    """Options of ``a_w`` and ``seat``: a frequency weighting and where the value is taken."""
+
     weighting: WeightingName
     location: Literal["seat_surface", "backrest", "feet", "head", "floor", "other"] | None = Field(
         default=None, description="where the value is taken; only a seat-surface a_w carries an "
@@ -165,10 +177,14 @@ class WeightedOptions(SpectralOptions):
 
 
 class VdvOptions(TimeOptions):
+    """Options of ``vdv``: the input and the frequency weighting."""
+
     weighting: WeightingName
 
 
 class PeakOptions(TimeOptions):
+    """Options of ``peak``: the quantity of the output, and an acceleration's weighting."""
+
     quantity: Literal["displacement", "velocity", "acceleration"] = Field(
         default="displacement", description="what of the output: displacement [its unit], "
         "velocity [per s], absolute acceleration [per s^2]")
@@ -182,14 +198,15 @@ class PeakOptions(TimeOptions):
         return self
 
     def value_unit(self, unit: str) -> str:
-        """The unit of the peak of an output whose displacement is in ``unit``."""
+        """Return the unit of the peak of an output whose displacement is in ``unit``."""
         return {"displacement": unit, "velocity": f"{unit}/s", "acceleration": f"{unit}/s^2"}[
             self.quantity]
 
 
 # --------------------------------------------------------------------------- frequency domain
 
-def _points(band, grid, opts: SpectralOptions) -> np.ndarray:
+def _points(band: tuple[float, float] | None, grid: np.ndarray, opts: SpectralOptions
+            ) -> np.ndarray:
     return opts.freq()
 
 
@@ -203,37 +220,40 @@ def _weighted_power(freq: np.ndarray, opts: WeightedOptions) -> np.ndarray:
     return W2 * _psd(opts, freq, "acceleration_psd") * trapezoid_weights(freq)
 
 
-def _a_w(values: np.ndarray, freq: np.ndarray, opts: WeightedOptions) -> np.ndarray:
+def _a_w(values: np.ndarray, freq: np.ndarray | None, opts: WeightedOptions) -> np.ndarray:
+    assert freq is not None  # a frequency aggregate is given its points
     return np.sqrt(np.sum(values**2 * _weighted_power(freq, opts), axis=1))
 
 
-def _seat(values: np.ndarray, freq: np.ndarray, opts: WeightedOptions) -> np.ndarray:
+def _seat(values: np.ndarray, freq: np.ndarray | None, opts: WeightedOptions) -> np.ndarray:
+    assert freq is not None  # a frequency aggregate is given its points
     p = _weighted_power(freq, opts)
     return np.sqrt(np.sum(values**2 * p, axis=1) / np.sum(p))
 
 
-def _travel(values: np.ndarray, freq: np.ndarray, opts: SpectralOptions) -> np.ndarray:
+def _travel(values: np.ndarray, freq: np.ndarray | None, opts: SpectralOptions) -> np.ndarray:
+    assert freq is not None  # a frequency aggregate is given its points
     g = _psd(opts, freq, "displacement_psd") * trapezoid_weights(freq)
     return np.sqrt(np.sum(values**2 * g, axis=1))
 
 
 # --------------------------------------------------------------------------- time domain
 
-def _sos(opts, fs: float) -> np.ndarray | None:
+def _sos(opts: TimeOptions, fs: float) -> np.ndarray | None:
     w = getattr(opts, "weighting", None)
     return None if w is None else WEIGHTINGS[w].sos(fs)
 
 
-def _acc(prefix: str, output: str, input: str, opts, fs: float) -> list[Channel]:
+def _acc(prefix: str, output: str, input: str, opts: TimeOptions, fs: float) -> list[Channel]:
     return [Channel(prefix, "acceleration", output=output, sos=_sos(opts, fs))]
 
 
-def _seat_channels(prefix: str, output: str, input: str, opts, fs: float) -> list[Channel]:
+def _seat_channels(prefix: str, output: str, input: str, opts: TimeOptions, fs: float) -> list[Channel]:
     return _acc(prefix, output, input, opts, fs) + [
         Channel(f"{prefix}:frame", "acceleration", of={input: 1}, sos=_sos(opts, fs))]
 
 
-def _disp(prefix: str, output: str, input: str, opts, fs: float) -> list[Channel]:
+def _disp(prefix: str, output: str, input: str, opts: TimeOptions, fs: float) -> list[Channel]:
     return [Channel(prefix, "displacement", output=output)]
 
 
@@ -242,20 +262,20 @@ def _peak_channels(prefix: str, output: str, input: str, opts: PeakOptions, fs: 
     return [Channel(prefix, opts.quantity, output=output, sos=_sos(opts, fs))]
 
 
-def _rms(res: TimeResponse, prefix: str, opts) -> np.ndarray:
+def _rms(res: TimeResponse, prefix: str, opts: TimeOptions) -> np.ndarray:
     return res.rms[prefix]
 
 
-def _seat_ratio(res: TimeResponse, prefix: str, opts) -> np.ndarray:
+def _seat_ratio(res: TimeResponse, prefix: str, opts: TimeOptions) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         return res.rms[prefix] / res.rms[f"{prefix}:frame"]
 
 
-def _vdv(res: TimeResponse, prefix: str, opts) -> np.ndarray:
+def _vdv(res: TimeResponse, prefix: str, opts: TimeOptions) -> np.ndarray:
     return res.vdv[prefix]
 
 
-def _peak(res: TimeResponse, prefix: str, opts) -> np.ndarray:
+def _peak(res: TimeResponse, prefix: str, opts: TimeOptions) -> np.ndarray:
     return res.peak(prefix)
 
 
