@@ -1,6 +1,8 @@
-"""Ride simulation in the time domain: a seeded road (or other input) history or a measured
-record, the seat and occupant simulated (scipy's LTI tools for a linear model under spectra,
-the compiled simulator otherwise), the ISO 2631-1 weightings applied as filters.
+"""Ride simulation in the time domain.
+
+A seeded road (or other input) history or a measured record, the seat and occupant
+simulated (scipy's LTI tools for a linear model under spectra, the compiled simulator
+otherwise), the ISO 2631-1 weightings applied as filters.
 
 Steps:
 
@@ -85,7 +87,7 @@ def state_space(model: Model, P: np.ndarray, rows: np.ndarray,
 
 def simulate(system: scipy.signal.StateSpace, histories: list[InputHistory | None], fs: float,
              warmup: float) -> np.ndarray:
-    """Outputs of ``system`` (rows, samples) under the periodic inputs, warm-up discarded.
+    """Return the outputs of ``system`` (rows, samples) under the periodic inputs, warm-up discarded.
 
     ``histories`` holds one entry per model input (``None``: that input is still).
     """
@@ -103,7 +105,7 @@ def simulate(system: scipy.signal.StateSpace, histories: list[InputHistory | Non
 
 
 def running_rms(x: np.ndarray, fs: float, tau: float = 1.0) -> np.ndarray:
-    """Running RMS with linear integration over ``tau`` [s] (ISO 2631-1 running RMS), full windows."""
+    """Return the running RMS, linear integration over ``tau`` [s] (ISO 2631-1), full windows."""
     w = max(1, int(round(tau * fs)))
     c = np.concatenate([[0.0], np.cumsum(np.asarray(x, float) ** 2)])
     return np.sqrt(np.maximum(c[w:] - c[:-w], 0.0) / w)
@@ -141,7 +143,8 @@ class RideResult:
 
     ``info["method"]`` says how the seat and occupant were simulated: ``lsim`` (a linear
     model under spectra) or ``simulate`` (end stops, friction or a record:
-    :func:`seatopt.model.timedomain.simulate`)."""
+    :func:`seatopt.model.timedomain.simulate`).
+    """
 
     histories: pd.DataFrame
     units: dict[str, str]
@@ -151,7 +154,7 @@ class RideResult:
 
 
 def _uses_simulator(model: Model, spec: ComfortSpec) -> bool:
-    """The compiled simulator for a model with end stops or friction, or a record input."""
+    """Whether to use the compiled simulator: a model with end stops or friction, or a record input."""
     return model.is_nonlinear or any(not getattr(s, "spectral", True) for s in spec.input.values())
 
 
@@ -266,9 +269,11 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
 
 def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs: float | None,
                      seed: int, warmup: float) -> tuple[list[InputHistory | None], float, int]:
-    """One history per model input (None: still), each with its warm-up first; the rate
-    [Hz] and the warm-up's samples. Records first (they set the length and, unless ``fs``
-    is given, the rate); spectra are synthesised to the same length."""
+    """Return one history per model input (None: still), the rate [Hz], the warm-up's samples.
+
+    Each history has its warm-up first. Records first (they set the length and, unless
+    ``fs`` is given, the rate); spectra are synthesised to the same length.
+    """
     m = len(model.inputs)
     hist: list[InputHistory | None] = [None] * m
     length = None
@@ -282,12 +287,14 @@ def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs
                               f"{h.t.size} samples, another {length}", field=f"input.{u}")
         length = h.t.size
         hist[model.inputs.index(u)] = h
+    assert fs is not None  # a record's own rate, else ride()'s (given or the default)
     nw = int(round(warmup * fs))
     if length is not None:
         if length - nw < 2:
             raise ConfigError("the record is too short for the warm-up", field="--warmup")
         duration = (length - nw) / fs
         check_steps(length, "ride", "--warmup")
+    assert duration is not None  # the records' length, else ride()'s (given or the default)
     for k, (u, s) in enumerate(spec.input.items()):
         if getattr(s, "spectral", True):
             hist[model.inputs.index(u)] = with_warmup(synthesise(s, duration, fs, (seed, k)),
@@ -311,8 +318,11 @@ def _location_rows(model: Model, spec: ComfortSpec, ev: ComfortEvaluator, P: np.
 def _lsim(model: Model, spec: ComfortSpec, ev: ComfortEvaluator, P: np.ndarray,
           hist: list[InputHistory | None], fs: float, warmup: float
           ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """The linear path: every measure's history (weighted acceleration [m/s^2] or
-    displacement [m]) after the warm-up, and each seat measure's weighted frame history."""
+    """Simulate the linear path: every measure's history, and each seat's weighted frame history.
+
+    A measure's history is its weighted acceleration [m/s^2] or displacement [m] after the
+    warm-up.
+    """
     names = list(spec.measures)
     rows, irows = _location_rows(model, spec, ev, P)
     nw = int(round(warmup * fs))
@@ -323,29 +333,42 @@ def _lsim(model: Model, spec: ComfortSpec, ev: ComfortEvaluator, P: np.ndarray,
         if meas.metric == "travel":
             series[name] = disp[j]
             continue
+        assert meas.weighting is not None  # Measure: a_w and seat have a weighting
         series[name] = _weighted(meas.weighting, acc[j], fs, nw)
         if meas.metric == "seat":
             h = hist[model.inputs.index(ev.inputs[ev.seat_input(name)])]
+            assert h is not None  # ev.inputs are the spec's inputs, each given a history
             frames[name] = _weighted(meas.weighting, h.acc[nw:], fs, nw)
     return series, frames
 
 
 def _periodic(hist: list[InputHistory | None], nw: int) -> list[InputHistory | None]:
-    """The histories without their warm-up (:func:`simulate` prepends it again)."""
+    """Return the histories without their warm-up (:func:`simulate` prepends it again)."""
     return [None if h is None else InputHistory(h.t[nw:] - h.t[nw], h.disp[nw:], h.vel[nw:],
                                                 h.acc[nw:], None, h.fs) for h in hist]
 
 
 def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputHistory | None],
-               fs: float, warmup: float, substeps: int):
-    """The simulator's path: every measure's history, each seat measure's weighted frame
-    history, and each nonlinear element's deflection [m] and force [N] as extra columns."""
+               fs: float, warmup: float, substeps: int
+               ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
+                          dict[str, str]]:
+    """Simulate the compiled simulator's path.
+
+    Returns every measure's history, each seat measure's weighted frame history, and each
+    nonlinear element's deflection [m] and force [N] as extra columns (with their units).
+    """
     chans = []
     for name, meas in spec.measures.items():
-        where = {"output": meas.output} if meas.output is not None else {"of": dict(meas.of)}
+        where: dict[str, Any]
+        if meas.output is not None:
+            where = {"output": meas.output}
+        else:
+            assert meas.of is not None  # Measure: exactly one of output and of
+            where = {"of": dict(meas.of)}
         if meas.metric == "travel":
             chans.append(Channel(name, "displacement", **where))
             continue
+        assert meas.weighting is not None  # Measure: a_w and seat have a weighting
         sos = WEIGHTINGS[meas.weighting].sos(fs)
         chans.append(Channel(name, "acceleration", sos=sos, **where))
         if meas.metric == "seat":
@@ -364,6 +387,7 @@ def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputH
     given = {u: h for u, h in zip(model.inputs, hist, strict=True) if h is not None}
     res = simulate_nonlinear(model, P[:1], given, fs, chans, warmup=warmup, substeps=substeps,
                              histories=True)
+    assert res.histories is not None  # asked for with histories=True
     H = {c: v[0] for c, v in res.histories.items()}
     series = {n: H[n] for n in spec.measures}
     frames = {n: H[f"{n}_frame"] for n, m in spec.measures.items() if m.metric == "seat"}
@@ -373,8 +397,11 @@ def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputH
 
 
 def _weighted(name: str, a: np.ndarray, fs: float, nw: int) -> np.ndarray:
-    """Weighted history: the filter is warmed up on ``nw`` samples of the history's
-    periodic continuation before t = 0 (an input history is periodic; a simulated output's
-    own warm-up was discarded), then those samples are dropped."""
+    """Return the weighted history, the filter warmed up on its periodic continuation.
+
+    The filter runs over ``nw`` samples of the history's periodic continuation before
+    t = 0 (an input history is periodic; a simulated output's own warm-up was discarded),
+    then those samples are dropped.
+    """
     N = a.size
     return apply_weighting(name, a[np.arange(-nw, N) % N], fs)[nw:]
