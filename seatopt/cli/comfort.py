@@ -12,18 +12,26 @@ import pandas as pd
 
 from seatopt.cli.options import PARAMETERS, add_command, parse_parameters
 from seatopt.comfort import spectra as sp
-from seatopt.comfort.exposure import T0_HOURS, WBV_LIMITS, overall_values
-from seatopt.comfort.metrics import ComfortEvaluator, comfort_categories, load_comfort
+from seatopt.comfort.exposure import (
+    T0_HOURS,
+    WBV_LIMITS,
+    DailyExposureValue,
+    TotalValue,
+    overall_values,
+)
+from seatopt.comfort.metrics import ComfortEvaluator, ComfortSpec, comfort_categories, load_comfort
 from seatopt.config.base import folder_name
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
 from seatopt.io import config_hash, provenance, write_json, write_parquet
-from seatopt.model.core import load_model
+from seatopt.model.core import Model, load_model
 
 
-def design_from(target: str, sets: dict[str, float], run_seed: int | None = None):
-    """``(model, parameter row (1, P), label, info)`` for a model name/path, a design file
-    (``seatopt export``) or a run folder.
+def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
+                ) -> tuple[Model, np.ndarray, str, dict[str, Any]]:
+    """Return ``(model, parameter row (1, P), label, info)`` of a model, a design or a run.
+
+    ``target`` is a model name/path, a design file (``seatopt export``) or a run folder.
 
     A run folder (holding ``run.json`` and ``optima.parquet``) gives its model with the
     experiment's parameter overrides and the optimum of its best seed (feasible first, then
@@ -64,9 +72,11 @@ def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
         zip(model.param_names, P[0].tolist(), strict=True))}
 
 
-def spec_from(args: argparse.Namespace, model):
-    """The comfort spec named by ``--comfort``, with ``--road/--speed/--vehicle`` applied to
-    the model's vertical input."""
+def spec_from(args: argparse.Namespace, model: Model) -> ComfortSpec:
+    """Return the comfort spec named by ``--comfort``, with ``--road/--speed/--vehicle`` applied.
+
+    The road replaces the input of the model's vertical input.
+    """
     spec = load_comfort(args.comfort)
     if args.road is None and args.speed is None and args.vehicle is None:
         return spec
@@ -114,10 +124,12 @@ def _positive(name: str, v: float | None) -> None:
         raise ConfigError(f"{name} must be a positive number", field=name, found=str(v))
 
 
-def ride_id(model, P: np.ndarray, spec, args: argparse.Namespace) -> str:
-    """The content hash of a ride: the model, the design's parameters, the comfort spec and
-    its input files' content, the time settings and the code (two rides that could differ
-    never share a folder)."""
+def ride_id(model: Model, P: np.ndarray, spec: ComfortSpec, args: argparse.Namespace) -> str:
+    """Return the content hash of a ride (two rides that could differ never share a folder).
+
+    It hashes the model, the design's parameters, the comfort spec and its input files'
+    content, the time settings and the code.
+    """
     files = {u: getattr(s, "_digest", None) for u, s in spec.input.items()}
     return config_hash({"model_spec": model.spec.model_dump(mode="json"),
                         "parameters": [float(v).hex() for v in P[0]],
@@ -129,6 +141,7 @@ def ride_id(model, P: np.ndarray, spec, args: argparse.Namespace) -> str:
 
 
 def cmd_ride(args: argparse.Namespace) -> int:
+    """Run ``seatopt ride``: simulate a ride, write its histories, summary and figure; the exit status."""
     from seatopt.comfort.figures import ride_figure  # deferred: matplotlib's start-up
     from seatopt.comfort.ride import HISTORY_UNITS, ride  # deferred: scipy.signal's start-up (0.6 s)
 
@@ -202,8 +215,9 @@ SOURCES = ("a_v = sqrt(sum_i (k_i a_wi)^2): ISO 2631-1:1997 Eq. (10), comfort fa
            "value 1.15 m/s^2: Article 3(2)")
 
 
-def _overall_lines(tv, exposure, notes, hours: float) -> list[str]:
-    """The a_v and A(8) lines of ``seatopt comfort`` (their sources: :data:`SOURCES`)."""
+def _overall_lines(tv: list[TotalValue], exposure: DailyExposureValue | None, notes: list[str],
+                   hours: float) -> list[str]:
+    """Return the a_v and A(8) lines of ``seatopt comfort`` (their sources: :data:`SOURCES`)."""
     out = []
     for t in tv:
         axes = ", ".join(f"{k:g}*a_w{a} = {k * v:.4g}" for a, (_, v, k, _) in t.axes.items())
@@ -225,6 +239,7 @@ def _overall_lines(tv, exposure, notes, hours: float) -> list[str]:
 
 
 def cmd_comfort(args: argparse.Namespace) -> int:
+    """Run ``seatopt comfort``: print (and write) the spectral comfort metrics; the exit status."""
     if not (np.isfinite(args.hours) and 0 < args.hours <= 24):
         raise ConfigError("the daily exposure time must lie in 0 < T <= 24 h", field="--hours",
                           found=str(args.hours))
