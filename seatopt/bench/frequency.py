@@ -39,16 +39,18 @@ import os
 import platform
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from types import ModuleType
 
 import numpy as np
 
 from seatopt.bench import timedomain
+from seatopt.config.optimizer import GA
 from seatopt.config.paths import available
 from seatopt.design.experiment import load_experiment
 from seatopt.design.problem import Problem
 from seatopt.model import response
-from seatopt.model.core import load_model
+from seatopt.model.core import Model, load_model
 from seatopt.optimize.api import SearchSpace, minimize
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
@@ -62,6 +64,7 @@ BANDS = {"sth": (4.0, 8.0), "sth_x": (1.0, 2.0)}  # the objective's bands [Hz]
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """Return the parser of ``seatopt bench`` (and ``python -m seatopt.bench``)."""
     p = argparse.ArgumentParser(prog="seatopt bench", description=__doc__.splitlines()[0])
     p.add_argument("--models", nargs="+", default=["harsha9", "headrest10", "chain20", "chain40"],
                    metavar="MODEL", help="models to time; chain20/chain40: benchmarks/ (synthetic)")
@@ -130,7 +133,7 @@ def machine() -> dict[str, str]:
             "python": platform.python_version()}
 
 
-def random_designs(model, n: int, seed: int) -> np.ndarray:
+def random_designs(model: Model, n: int, seed: int) -> np.ndarray:
     """``n`` parameter rows, seat variables log-uniform in [0.1, 10] x nominal."""
     names = [v for v in SEAT_VARIABLES if v in model.param_index]
     rng = np.random.default_rng(seed)
@@ -144,7 +147,7 @@ def band_grid(lo: float, hi: float, df: float) -> np.ndarray:
     return np.linspace(lo, hi, int(round((hi - lo) / df)) + 1)
 
 
-def _timed(fn) -> tuple[float, float]:
+def _timed(fn: Callable[[], object]) -> tuple[float, float]:
     """(wall, CPU) seconds of one call; CPU time excludes time other processes had the core."""
     w0, c0 = time.perf_counter(), time.process_time()
     fn()
@@ -163,7 +166,6 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     (total wall [s], of which evaluation [s], generations, evaluations), or None if the
     model has no such study cell.
     """
-
     name = f"{model_name}_rms_w0.5"
     if name not in available("experiments"):
         return None
@@ -174,7 +176,7 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     obj = Problem(exp)
     spent = [0.0]
 
-    def timed(X):
+    def timed(X: np.ndarray) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
         t = time.perf_counter()
         y = obj(X)
         spent[0] += time.perf_counter() - t
@@ -185,13 +187,14 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     return time.perf_counter() - t0, spent[0], res.n_gen, res.n_eval
 
 
-def _load_baseline():
+def _load_baseline() -> ModuleType:
     """``benchmarks/baseline.py`` of this checkout (the afternoon baseline)."""
     import importlib.util
     from pathlib import Path
 
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "baseline.py"
     spec = importlib.util.spec_from_file_location("seatopt_bench_baseline", path)
+    assert spec is not None and spec.loader is not None  # a .py file has a source loader
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -209,8 +212,8 @@ def baseline_comparison(name: str = "harsha9_rms_w0.5", evals: int = 15000, seed
     ``repeats`` times (seatopt, baseline, seatopt, ...); the best CPU time of each is kept,
     so that the ratio holds on a loaded machine (each repeat computes the same seed).
     """
-
     opt0 = load_experiment(name).config.optimizer
+    assert isinstance(opt0, GA)  # a scalar cell: the GA, with its polish
     overrides: dict = {"optimizer.seeds": [seed]}
     if opt0.population * opt0.max_generations + opt0.polish.budget > evals:
         overrides["optimizer.max_generations"] = max(1, (evals - opt0.polish.budget) // opt0.population)
@@ -230,7 +233,7 @@ def baseline_comparison(name: str = "harsha9_rms_w0.5", evals: int = 15000, seed
 SYNTHETIC = ("chain20", "chain40")  # benchmarks/<name>.yaml (benchmarks/chains.py)
 
 
-def _model(name: str):
+def _model(name: str) -> Model:
     from pathlib import Path
 
 
@@ -241,14 +244,13 @@ def _model(name: str):
 
 def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
     """All figures for one model; see the module docstring."""
-
     model = _model(name)
     P = random_designs(model, args.designs, args.seed)
     f = np.linspace(0.5, 20.0, args.points)
     bands = {o: band_grid(*BANDS[o], args.df) for o in BANDS if o in model.outputs}
     n_eval = P.shape[0] * f.size
 
-    def optimiser(method: str):
+    def optimiser(method: str) -> list[np.ndarray]:
         return [np.abs(model._frf(g, P, outputs=[o], method=method))[:, 0] for o, g in bands.items()]
 
     stats = response.EvaluatorCounts()
@@ -258,10 +260,10 @@ def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
     ref_bands = optimiser("direct")
     pairs = list(bands.items())
     mags = model._magnitudes(pairs, P, counts=stats)
-    stats = stats.as_dict()
+    counts = stats.as_dict()
     diff = max(diff, *(float(np.max(np.abs(a - b) / b))
                        for a, b in zip(optimiser("fast") + mags, ref_bands * 2, strict=True)))
-    t = {k: [] for k in ("fast", "ref", "opt", "bm", "opt_ref")}
+    t: dict[str, list[tuple[float, float]]] = {k: [] for k in ("fast", "ref", "opt", "bm", "opt_ref")}
     for r in range(args.rounds):
         t["fast"] += [_timed(lambda: model._frf(f, P)) for _ in range(5)]
         t["ref"].append(_timed(lambda: model._frf(f, P, method="direct")))
@@ -280,10 +282,10 @@ def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
         "opt": P.shape[0] / cpu["opt"], "opt_bm": P.shape[0] / cpu["bm"],
         "opt_ref": P.shape[0] / cpu["opt_ref"], "opt_wall": P.shape[0] / wall["opt"],
         "diff": diff, "points_opt": sum(g.size for g in bands.values()),
-        "fallback": stats["fallback"] / max(stats["designs"], 1),
-        "point_fallback": stats["point_fallback"] / max(stats["points"], 1),
-        "fixes": stats["point_fixes"] / max(stats["interp_points"], 1),
-        "dd": stats["point_dd"] / max(stats["interp_points"] + stats["points"], 1),
+        "fallback": counts["fallback"] / max(counts["designs"], 1),
+        "point_fallback": counts["point_fallback"] / max(counts["points"], 1),
+        "fixes": counts["point_fixes"] / max(counts["interp_points"], 1),
+        "dd": counts["point_dd"] / max(counts["interp_points"] + counts["points"], 1),
     }
 
 

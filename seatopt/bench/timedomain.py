@@ -25,29 +25,35 @@ from typing import Any
 import numpy as np
 
 from seatopt.comfort import spectra as sp
+from seatopt.comfort.history import InputHistory
 from seatopt.comfort.records import with_warmup
 from seatopt.comfort.ride import synthesise
 from seatopt.comfort.weighting import WEIGHTINGS, apply_weighting
-from seatopt.model.core import load_model
+from seatopt.model.core import Model, load_model
 from seatopt.model.timedomain import Channel, simulate
 
 GA_RECORD: dict[str, Any] = {"road_class": "D", "speed": 20.0, "vehicle": "golden_car",
                              "duration": 20.0, "warmup": 5.0, "fs": 500.0, "seed": 0}
 
 
-def bench_input(record: dict[str, Any] | None = None):
-    """The synthesised floor history of ``record`` (default :data:`GA_RECORD`), warm-up
-    prepended: an :class:`~seatopt.comfort.history.InputHistory`."""
+def bench_input(record: dict[str, Any] | None = None) -> InputHistory:
+    """Return the synthesised floor history of ``record``, warm-up prepended.
 
+    ``record`` updates :data:`GA_RECORD`; the history is an
+    :class:`~seatopt.comfort.history.InputHistory`.
+    """
     r = {**GA_RECORD, **(record or {})}
     road = sp.RoadSpectrum(kind="iso8608", road_class=r["road_class"], speed=r["speed"],
                            vehicle=r["vehicle"])
     return with_warmup(synthesise(road, r["duration"], r["fs"], r["seed"]), r["warmup"], r["fs"])
 
 
-def bench_designs(model, n: int, seed: int = 0) -> np.ndarray:
-    """``n`` suspension designs: spring and damper log-uniform in [0.5, 2] x nominal,
-    friction uniform in [0, 2] x nominal; the rest nominal."""
+def bench_designs(model: Model, n: int, seed: int = 0) -> np.ndarray:
+    """Return ``n`` suspension designs (parameter rows), seeded.
+
+    Spring and damper log-uniform in [0.5, 2] x nominal, friction uniform in [0, 2] x
+    nominal; the rest nominal.
+    """
     rng = np.random.default_rng(seed)
     nom = dict(zip(model.param_names, model.nominal, strict=True))
     return model.params({"ks": nom["ks"] * 2.0 ** rng.uniform(-1, 1, n),
@@ -55,16 +61,16 @@ def bench_designs(model, n: int, seed: int = 0) -> np.ndarray:
                          "ffric": nom["ffric"] * rng.uniform(0, 2, n)})
 
 
-def head_channel(fs: float):
-
+def head_channel(fs: float) -> list[Channel]:
+    """Return the channels recorded: the head's Wk-weighted acceleration, the travel."""
     return [Channel("head", "acceleration", output="sth", sos=WEIGHTINGS["Wk"].sos(fs)),
             Channel("travel", "displacement", output="susp_travel")]
 
 
-def solve_ivp_head(model, row: np.ndarray, h, fs: float, warmup: float, dofs: list[str], *,
-                   method: str = "RK45", rtol: float = 1e-6, max_step: float = math.inf
+def solve_ivp_head(model: Model, row: np.ndarray, h: InputHistory, fs: float, warmup: float,
+                   dofs: list[str], *, method: str = "RK45", rtol: float = 1e-6, max_step: float = math.inf
                    ) -> dict[str, float]:
-    """The user's code: one design of the suspension seat by ``solve_ivp``.
+    """Simulate the user's code: one design of the suspension seat by ``solve_ivp``.
 
     ``M q'' + C q' + K q + a f(delta, delta') = Kb u + Cb u'`` on the DOFs ``dofs`` (the
     vertical block the simulator integrates too), ``u, u'`` linearly interpolated between
@@ -81,13 +87,13 @@ def solve_ivp_head(model, row: np.ndarray, h, fs: float, warmup: float, dofs: li
     ix = np.ix_(keep, keep)
     M, C, K = mats.M[0][ix], mats.C[0][ix], mats.K[0][ix]
     kb, cb = mats.Kb[0][keep, 0], mats.Cb[0][keep, 0]
-    Minv = np.linalg.inv(M)
+    m_inv = np.linalg.inv(M)
     n, zs, z5 = len(keep), dofs.index("zs"), dofs.index("z5")
     p = dict(zip(model.param_names, np.atleast_2d(row)[0], strict=True))
     lo, hi = -p["stroke"] / 2, p["stroke"] / 2
     t = h.t
 
-    def rhs(tt, x):
+    def rhs(tt: float, x: np.ndarray) -> np.ndarray:
         q, w = x[:n], x[n:]
         z0, w0 = np.interp(tt, t, h.disp), np.interp(tt, t, h.vel)
         d, r = q[zs] - z0, w[zs] - w0
@@ -98,7 +104,7 @@ def solve_ivp_head(model, row: np.ndarray, h, fs: float, warmup: float, dofs: li
             f += p["kstop"] * (d - lo) + p["cstop"] * r
         g = np.zeros(n)
         g[zs] = f
-        return np.concatenate([w, Minv @ (kb * z0 + cb * w0 - C @ w - K @ q - g)])
+        return np.concatenate([w, m_inv @ (kb * z0 + cb * w0 - C @ w - K @ q - g)])
 
     x0 = np.concatenate([np.linalg.solve(K, kb * h.disp[0]), np.linalg.solve(K, kb * h.vel[0])])
     sol = scipy.integrate.solve_ivp(rhs, (t[0], t[-1]), x0, method=method, t_eval=t, rtol=rtol,
@@ -115,7 +121,9 @@ def solve_ivp_head(model, row: np.ndarray, h, fs: float, warmup: float, dofs: li
 
 def bench_timedomain(designs: int = 2, repeats: int = 3, *, seed: int = 0, rtol: float = 1e-6,
                      record: dict[str, Any] | None = None) -> str:
-    """One line: ``bench timedomain suspension_seat designs=N seconds=T steps_per_s=S
+    """Time the simulator against ``solve_ivp``; one line of figures.
+
+    The line: ``bench timedomain suspension_seat designs=N seconds=T steps_per_s=S
     ratio_vs_solve_ivp=R max_rel_diff=E``.
 
     ``T``: the simulator's best CPU time [s] for the ``N`` designs (compilation excluded: a
@@ -124,7 +132,6 @@ def bench_timedomain(designs: int = 2, repeats: int = 3, *, seed: int = 0, rtol:
     the two timed alternately ``repeats`` times; ``E``: the largest relative difference of
     the head a_w of the two over the designs.
     """
-
     r = {**GA_RECORD, **(record or {})}
     model = load_model("suspension_seat")
     P = bench_designs(model, designs, seed)
@@ -151,10 +158,11 @@ def bench_timedomain(designs: int = 2, repeats: int = 3, *, seed: int = 0, rtol:
 
 def ga_seconds_per_evaluation(batch: int = 50, repeats: int = 3, *, seed: int = 0,
                               record: dict[str, Any] | None = None) -> float:
-    """Best time [s] per design of :func:`simulate` on a batch of ``batch`` designs under
-    the GA record (head a_w, VDV and travel recorded): what one GA evaluation costs in the
-    simulator (the GA's own work not included)."""
+    """Return the best time [s] per design of :func:`simulate` on a batch of ``batch`` designs.
 
+    Under the GA record, head a_w, VDV and travel recorded: what one GA evaluation costs in
+    the simulator (the GA's own work not included).
+    """
     r = {**GA_RECORD, **(record or {})}
     model = load_model("suspension_seat")
     P = bench_designs(model, batch, seed)
@@ -172,11 +180,13 @@ def ga_seconds_per_evaluation(batch: int = 50, repeats: int = 3, *, seed: int = 
 def accuracy_table(substeps: tuple[int, ...] = (1, 2, 4, 8), *, seed: int = 0,
                    record: dict[str, Any] | None = None, rtol_ref: float = 1e-9
                    ) -> list[dict[str, float]]:
-    """Step size against error: the nominal suspension seat under the GA record, simulated
-    with ``substeps`` steps per sample, against solve_ivp (RK45, ``rtol_ref``, steps no
-    longer than a sample interval), and the simulator's time per step. One row per
-    step: ``h_ms``, relative errors of ``a_w``, ``vdv``, ``travel_peak``, ``us_per_step``."""
+    """Tabulate step size against error, and the simulator's time per step.
 
+    The nominal suspension seat under the GA record, simulated with ``substeps`` steps per
+    sample, against solve_ivp (RK45, ``rtol_ref``, steps no
+    longer than a sample interval), and the simulator's time per step. One row per
+    step: ``h_ms``, relative errors of ``a_w``, ``vdv``, ``travel_peak``, ``us_per_step``.
+    """
     r = {**GA_RECORD, **(record or {})}
     model = load_model("suspension_seat")
     P = model.params()
@@ -202,7 +212,7 @@ def accuracy_table(substeps: tuple[int, ...] = (1, 2, 4, 8), *, seed: int = 0,
 
 
 def ga_seed_seconds(seed: int = 0) -> dict[str, float]:
-    """One GA seed of the shipped ``suspension_seat_vdv`` at its full budget, in this process.
+    """Time one GA seed of the shipped ``suspension_seat_vdv`` at its full budget, in this process.
 
     The experiment's own optimiser settings (GA and polish, as ``seatopt run`` runs a seed),
     timed in CPU and wall-clock time. Returns ``cpu_s``, ``wall_s``, ``n_eval`` and the
