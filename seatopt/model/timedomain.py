@@ -62,15 +62,18 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
 from numba import njit
 from scipy.sparse.csgraph import connected_components
 
-from seatopt.config.expr import parse_coefficient
+from seatopt.config.expr import Monomial, parse_coefficient
 from seatopt.errors import ModelError
+
+if TYPE_CHECKING:
+    from seatopt.model.core import Matrices, Model, NonlinearParts
 
 QUANTITIES = {
     "displacement": "m",
@@ -118,6 +121,7 @@ class Channel:
 
     @property
     def unit(self) -> str:
+        """The channel's SI unit (of its quantity)."""
         return QUANTITIES[self.quantity]
 
 
@@ -173,11 +177,14 @@ class TimeResponse:
         return np.maximum(np.abs(self.maximum[name]), np.abs(self.minimum[name]))
 
 
-def default_channels(model, sos: np.ndarray | None = None) -> list[Channel]:
-    """Every model output's displacement (``<output>.disp``) and absolute acceleration
+def default_channels(model: Model, sos: np.ndarray | None = None) -> list[Channel]:
+    """Return a channel of every model output's motion and every nonlinear element's.
+
+    Every model output's displacement (``<output>.disp``) and absolute acceleration
     (``<output>.acc``, filtered by ``sos`` if given, e.g. ``WEIGHTINGS["Wk"].sos(fs)``),
     and every nonlinear element's deflection (``<element>.deflection``) and force
-    (``<element>.force``)."""
+    (``<element>.force``).
+    """
     out = []
     for o in model.outputs:
         out += [Channel(f"{o}.disp", "displacement", output=o),
@@ -219,9 +226,11 @@ def _force(d, v, par, e):
 
 @njit(cache=True, error_model="numpy")
 def _region(d, v, par, e):
-    """Contact state of element ``e``: -1 below its lower stop, 1 above the upper, else
-    0; times 3 plus the sign of its rate where it has friction (a change of either calls
-    for sub-steps)."""
+    """Contact state of element ``e``, times 3, plus the sign of its rate where it has friction.
+
+    The contact state is -1 below its lower stop, 1 above the upper, else 0; a change of
+    either calls for sub-steps.
+    """
     r = 0
     if par[e, 6] != 0.0:
         if d > par[e, 1]:
@@ -273,8 +282,10 @@ def _solve_element(d0, v0, sd, sv, par, e, g, scale):
 
 @njit(cache=True, error_model="numpy")
 def _solve_forces(yp, S, par, scale, g, E):
-    """Forces ``g`` (in: a guess, out: the solution) with ``y = yp + S g``, ``g = f(y)``.
-    Returns (converged, force evaluations)."""
+    """Solve for the forces ``g`` (in: a guess, out: the solution) with ``y = yp + S g``, ``g = f(y)``.
+
+    Returns (converged, force evaluations).
+    """
     ok = True
     evals = 0
     for _sweep in range(MAX_SWEEPS):
@@ -298,48 +309,50 @@ def _solve_forces(yp, S, par, scale, g, E):
     return False, evals
 
 
-@njit(cache=True, error_model="numpy")
-def _step(x, g, y, wa, wb, PhiT, P0T, P1T, Cy, Dy, S, par, scale, n2, m2, E, xp, yp, gn, gd):
-    """One step from ``x, g`` (state and forces at its start, inputs ``wa``) to its end
-    (inputs ``wb``), in place; ``y`` gets ``(delta, delta')`` at the end. The force
-    iteration starts from ``g + gd`` (``gd``: the previous step's change, updated).
-    The step's matrices come transposed (``PhiT[j, i] = Phi[i, j]``): the products are
-    column by column, each entry summed in the same order (j ascending) as a row-wise
-    product, with no reduction to serialise. Returns (converged, force evaluations)."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _predict(x, g, wa, wb, phi_t, p0_t, p1_t, cy, dy, n2, m2, E, xp, yp):
+    """Predict a step's end with the forces held at their start, in place.
+
+    ``xp`` gets the state at the step's end under the start forces ``g`` (inputs ``wa``
+    at the start, ``wb`` at the end), ``yp`` the deflections and rates ``(delta, delta')``
+    from ``xp`` and ``wb``. The matrices come transposed (see :func:`_step`).
+    """
     for i in range(n2):
         xp[i] = 0.0
     for j in range(n2):
         xj = x[j]
         for i in range(n2):
-            xp[i] += PhiT[j, i] * xj
+            xp[i] += phi_t[j, i] * xj
     for j in range(m2):
         a = wa[j]
         c = wb[j]
         for i in range(n2):
-            xp[i] += P0T[j, i] * a + P1T[j, i] * c
+            xp[i] += p0_t[j, i] * a + p1_t[j, i] * c
     for e in range(E):
         ge = g[e]
         for i in range(n2):
-            xp[i] += P0T[m2 + e, i] * ge
+            xp[i] += p0_t[m2 + e, i] * ge
     for r in range(2 * E):
         s = 0.0
         for j in range(n2):
-            s += Cy[r, j] * xp[j]
+            s += cy[r, j] * xp[j]
         for j in range(m2):
-            s += Dy[r, j] * wb[j]
+            s += dy[r, j] * wb[j]
         yp[r] = s
-    for e in range(E):
-        gn[e] = g[e] + gd[e]
-    ok = True
-    evals = 0
-    if E > 0:
-        ok, evals = _solve_forces(yp, S, par, scale, gn, E)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _correct(x, g, y, p1_t, S, n2, m2, E, xp, yp, gn, gd):
+    """Add the step-end forces ``gn`` to the prediction ``xp, yp``, in place.
+
+    ``x`` and ``y`` get the step's end; ``g`` the forces ``gn``, ``gd`` their change.
+    """
     for i in range(n2):
         x[i] = xp[i]
     for e in range(E):
         ge = gn[e]
         for i in range(n2):
-            x[i] += P1T[m2 + e, i] * ge
+            x[i] += p1_t[m2 + e, i] * ge
     for r in range(2 * E):
         s = yp[r]
         for j in range(E):
@@ -348,23 +361,154 @@ def _step(x, g, y, wa, wb, PhiT, P0T, P1T, Cy, Dy, S, par, scale, n2, m2, E, xp,
     for e in range(E):
         gd[e] = gn[e] - g[e]
         g[e] = gn[e]
+
+
+@njit(cache=True, error_model="numpy")
+def _step(x, g, y, wa, wb, phi_t, p0_t, p1_t, cy, dy, S, par, scale, n2, m2, E, xp, yp, gn, gd):
+    """Take one step from ``x, g`` (state and forces at its start, inputs ``wa``), in place.
+
+    The step ends at inputs ``wb``; ``y`` gets ``(delta, delta')`` at the end. The force
+    iteration starts from ``g + gd`` (``gd``: the previous step's change, updated).
+    The step's matrices come transposed (``phi_t[j, i] = Phi[i, j]``): the products are
+    column by column, each entry summed in the same order (j ascending) as a row-wise
+    product, with no reduction to serialise. Returns (converged, force evaluations).
+    """
+    _predict(x, g, wa, wb, phi_t, p0_t, p1_t, cy, dy, n2, m2, E, xp, yp)
+    for e in range(E):
+        gn[e] = g[e] + gd[e]
+    ok = True
+    evals = 0
+    if E > 0:
+        ok, evals = _solve_forces(yp, S, par, scale, gn, E)
+    _correct(x, g, y, p1_t, S, n2, m2, E, xp, yp, gn, gd)
+    return ok, evals
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _start(b, x0, cy, dy, W, par, x, y, g, gd, zi, stats, n2, m2, E, Ch, s_max):
+    """Start design ``b`` at rest on its static solution, in place.
+
+    ``x`` its start state, ``y`` the deflections and rates, ``g`` the forces, ``gd`` zero;
+    the filter states ``zi`` zero and the channel statistics ``stats[b]`` reset.
+    """
+    for i in range(n2):
+        x[i] = x0[b, i]
+    for r in range(2 * E):
+        s = 0.0
+        for j in range(n2):
+            s += cy[r, j] * x[j]
+        for j in range(m2):
+            s += dy[r, j] * W[j, 0]
+        y[r] = s
+    for e in range(E):
+        g[e], _, _ = _force(y[e], y[E + e], par, e)
+        gd[e] = 0.0
+    for c in range(Ch):
+        for s_ in range(s_max):
+            zi[c, s_, 0] = 0.0
+            zi[c, s_, 1] = 0.0
+        stats[b, c, 0] = 0.0
+        stats[b, c, 1] = 0.0
+        stats[b, c, 2] = -np.inf
+        stats[b, c, 3] = np.inf
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _record(b, k, x, g, W, ox, ow, og, sos, nsos, zi, nw, keep, hist, stats, n2, m3, E, Ch):
+    """Record sample ``k`` of design ``b`` on every channel: filter, statistics, history.
+
+    A channel's value is ``ox x + ow w + og g``, then its sections (direct form II
+    transposed, as scipy's ``sosfilt``); after the warm-up (``k >= nw``) it enters
+    ``stats[b]`` and, if ``keep``, ``hist[b]``.
+    """
+    for c in range(Ch):
+        v = 0.0
+        for j in range(n2):
+            v += ox[c, j] * x[j]
+        for j in range(m3):
+            v += ow[c, j] * W[j, k]
+        for j in range(E):
+            v += og[c, j] * g[j]
+        for s_ in range(nsos[c]):  # direct form II transposed, as scipy's sosfilt
+            xn = sos[c, s_, 0] * v + zi[c, s_, 0]
+            zi[c, s_, 0] = sos[c, s_, 1] * v - sos[c, s_, 4] * xn + zi[c, s_, 1]
+            zi[c, s_, 1] = sos[c, s_, 2] * v - sos[c, s_, 5] * xn
+            v = xn
+        if k >= nw:
+            v2 = v * v
+            stats[b, c, 0] += v2
+            stats[b, c, 1] += v2 * v2
+            if v > stats[b, c, 2]:
+                stats[b, c, 2] = v
+            if v < stats[b, c, 3]:
+                stats[b, c, 3] = v
+            if keep:
+                hist[b, c, k - nw] = v
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _save(x, g, y, gd, xs, gs, ys, gds, n2, E):
+    """Copy the state, forces, deflections and force change (to redo a step refined)."""
+    for i in range(n2):
+        xs[i] = x[i]
+    for e in range(E):
+        gs[e] = g[e]
+    for r in range(2 * E):
+        ys[r] = y[r]
+    for e in range(E):
+        gds[e] = gd[e]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _region_changed(ys, y, par, E):
+    """Whether any element's contact state (:func:`_region`) differs between ``ys`` and ``y``."""
+    change = False
+    for e in range(E):
+        if _region(ys[e], ys[E + e], par, e) != _region(y[e], y[E + e], par, e):
+            change = True
+    return change
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _refined(x, g, y, wa, wb, xs, gs, gds, phi_r, p0_r, p1_r, cy, dy, s_r, par, scale, refine,
+             n2, m2, E, xp, yp, gn, gd, ra, rb):
+    """Redo a step from its saved start ``xs, gs, gds`` in ``refine`` sub-steps, in place.
+
+    Returns (every sub-step converged, force evaluations).
+    """
+    for i in range(n2):
+        x[i] = xs[i]
+    for e in range(E):
+        g[e] = gs[e]
+        gd[e] = gds[e] / refine
+    ok = True
+    evals = 0
+    for q in range(refine):
+        for j in range(m2):
+            ra[j] = wa[j] + (wb[j] - wa[j]) * (q / refine)
+            rb[j] = wa[j] + (wb[j] - wa[j]) * ((q + 1) / refine)
+        okq, ev = _step(x, g, y, ra, rb, phi_r, p0_r, p1_r, cy, dy, s_r, par, scale,
+                        n2, m2, E, xp, yp, gn, gd)
+        ok = ok and okq
+        evals += ev
     return ok, evals
 
 
 @njit(cache=True, error_model="numpy")
-def simulate_kernel(W, x0, Phi, P0, P1, Phr, P0r, P1r, Cy, Dy, S, Sr, par, scale, Ox, Ow, Og,
+def simulate_kernel(W, x0, phi, P0, P1, phi_r, p0_r, p1_r, Cy, Dy, S, Sr, par, scale, Ox, Ow, Og,
                     sos, nsos, valid, substeps, refine, nw, keep, hist, stats, counts):
     """Simulate every design of a batch, one after the other (see the module docstring).
 
     ``W`` (3m, N): input samples ``(u, u', u'')``; per design ``b``: ``x0[b]`` start state,
-    ``Phi, P0, P1`` one step's matrices, transposed (``P*`` on ``z = (u, u', g)``),
-    ``Phr, P0r, P1r, Sr`` those of a refined sub-step, ``Cy, Dy`` the nonlinear deflections and rates
-    from ``x`` and ``(u, u')``, ``S`` their dependence on the step-end forces, ``par``
-    (E, 8) element values (lower, upper, KS, CS, F, V, has stops, has friction),
-    ``scale`` (E,) force scales, ``Ox, Ow, Og`` channel rows on ``x``, ``(u, u', u'')``,
-    ``g``; ``sos`` (Ch, S, 6) filters with ``nsos`` sections each. Fills ``hist`` (B, Ch,
-    N - nw) if ``keep``; ``stats`` (B, Ch, 4): sum x^2, sum x^4, max, min after the
-    warm-up; ``counts`` (B, 3): refined steps, unconverged steps, force evaluations.
+    ``phi, P0, P1`` one step's matrices, transposed (``P*`` on ``z = (u, u', g)``),
+    ``phi_r, p0_r, p1_r, Sr`` those of a refined sub-step, ``Cy, Dy`` the nonlinear
+    deflections and rates from ``x`` and ``(u, u')``, ``S`` their dependence on the step-end
+    forces, ``par`` (E, 8) element values (lower, upper, KS, CS, F, V, has stops, has
+    friction), ``scale`` (E,) force scales, ``Ox, Ow, Og`` channel rows on ``x``,
+    ``(u, u', u'')``, ``g``; ``sos`` (Ch, S, 6) filters with ``nsos`` sections each. Fills
+    ``hist`` (B, Ch, N - nw) if ``keep``; ``stats`` (B, Ch, 4): sum x^2, sum x^4, max, min
+    after the warm-up; ``counts`` (B, 3): refined steps, unconverged steps, force
+    evaluations.
     """
     B = x0.shape[0]
     n2 = x0.shape[1]
@@ -373,7 +517,7 @@ def simulate_kernel(W, x0, Phi, P0, P1, Phr, P0r, P1r, Cy, Dy, S, Sr, par, scale
     m2 = 2 * m
     E = par.shape[1]
     Ch = Ox.shape[1]
-    Smax = sos.shape[1]
+    s_max = sos.shape[1]
     x = np.empty(n2)
     xs = np.empty(n2)
     xp = np.empty(n2)
@@ -389,67 +533,20 @@ def simulate_kernel(W, x0, Phi, P0, P1, Phr, P0r, P1r, Cy, Dy, S, Sr, par, scale
     wb = np.empty(m2)
     ra = np.empty(m2)
     rb = np.empty(m2)
-    zi = np.empty((Ch, Smax, 2))
+    zi = np.empty((Ch, s_max, 2))
     for b in range(B):
         if not valid[b]:
-            for c in range(Ch):
-                for k in range(4):
-                    stats[b, c, k] = np.nan
-                if keep:
-                    for k in range(N - nw):
-                        hist[b, c, k] = np.nan
+            stats[b] = np.nan
+            if keep:
+                hist[b] = np.nan
             continue
-        for i in range(n2):
-            x[i] = x0[b, i]
-        for r in range(2 * E):
-            s = 0.0
-            for j in range(n2):
-                s += Cy[b, r, j] * x[j]
-            for j in range(m2):
-                s += Dy[b, r, j] * W[j, 0]
-            y[r] = s
-        for e in range(E):
-            g[e], _, _ = _force(y[e], y[E + e], par[b], e)
-            gd[e] = 0.0
-        for c in range(Ch):
-            for s_ in range(Smax):
-                zi[c, s_, 0] = 0.0
-                zi[c, s_, 1] = 0.0
-            stats[b, c, 0] = 0.0
-            stats[b, c, 1] = 0.0
-            stats[b, c, 2] = -np.inf
-            stats[b, c, 3] = np.inf
+        _start(b, x0, Cy[b], Dy[b], W, par[b], x, y, g, gd, zi, stats, n2, m2, E, Ch, s_max)
         refined = 0
         failed = 0
         evals = 0
-        Phb, P0b, P1b, Cyb, Dyb, Sb, parb, scb = Phi[b], P0[b], P1[b], Cy[b], Dy[b], S[b], par[b], scale[b]
-        Phrb, P0rb, P1rb, Srb = Phr[b], P0r[b], P1r[b], Sr[b]
-        Oxb, Owb, Ogb = Ox[b], Ow[b], Og[b]
         for k in range(N):
-            # record sample k
-            for c in range(Ch):
-                v = 0.0
-                for j in range(n2):
-                    v += Oxb[c, j] * x[j]
-                for j in range(m3):
-                    v += Owb[c, j] * W[j, k]
-                for j in range(E):
-                    v += Ogb[c, j] * g[j]
-                for s_ in range(nsos[c]):  # direct form II transposed, as scipy's sosfilt
-                    xn = sos[c, s_, 0] * v + zi[c, s_, 0]
-                    zi[c, s_, 0] = sos[c, s_, 1] * v - sos[c, s_, 4] * xn + zi[c, s_, 1]
-                    zi[c, s_, 1] = sos[c, s_, 2] * v - sos[c, s_, 5] * xn
-                    v = xn
-                if k >= nw:
-                    v2 = v * v
-                    stats[b, c, 0] += v2
-                    stats[b, c, 1] += v2 * v2
-                    if v > stats[b, c, 2]:
-                        stats[b, c, 2] = v
-                    if v < stats[b, c, 3]:
-                        stats[b, c, 3] = v
-                    if keep:
-                        hist[b, c, k - nw] = v
+            _record(b, k, x, g, W, Ox[b], Ow[b], Og[b], sos, nsos, zi, nw, keep, hist, stats,
+                    n2, m3, E, Ch)
             if k == N - 1:
                 break
             # advance to sample k + 1 in `substeps` steps
@@ -459,37 +556,16 @@ def simulate_kernel(W, x0, Phi, P0, P1, Phr, P0r, P1r, Cy, Dy, S, Sr, par, scale
                 for j in range(m2):
                     wa[j] = W[j, k] + (W[j, k + 1] - W[j, k]) * ta
                     wb[j] = W[j, k] + (W[j, k + 1] - W[j, k]) * tb
-                for i in range(n2):
-                    xs[i] = x[i]
-                for e in range(E):
-                    gs[e] = g[e]
-                for r in range(2 * E):
-                    ys[r] = y[r]
-                for e in range(E):
-                    gds[e] = gd[e]
-                ok, ev = _step(x, g, y, wa, wb, Phb, P0b, P1b, Cyb, Dyb, Sb, parb, scb, n2, m2, E,
-                           xp, yp, gn, gd)
+                _save(x, g, y, gd, xs, gs, ys, gds, n2, E)
+                ok, ev = _step(x, g, y, wa, wb, phi[b], P0[b], P1[b], Cy[b], Dy[b], S[b], par[b],
+                               scale[b], n2, m2, E, xp, yp, gn, gd)
                 evals += ev
-                change = False
-                for e in range(E):
-                    if _region(ys[e], ys[E + e], parb, e) != _region(y[e], y[E + e], parb, e):
-                        change = True
-                if change and refine > 1:
+                if _region_changed(ys, y, par[b], E) and refine > 1:
                     refined += 1
-                    for i in range(n2):
-                        x[i] = xs[i]
-                    for e in range(E):
-                        g[e] = gs[e]
-                        gd[e] = gds[e] / refine
-                    ok = True
-                    for q in range(refine):
-                        for j in range(m2):
-                            ra[j] = wa[j] + (wb[j] - wa[j]) * (q / refine)
-                            rb[j] = wa[j] + (wb[j] - wa[j]) * ((q + 1) / refine)
-                        okq, ev = _step(x, g, y, ra, rb, Phrb, P0rb, P1rb, Cyb, Dyb, Srb, parb, scb,
-                                    n2, m2, E, xp, yp, gn, gd)
-                        ok = ok and okq
-                        evals += ev
+                    ok, ev = _refined(x, g, y, wa, wb, xs, gs, gds, phi_r[b], p0_r[b], p1_r[b],
+                                      Cy[b], Dy[b], Sr[b], par[b], scale[b], refine, n2, m2, E,
+                                      xp, yp, gn, gd, ra, rb)
+                    evals += ev
                 if not ok:
                     failed += 1
         counts[b, 0] = refined
@@ -512,13 +588,13 @@ def discretise(F: np.ndarray, Bz: np.ndarray, h: float) -> tuple[np.ndarray, np.
     A[:n, n:n + p] = Bz * h
     A[n:n + p, n + p:] = np.eye(p)
     X = scipy.linalg.expm(A)
-    Phi = np.ascontiguousarray(X[:n, :n])
+    phi = np.ascontiguousarray(X[:n, :n])
     G0 = X[:n, n:n + p]
     G1 = X[:n, n + p:]
-    return Phi, np.ascontiguousarray(G0 - G1), np.ascontiguousarray(G1)
+    return phi, np.ascontiguousarray(G0 - G1), np.ascontiguousarray(G1)
 
 
-def _combination_rows(model, comb: Mapping[str, Any], P: np.ndarray, what: str
+def _combination_rows(model: Model, comb: Mapping[str, Any], P: np.ndarray, what: str
                       ) -> tuple[np.ndarray, np.ndarray]:
     """DOF and input coefficients (B, n), (B, m) of a combination, per design."""
     B = P.shape[0]
@@ -531,9 +607,12 @@ def _combination_rows(model, comb: Mapping[str, Any], P: np.ndarray, what: str
         unknown = mono.names() - set(model.param_index)
         if unknown:
             raise ModelError(f"{what}: unknown parameter(s) {sorted(unknown)}", field=str(q))
-        val = np.full(B, mono.const)
-        for name, pw in mono.powers.items():
-            val = val * P[:, model.param_index[name]] ** pw
+        if isinstance(mono, Monomial):
+            val = np.full(B, mono.const)
+            for name, pw in mono.powers.items():
+                val = val * P[:, model.param_index[name]] ** pw
+        else:  # an expression (e.g. "l1 + l2*sin(b)")
+            val = mono.evaluate({k: P[:, model.param_index[k]] for k in mono.names()}, B)
         if q in model.dofs:
             rq[:, model.dofs.index(q)] += val
         elif q in model.inputs:
@@ -544,10 +623,13 @@ def _combination_rows(model, comb: Mapping[str, Any], P: np.ndarray, what: str
     return rq, ru
 
 
-def _channel_rows(model, ch: Channel, P: np.ndarray, mats
+def _channel_rows(model: Model, ch: Channel, P: np.ndarray, mats: Matrices
                   ) -> tuple[str, np.ndarray, np.ndarray, int, np.ndarray]:
-    """(kind, DOF rows (B, n), input rows (B, m), element index or -1, the DOFs the
-    channel can look at whatever the values (n,) bool) of a channel."""
+    """Return a channel's rows: its kind, DOF rows (B, n), input rows (B, m), element.
+
+    The element index is -1 if none; last, the DOFs the channel can look at whatever the
+    values, (n,) bool.
+    """
     what = f"channel {ch.name!r}"
     if ch.quantity not in QUANTITIES:
         raise ModelError(f"{what}: unknown quantity {ch.quantity!r}", expected=", ".join(QUANTITIES))
@@ -561,6 +643,7 @@ def _channel_rows(model, ch: Channel, P: np.ndarray, mats
             o = model.outputs.index(ch.output)
             return (ch.quantity, mats.R[:, o, :].copy(), mats.D[:, o, :].copy(), -1,
                     model.structure["R"][o].copy())
+        assert ch.of is not None  # exactly one of output and of, checked above
         rq, ru = _combination_rows(model, ch.of, P, what)
         return ch.quantity, rq, ru, -1, np.isin(model.dofs, list(ch.of))
     if ch.element is None or ch.output is not None or ch.of is not None:
@@ -577,10 +660,13 @@ def _channel_rows(model, ch: Channel, P: np.ndarray, mats
     return ch.quantity, rq, ru, e, np.isin(model.dofs, list(delta))
 
 
-def _selected_dofs(model, used: list[np.ndarray]) -> np.ndarray:
-    """DOFs of the uncoupled blocks (through M, C, K and the nonlinear deflections, by
-    structure: whatever the parameter values, so a design's system does not depend on its
-    batch) that any channel looks at (``used``: per channel, (n,) bool), sorted."""
+def _selected_dofs(model: Model, used: list[np.ndarray]) -> np.ndarray:
+    """Return the DOFs of the uncoupled blocks that any channel looks at, sorted.
+
+    The blocks are coupled through M, C, K and the nonlinear deflections, by structure:
+    whatever the parameter values, so a design's system does not depend on its batch.
+    ``used``: per channel, (n,) bool.
+    """
     n = len(model.dofs)
     pattern = np.zeros((n, n), bool)
     for key in ("M", "C", "K"):
@@ -594,7 +680,7 @@ def _selected_dofs(model, used: list[np.ndarray]) -> np.ndarray:
     return np.flatnonzero(np.isin(labels, np.unique(labels[seen])))
 
 
-def simulate(model, P: np.ndarray | None, inputs: Mapping[str, Any], fs: float,
+def simulate(model: Model, P: np.ndarray | None, inputs: Mapping[str, Any], fs: float,
              channels: Sequence[Channel], *, warmup: float = 0.0, substeps: int = 1,
              refine: int = 8, histories: bool = False, check: bool = True) -> TimeResponse:
     """Simulate a batch of designs under one input history.
@@ -647,25 +733,7 @@ def simulate(model, P: np.ndarray | None, inputs: Mapping[str, Any], fs: float,
                          found=f"substeps {substeps!r}, refine {refine!r}")
     if not (math.isfinite(fs) and fs > 0):
         raise ModelError("simulate: the sampling rate must be a finite number > 0 Hz", found=repr(fs))
-    unknown = [u for u in inputs if u not in model.inputs]
-    if unknown:
-        raise ModelError(f"simulate: model {model.name!r} has no input(s) {unknown}",
-                         expected=", ".join(model.inputs))
-    if not inputs:
-        raise ModelError("simulate: no input history", expected=f"one of {', '.join(model.inputs)}")
-    cols: dict[str, np.ndarray] = {}
-    for u, h in inputs.items():
-        for part in ("disp", "vel", "acc"):
-            a = np.asarray(getattr(h, part), float)
-            if a.ndim != 1 or not np.isfinite(a).all():
-                raise ModelError(f"simulate: input {u!r} {part} must be a 1-D array of finite "
-                                 "numbers", found=f"shape {a.shape}")
-            cols[f"{u}.{part}"] = a
-    N = {a.size for a in cols.values()}
-    if len(N) != 1:
-        raise ModelError("simulate: every input history must have one length",
-                         found=str(sorted(N)))
-    N = N.pop()
+    cols, N = _input_columns(model, inputs)
     nw = int(round(warmup * fs))
     if not (warmup >= 0 and abs(nw - warmup * fs) <= 1e-6 * max(1.0, warmup * fs)):
         raise ModelError("simulate: the warm-up must be a whole number of samples >= 0",
@@ -674,12 +742,13 @@ def simulate(model, P: np.ndarray | None, inputs: Mapping[str, Any], fs: float,
         raise ModelError("simulate: the history is too short for the warm-up",
                          expected=f"more than {nw + 1} samples", found=f"{N} samples")
 
-    rows_P = model.checked_rows(P, physical=check)
-    mats = model.assemble(rows_P) if check else model._assemble(rows_P)
-    B = rows_P.shape[0]
-    nl = model.nonlinear_parts(rows_P, check=check)
+    rows = model.checked_rows(P, physical=check)
+    mats = model.assemble(rows) if check else model._assemble(rows)
+    B = rows.shape[0]
+    nl = model.nonlinear_parts(rows, check=check)
+    assert mats.flat is not None  # _assemble always sets it
     valid = nl.admissible & np.isfinite(mats.flat).all(axis=1)
-    specs = [_channel_rows(model, c, rows_P, mats) for c in channels]
+    specs = [_channel_rows(model, c, rows, mats) for c in channels]
     dofs = _selected_dofs(model, [s[4] for s in specs])
     n = dofs.size
     elements = np.flatnonzero(model.nonlinear_structure[:, dofs].any(axis=1))
@@ -737,6 +806,36 @@ def simulate(model, P: np.ndarray | None, inputs: Mapping[str, Any], fs: float,
          "refine": refine, "warmup_samples": nw, "force_evaluations": counts[:, 2].copy()})
 
 
+def _input_columns(model: Model, inputs: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], int]:
+    """Return the checked input histories, ``{"<input>.<disp|vel|acc>": (N,)}``, and N.
+
+    Raises
+    ------
+    ModelError
+        An input the model lacks, none, a part not a 1-D array of finite numbers, or
+        histories of different lengths.
+    """
+    unknown = [u for u in inputs if u not in model.inputs]
+    if unknown:
+        raise ModelError(f"simulate: model {model.name!r} has no input(s) {unknown}",
+                         expected=", ".join(model.inputs))
+    if not inputs:
+        raise ModelError("simulate: no input history", expected=f"one of {', '.join(model.inputs)}")
+    cols: dict[str, np.ndarray] = {}
+    for u, h in inputs.items():
+        for part in ("disp", "vel", "acc"):
+            a = np.asarray(getattr(h, part), float)
+            if a.ndim != 1 or not np.isfinite(a).all():
+                raise ModelError(f"simulate: input {u!r} {part} must be a 1-D array of finite "
+                                 "numbers", found=f"shape {a.shape}")
+            cols[f"{u}.{part}"] = a
+    sizes = {a.size for a in cols.values()}
+    if len(sizes) != 1:
+        raise ModelError("simulate: every input history must have one length",
+                         found=str(sorted(sizes)))
+    return cols, sizes.pop()
+
+
 def _filters(channels: Sequence[Channel]) -> tuple[np.ndarray, np.ndarray]:
     """Second-order sections of every channel, padded: (Ch, S, 6) and counts (Ch,)."""
     secs = []
@@ -756,10 +855,15 @@ def _filters(channels: Sequence[Channel]) -> tuple[np.ndarray, np.ndarray]:
     return out, np.array([s.shape[0] for s in secs], np.int64)
 
 
-def _prepare_design(b: int, mats, nl, specs, dofs, sel, inp, elements, h: float, refine: int,
-                    W: np.ndarray, arrays: dict[str, np.ndarray]) -> bool:
-    """Fill design ``b``'s matrices in ``arrays`` from its own 2-D matrices only (so that
-    they do not depend on the batch). Returns False if its static problem is singular."""
+def _prepare_design(b: int, mats: Matrices, nl: NonlinearParts,
+                    specs: list[tuple[str, np.ndarray, np.ndarray, int, np.ndarray]],
+                    dofs: np.ndarray, sel: tuple[np.ndarray, ...], inp: np.ndarray,
+                    elements: np.ndarray, h: float, refine: int, W: np.ndarray,
+                    arrays: dict[str, np.ndarray]) -> bool:
+    """Fill design ``b``'s matrices in ``arrays`` from its own 2-D matrices only.
+
+    So they do not depend on the batch. Returns False if its static problem is singular.
+    """
     n, m, E = dofs.size, inp.size, elements.size
     M = np.ascontiguousarray(mats.M[b][sel])
     C = np.ascontiguousarray(mats.C[b][sel])
@@ -770,7 +874,7 @@ def _prepare_design(b: int, mats, nl, specs, dofs, sel, inp, elements, h: float,
     Bn = np.ascontiguousarray(nl.input_rows[b][np.ix_(elements, inp)])  # (E, m)
     try:
         L = np.linalg.cholesky(M)
-        Minv = scipy.linalg.cho_solve((L, True), np.eye(n))
+        m_inv = scipy.linalg.cho_solve((L, True), np.eye(n))
         q0 = np.linalg.solve(K, Kb @ W[:m, 0]) if m else np.zeros(n)
         v0 = np.linalg.solve(K, Kb @ W[m:2 * m, 0]) if m else np.zeros(n)
     except np.linalg.LinAlgError:
@@ -778,16 +882,16 @@ def _prepare_design(b: int, mats, nl, specs, dofs, sel, inp, elements, h: float,
     if not (np.isfinite(q0).all() and np.isfinite(v0).all()):
         return False
     Z = np.zeros
-    F = np.block([[Z((n, n)), np.eye(n)], [-Minv @ K, -Minv @ C]])
-    Bz = np.block([[Z((n, 2 * m + E))], [Minv @ Kb, Minv @ Cb, -Minv @ A.T]])
+    F = np.block([[Z((n, n)), np.eye(n)], [-m_inv @ K, -m_inv @ C]])
+    Bz = np.block([[Z((n, 2 * m + E))], [m_inv @ Kb, m_inv @ Cb, -m_inv @ A.T]])
     a = arrays
     a["x0"][b] = np.concatenate([q0, v0])
     Cy = np.block([[A, Z((E, n))], [Z((E, n)), A]])
     Dy = np.block([[Bn, Z((E, m))], [Z((E, m)), Bn]])
     a["Cy"][b], a["Dy"][b] = Cy, Dy
     for suffix, step in (("", h), ("r", h / refine)):
-        Phi, P0, P1 = discretise(F, Bz, step)
-        a["Phi" if not suffix else "Phr"][b] = Phi.T  # transposed: see _step
+        phi, P0, P1 = discretise(F, Bz, step)
+        a["Phi" if not suffix else "Phr"][b] = phi.T  # transposed: see _step
         a["P0" + suffix][b], a["P1" + suffix][b] = P0.T, P1.T
         a["S" + suffix][b] = Cy @ P1[:, 2 * m:]
     vals = nl.values[b][elements]  # (E, 6)
@@ -795,9 +899,9 @@ def _prepare_design(b: int, mats, nl, specs, dofs, sel, inp, elements, h: float,
     a["par"][b] = np.concatenate([vals, has], axis=-1)
     a["scale"][b] = (np.where(has[:, 0] > 0, np.abs(vals[:, 2] * (vals[:, 1] - vals[:, 0])), 0.0)
                      + np.where(has[:, 1] > 0, np.abs(vals[:, 4]), 0.0))
-    acc_x = np.hstack([-Minv @ K, -Minv @ C])  # q'' from x, (u, u'), g
-    acc_w = np.hstack([Minv @ Kb, Minv @ Cb])
-    acc_g = -Minv @ A.T
+    acc_x = np.hstack([-m_inv @ K, -m_inv @ C])  # q'' from x, (u, u'), g
+    acc_w = np.hstack([m_inv @ Kb, m_inv @ Cb])
+    acc_g = -m_inv @ A.T
     for c, (kind, rq, ru, e, _) in enumerate(specs):
         r, s = rq[b, dofs], ru[b, inp]
         Ox, Ow, Og = a["Ox"][b, c], a["Ow"][b, c], a["Og"][b, c]

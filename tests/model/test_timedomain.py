@@ -21,6 +21,7 @@ from seatopt.comfort.records import RecordInput, load_record, with_warmup
 from seatopt.comfort.ride import synthesise
 from seatopt.comfort.weighting import WEIGHTINGS, apply_weighting
 from seatopt.config.base import validate
+from seatopt.config.expr import Expression, parse_coefficient
 from seatopt.errors import ModelError
 from seatopt.model.core import load_model
 from seatopt.model.timedomain import Channel, discretise, simulate
@@ -328,6 +329,24 @@ def test_a_design_is_bit_for_bit_the_same_alone_and_in_batches():
                                   alone.histories[c][0].view(np.uint64)), (key, c)
             for stat in ("rms", "vdv", "maximum", "minimum"):
                 assert getattr(r, stat)[c][b] == getattr(alone, stat)[c][0], (key, c, stat)
+
+
+def test_a_combination_with_an_expression_coefficient_is_simulated():
+    # sqrt(ks)/sqrt(ks) is exactly 1 for every ks > 0: the channel is z5's displacement
+    # (an Expression coefficient once raised AttributeError in the channel rows)
+    assert isinstance(parse_coefficient("sqrt(ks)/sqrt(ks)"), Expression)
+    model = load_model("suspension_seat")
+    P = model.params({"ks": np.array([5000.0, 12000.0])})
+    fs = 250.0
+    road = sp.RoadSpectrum(kind="iso8608", road_class="D", speed=15, vehicle="golden_car")
+    h = synthesise(road, 4.0, fs, seed=2)
+    chans = [Channel("one", "displacement", of={"z5": 1}),
+             Channel("expr", "displacement", of={"z5": "sqrt(ks)/sqrt(ks)"}),
+             Channel("half", "displacement", of={"z5": "0.5*sqrt(ks)/sqrt(ks)"})]
+    r = simulate(model, P, {"z0": h}, fs, chans, warmup=1.0, histories=True)
+    assert np.all(r.rms["one"] > 0)
+    np.testing.assert_array_equal(r.histories["expr"], r.histories["one"])
+    np.testing.assert_allclose(r.histories["half"], 0.5 * r.histories["one"], rtol=1e-15, atol=0)
 
 
 # --------------------------------------------------------------------------- API and checks
