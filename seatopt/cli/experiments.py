@@ -7,7 +7,6 @@ The commands' bodies import what they run when they run (``# deferred``): ``seat
 from __future__ import annotations
 
 import argparse
-import shutil
 import warnings
 from pathlib import Path
 
@@ -94,15 +93,13 @@ def cmd_run(args: argparse.Namespace) -> int:
             for c in args.config]
     for exp in exps:
         check_writable(exp)
-        if args.fresh:
-            shutil.rmtree(exp.run_dir, ignore_errors=True)
-        n = len(finished_seeds(exp))
+        n = 0 if args.fresh else len(finished_seeds(exp))  # --fresh deletes under the lock
         if n:
             print(f"{exp.config.name}: reused {n} finished seed(s) in {exp.run_dir}; "
                   "--fresh to recompute")
     executor = make_executor(args.workers, args.scheduler)
     try:
-        results = run_resolved(exps, executor=executor)
+        results = run_resolved(exps, executor=executor, fresh=args.fresh)
     finally:
         executor.close()
     for r in results:

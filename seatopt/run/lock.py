@@ -8,7 +8,9 @@ with a one-line :class:`RunFolderBusyError` (exit status 2) naming the holder's 
 again when the first has finished, and it reuses every seed the first computed. Worker
 processes inherit the lock from their parent; it is released (and the file removed) when the run
 ends, and released by the kernel when its processes die (a killed run leaves a ``.lock``
-file but no lock).
+file but no lock). A ``.lock`` that is not a regular file (a symlink, a folder, a FIFO) is
+refused, never followed or opened; ``--fresh`` deletes a folder's other files only once its
+lock is held, so it never deletes a folder another process is running into.
 """
 
 from __future__ import annotations
@@ -16,24 +18,73 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import shutil
+import stat
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from seatopt.errors import SeatoptError
+from seatopt.errors import OutputError, SeatoptError
 
 
 class RunFolderBusyError(SeatoptError):
     """Another process is running into the same run folder."""
 
 
+def _open_lock(path: Path) -> int:
+    """Open (creating) a run folder's ``.lock``: only a regular file, never through a symlink.
+
+    A ``.lock`` planted as a link to a file elsewhere would otherwise be truncated and get
+    a pid written into it; a FIFO or device is refused before it is opened.
+    """
+    def refuse(what: str) -> OutputError:
+        return OutputError(f"the run folder's .lock is not a regular file ({what}); nothing was "
+                           "done. Remove it if no seatopt process is running here", file=path)
+
+    with contextlib.suppress(FileNotFoundError):
+        kind = _kind(os.lstat(path).st_mode)
+        if kind:
+            raise refuse(kind)  # refused without opening (a FIFO or device is never opened)
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
+    except OSError as exc:  # ELOOP: a symlink put there since; EISDIR, ENXIO ...
+        raise refuse(exc.strerror or type(exc).__name__) from None
+    kind = _kind(os.fstat(fd).st_mode)
+    if kind:
+        os.close(fd)
+        raise refuse(kind)
+    return fd
+
+
+def _clear(folder: Path, keep: str) -> None:
+    """Delete every entry of ``folder`` but ``keep`` (symlinks themselves, not their targets)."""
+    for entry in folder.iterdir():
+        if entry.name == keep:
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry)
+        else:
+            entry.unlink()
+
+
+def _kind(mode: int) -> str | None:
+    """None for a regular file, else what the mode says it is."""
+    if stat.S_ISREG(mode):
+        return None
+    return ("a symlink" if stat.S_ISLNK(mode) else "a folder" if stat.S_ISDIR(mode)
+            else "a FIFO" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "a device")
+
+
 @contextlib.contextmanager
-def locked(folders: Iterable[Path]) -> Iterator[None]:
+def locked(folders: Iterable[Path], fresh: bool = False) -> Iterator[None]:
     """Hold an exclusive lock on every folder (created if needed), or take none.
 
     Parameters
     ----------
     folders : iterable of Path
         The run folders; each gets a ``.lock`` file holding this process's pid.
+    fresh : bool
+        Once every lock is held, delete everything else in the folders (``--fresh``): a
+        folder another process is running into is never deleted.
 
     Yields
     ------
@@ -44,6 +95,8 @@ def locked(folders: Iterable[Path]) -> Iterator[None]:
     ------
     RunFolderBusyError
         Another process holds one of the locks; none is held then.
+    OutputError
+        A ``.lock`` is not a regular file (a symlink, folder, FIFO ...); none is held then.
     """
     held: list[tuple[Path, int]] = []
     try:
@@ -51,7 +104,7 @@ def locked(folders: Iterable[Path]) -> Iterator[None]:
             folder.mkdir(parents=True, exist_ok=True)
             path = folder / ".lock"
             while True:
-                fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+                fd = _open_lock(path)
                 try:
                     fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 except BlockingIOError:
@@ -73,6 +126,9 @@ def locked(folders: Iterable[Path]) -> Iterator[None]:
             os.ftruncate(fd, 0)
             os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
             held.append((path, fd))
+        if fresh:
+            for path, _ in held:
+                _clear(path.parent, keep=path.name)
         yield
     finally:
         for path, fd in held:

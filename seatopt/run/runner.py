@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -515,8 +514,9 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1, progress: Callable[[str],
 def run_resolved(exps: Sequence[Resolved], *, workers: int = 1,
                  progress: Callable[[str], None] | None = print, executor: Executor | None = None,
                  seeds_per_unit: int | None = None, live: bool | None = None,
-                 label: str = "experiment") -> list[RunResult]:
-    """:func:`run_jobs` for experiments already resolved and checked."""
+                 label: str = "experiment", fresh: bool = False) -> list[RunResult]:
+    """:func:`run_jobs` for experiments already resolved and checked; ``fresh``: delete the
+    run folders' files once their locks are held (recompute every seed)."""
     for e in exps:  # every caller (run, table11, sweep): the GA needs one objective
         if e.config.optimizer.algorithm != "ga":
             raise e.error(("optimizer", "algorithm"), f"{e.config.optimizer.algorithm} finds a Pareto "
@@ -531,7 +531,7 @@ def run_resolved(exps: Sequence[Resolved], *, workers: int = 1,
     try:
         # One process at a time per run folder (a second one stops with the first's pid);
         # damaged seed files are set aside and recomputed before anything is counted.
-        with locked(exp.run_dir for exp in exps):
+        with locked((exp.run_dir for exp in exps), fresh=fresh):
             for exp in exps:
                 heal(exp, progress)
             return _run(list(exps), executor, progress, seeds_per_unit, live, label)
@@ -633,7 +633,7 @@ def run_experiment(source: str | Path | dict, *, seeds: Sequence[int] | None = N
     out : path, optional
         Root of the run folders (default: the config's ``output``, ``runs``).
     fresh : bool
-        Delete the run folder first: recompute every seed.
+        Delete the run folder's files first (once its lock is held): recompute every seed.
     workers : int
         Processes; results do not depend on it.
     """
@@ -642,8 +642,6 @@ def run_experiment(source: str | Path | dict, *, seeds: Sequence[int] | None = N
         ov["output"] = str(out)
     exp = Job(source if isinstance(source, dict) else str(source), overrides=ov or None,
               seeds=tuple(seeds) if seeds is not None else None).resolve()
-    if fresh:
-        shutil.rmtree(exp.run_dir, ignore_errors=True)
     check_writable(exp)
-    (result,) = run_resolved([exp], workers=workers, progress=progress)
+    (result,) = run_resolved([exp], workers=workers, progress=progress, fresh=fresh)
     return result

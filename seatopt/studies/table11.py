@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -99,7 +98,7 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
     workers : int
         Processes.
     fresh : bool
-        Delete the experiments' existing run folders first (no resume).
+        Delete the experiments' existing run folders first, once their locks are held (no resume).
     """
     study, study_file = load_study(study_name)
     out = Path(out)
@@ -107,10 +106,8 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
     exps = [Job(str(paths.resolve(n, "experiments")), overrides=overrides,
                 seeds=tuple(seeds) if seeds else None).resolve() for n in study.experiments()]
     for e in exps:
-        if fresh:
-            shutil.rmtree(e.run_dir, ignore_errors=True)
         check_writable(e)
-    runs = run_resolved(exps, workers=workers, progress=progress)
+    runs = run_resolved(exps, workers=workers, progress=progress, fresh=fresh)
     reused = sum(r.reused for r in runs)
     if reused and progress:
         progress(f"reused {reused} finished seeds; --fresh to recompute")
