@@ -17,7 +17,7 @@ from seatopt.comfort.metrics import ComfortEvaluator, comfort_categories, load_c
 from seatopt.config.base import folder_name
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
-from seatopt.io import config_hash, provenance, write_json, write_parquet
+from seatopt.io import check_output_folder, config_hash, provenance, write_json, write_parquet
 from seatopt.model.core import load_model
 
 
@@ -155,6 +155,7 @@ def cmd_ride(args: argparse.Namespace) -> int:
                 raise ConfigError(f"{what} {name!r} cannot name a folder ({exc}); give --out",
                                   field="--out") from None
         out = Path("runs/ride") / f"{stem}_{spec.name}" / ride_id(model, P, spec, args)
+    check_output_folder(out, ("ride.parquet", "summary.parquet", "ride.json", "ride.png"))
     res = ride(model, spec, P, duration=args.duration, fs=args.fs, seed=args.seed,
                warmup=args.warmup, substeps=args.substeps)
     meta = {"model": model.name, "model_file": str(model.source), "design": label, **info,

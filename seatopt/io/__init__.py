@@ -109,6 +109,32 @@ def check_output_path(path: str | Path) -> None:
                           "to replace it", file=path, expected="a regular file name")
 
 
+def folder_problem(folder: str | Path) -> str | None:
+    """Say why ``folder`` could not be created and written, or None; creates nothing.
+
+    The reasons: a file in its place or on its path, a read-only parent, a symlink to
+    nothing (``mkdir`` would fail on it) or a symlink loop on its path.
+    """
+    probe = Path(folder).absolute()
+    while True:
+        try:
+            mode = os.stat(probe).st_mode
+            break
+        except (FileNotFoundError, NotADirectoryError):  # missing, or a file on the path
+            if os.path.islink(probe):
+                return f"{probe} is a symlink to nothing (a dangling symlink)"
+            if probe == probe.parent:
+                return f"{probe} does not exist"
+            probe = probe.parent
+        except OSError as exc:  # ELOOP (a symlink loop), ENOTDIR, ENAMETOOLONG, EACCES
+            return f"{probe} cannot be examined ({_reason(exc)})"
+    if not stat.S_ISDIR(mode):
+        return f"{probe} is a file (it is not a folder)" if stat.S_ISREG(mode) else f"{probe} is not a folder"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return f"{probe} is not writable"
+    return None
+
+
 def check_output_folder(folder: str | Path, files: tuple[str, ...] = ()) -> None:
     """Refuse, before any work, an output folder that could not be created and written.
 
@@ -116,13 +142,9 @@ def check_output_folder(folder: str | Path, files: tuple[str, ...] = ()) -> None
     inside it that :func:`check_output_path` refuses. Creates nothing.
     """
     folder = Path(folder)
-    probe = folder.absolute()
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if not probe.is_dir():
-        raise OutputError(f"the output folder cannot be created: {probe} is not a folder", file=folder)
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputError(f"the output folder cannot be written: {probe} is not writable", file=folder)
+    problem = folder_problem(folder)
+    if problem:
+        raise OutputError(f"the output folder cannot be written: {problem}", file=folder)
     for name in files:
         check_output_path(folder / name)
 

@@ -41,7 +41,7 @@ from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
-from seatopt.io import digest, provenance, read_metadata, write_json, write_parquet
+from seatopt.io import digest, folder_problem, provenance, read_metadata, write_json, write_parquet
 from seatopt.model.response import EvaluatorCounts
 from seatopt.optimize.api import Callbacks, SeedResult, minimize
 from seatopt.optimize.decomposed import describe
@@ -373,15 +373,7 @@ def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
 def check_writable(exp: Resolved) -> None:
     """Fail early, before any work and without creating anything, if the run folder of
     ``exp`` could not be created and written."""
-    folder = exp.run_dir.absolute()
-    probe = folder
-    while not probe.exists():
-        probe = probe.parent
-    problem = None
-    if not probe.is_dir():
-        problem = f"{probe} is a file, not a folder"
-    elif not os.access(probe, os.W_OK | os.X_OK):
-        problem = f"{probe} is not writable"
+    problem = folder_problem(exp.run_dir)  # a file, a read-only parent, a dangling symlink, a loop
     if problem:
         raise exp.error(("output",), f"the output folder cannot be written: {problem}",
                         found=str(exp.config.output))

@@ -44,7 +44,7 @@ from seatopt.config.yamlio import load_yaml
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError, SeatoptError
-from seatopt.io import provenance, write_parquet, write_text
+from seatopt.io import check_output_folder, provenance, write_parquet, write_text
 from seatopt.model.core import Model, compose_model
 from seatopt.optimize.common import Encoding
 from seatopt.studies.study_spec import Study, load_study
@@ -515,6 +515,7 @@ def run_replay(config: str | Path = "replay", *, out: str | Path = "runs/replay"
     if not opt_path.is_file():
         raise ConfigError("our optima file does not exist (run `make table11` or give --optima)",
                           file=opt_path, field="our_optima", expected="an optima.parquet")
+    check_output_folder(out)  # a dangling symlink or a file in its place: before any work
     mine = pd.read_parquet(opt_path)
     cache = _Cache(cfg)
     rs = readings(cfg)

@@ -30,7 +30,7 @@ from seatopt.config import paths
 from seatopt.design.experiment import Resolved, objective_text
 from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
-from seatopt.io import provenance, write_json, write_parquet, write_text
+from seatopt.io import check_output_folder, provenance, write_json, write_parquet, write_text
 from seatopt.plots import Curve, curves_figure, term_bands, ylabels_of
 from seatopt.run.result import RunResult
 from seatopt.run.runner import Job, check_writable, run_resolved
@@ -102,6 +102,7 @@ def run_study(study_name: str | Path = "table11", *, out: str | Path = "runs/tab
     """
     study, study_file = load_study(study_name)
     out = Path(out)
+    check_output_folder(out)  # the study's folder too: refused before hours of runs
     overrides = {"output": str(runs_root)} if runs_root is not None else None
     exps = [Job(str(paths.resolve(n, "experiments")), overrides=overrides,
                 seeds=tuple(seeds) if seeds else None).resolve() for n in study.experiments()]
