@@ -28,8 +28,8 @@ from pydantic import Field, model_validator
 
 from seatopt.comfort import spectra as sp
 from seatopt.comfort.weighting import WEIGHTINGS
-from seatopt.config import paths
-from seatopt.config.base import Strict, validate
+from seatopt.config import limits, paths
+from seatopt.config.base import LocatedError, Strict, validate
 from seatopt.config.expr import Coefficient, parse_coefficient
 from seatopt.config.modelspec import Coef
 from seatopt.config.registry import InputSpec
@@ -71,6 +71,27 @@ def comfort_categories(a_w: float) -> list[str]:
 
 # --------------------------------------------------------------------------- specs
 
+def check_log_grid(fmin: float, fmax: float, points_per_decade: int) -> None:
+    """Refuse, before any array is made, a logarithmic grid beyond the ``grid_points`` limit.
+
+    Parameters
+    ----------
+    fmin, fmax : float
+        The grid's ends [Hz], ``0 < fmin < fmax``.
+    points_per_decade : int
+        Points per decade.
+
+    Raises
+    ------
+    LocatedError
+        At ``points_per_decade``: more points than ``SEATOPT_MAX_GRID_POINTS``.
+    """
+    n = (math.log10(fmax) - math.log10(fmin)) * points_per_decade + 1  # fmax / fmin may overflow
+    if not n <= limits.get("grid_points"):
+        raise LocatedError(("points_per_decade",), limits.message("grid_points", f"{n:.0f}" if n < 1e15
+                                                                  else f"{n:.3g}"))
+
+
 class ComfortGrid(Strict):
     """A logarithmic frequency grid [Hz] for the spectral integrals."""
 
@@ -82,6 +103,7 @@ class ComfortGrid(Strict):
     def _order(self) -> ComfortGrid:
         if self.fmin >= self.fmax:
             raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
+        check_log_grid(self.fmin, self.fmax, self.points_per_decade)
         return self
 
     def points(self, edges: list[float] = ()) -> np.ndarray:

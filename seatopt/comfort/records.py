@@ -70,7 +70,7 @@ from seatopt.comfort.history import InputHistory
 from seatopt.config import limits
 from seatopt.config.base import Strict
 from seatopt.errors import ConfigError
-from seatopt.io import file_digest
+from seatopt.io import count_rows, file_digest
 
 TIME_TOLERANCE = 0.01  # largest deviation of a time stamp from the uniform grid [sample intervals]
 MIN_EVALUATED = 1.0  # shortest record after the warm-up [s] (ISO 2631-1 MTVV needs 1 s)
@@ -124,21 +124,6 @@ class RecordInput(Strict):
 
 
 
-def _count_rows(path: Path) -> int:
-    """Data rows of a CSV (lines after the header, streamed) or a Parquet file (metadata)."""
-    if path.suffix.lower() == ".parquet":
-        import pyarrow.parquet as pq
-
-        return int(pq.ParquetFile(path).metadata.num_rows)
-    lines, last = 0, b"\n"
-    with open(path, "rb") as fh:
-        while chunk := fh.read(1 << 20):
-            lines += chunk.count(b"\n")
-            last = chunk[-1:]
-    lines += last != b"\n"  # a last line without a newline
-    return max(lines - 1, 0)
-
-
 def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
     """The time and value columns as floats; errors name the file and the column."""
     import pandas as pd
@@ -146,7 +131,7 @@ def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
     if not path.is_file():
         raise ConfigError("record file not found", file=path, field="file")
     try:
-        rows = _count_rows(path)
+        rows = count_rows(path)
     except Exception as exc:  # unreadable file or Parquet footer
         raise ConfigError(f"cannot read the record ({exc.__class__.__name__}: {exc})",
                           file=path) from None

@@ -30,7 +30,7 @@ from pydantic import Field, PrivateAttr, model_validator
 from seatopt.config import limits
 from seatopt.config.base import Strict
 from seatopt.errors import ConfigError
-from seatopt.io import file_digest
+from seatopt.io import count_rows, file_digest
 
 N0 = 0.1  # ISO 8608 reference spatial frequency [cycles/m]
 # ISO 8608 class geometric means of G_d(n0) [m^3] (class limits are x2 and /2 of these).
@@ -200,9 +200,12 @@ class TableSpectrum(Strict):
         path = self.path(base)
         import pandas as pd
 
-        if path.is_file() and path.suffix != ".parquet":
-            with open(path, "rb") as fh:  # count the rows before reading the file whole
-                rows = sum(chunk.count(b"\n") for chunk in iter(lambda: fh.read(1 << 20), b"")) - 1
+        if path.is_file():  # count the rows (a Parquet file: its metadata) before reading it whole
+            try:
+                rows = count_rows(path)
+            except Exception as exc:  # an unreadable file or Parquet footer
+                raise ConfigError(f"cannot read the PSD table ({exc.__class__.__name__}: {exc})",
+                                  file=path) from None
             if rows > limits.get("table_rows"):
                 raise ConfigError(limits.message("table_rows", rows), file=path)
         try:

@@ -71,7 +71,7 @@ from seatopt.comfort.inputs import (
     input_history,
     is_spectral,
 )
-from seatopt.comfort.metrics import ComfortGrid, _edges, trapezoid_weights
+from seatopt.comfort.metrics import ComfortGrid, _edges, check_log_grid, trapezoid_weights
 from seatopt.comfort.weighting import WEIGHTINGS
 from seatopt.config import limits
 from seatopt.config.registry import Aggregate, AggregateOptions, InputSpec, TimeDomain
@@ -149,6 +149,7 @@ class SpectralOptions(TimeOptions):
     def _check(self) -> SpectralOptions:
         if self.fmin >= self.fmax:
             raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
+        check_log_grid(self.fmin, self.fmax, self.points_per_decade)
         return self
 
     def freq(self) -> np.ndarray:

@@ -17,7 +17,8 @@ from seatopt.errors import ConfigError
 
 # name: (default, what it bounds)
 DEFAULTS: dict[str, tuple[int, str]] = {
-    "grid_points": (200_000, "points of the objective's frequency grid (the grid check uses 10x)"),
+    "grid_points": (200_000, "points of one frequency grid (an objective's: the grid check uses "
+                    "10x; a comfort spec's)"),
     "population": (100_000, "GA population"),
     "generations": (1_000_000, "GA max_generations"),
     "seeds": (100_000, "seeds in one run"),
@@ -32,7 +33,8 @@ DEFAULTS: dict[str, tuple[int, str]] = {
     "samples": (1_000_000, "Monte Carlo samples of one tolerance study"),
     "time_samples": (5_000_000, "time steps of one simulated history ((warm-up + duration) x "
                      "rate x substeps: ride, time-domain terms, seat tests)"),
-    "table_rows": (1_000_000, "rows of one input PSD table"),
+    "table_rows": (1_000_000, "rows of one table (an input PSD, a target curve)"),
+    "sweep_points": (100_000, "points of one sweep (base experiments x the axes' values)"),
 }
 INT64_MAX = 2**63 - 1
 
@@ -93,7 +95,7 @@ def get(name: str) -> int:
     return value
 
 
-def message(name: str, value: int | float) -> str:
+def message(name: str, value: int | float | str) -> str:
     """Return ``"... exceeds the limit N ... SEATOPT_MAX_X=N"`` for ``value`` of limit ``name``."""
     what = DEFAULTS[name][1]
     return (f"{value} {what} exceeds the limit {get(name)} (a resource limit; lift it with "

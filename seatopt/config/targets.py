@@ -47,10 +47,11 @@ import pydantic
 import yaml
 from pydantic import Field
 
+from seatopt.config import limits
 from seatopt.config.base import Located, Strict, validate
 from seatopt.config.yamlio import Dumper, load_yaml
 from seatopt.errors import ConfigError
-from seatopt.io import write_table, write_text
+from seatopt.io import count_rows, write_table, write_text
 
 FORMAT = 1
 SUFFIXES = (".csv", ".parquet")
@@ -171,9 +172,14 @@ def _read_table(path: Path) -> tuple[pd.DataFrame, int]:
     line 1; 0 for Parquet, which has no lines).
     """
     try:
+        rows = count_rows(path)  # before the table is read whole
+        if rows > limits.get("table_rows"):
+            raise ConfigError(limits.message("table_rows", rows), file=path)
         if path.suffix.lower() == ".parquet":
             return pd.read_parquet(path), 0
         return pd.read_csv(path, skipinitialspace=True), 2
+    except ConfigError:
+        raise
     except Exception as exc:  # unreadable or malformed: the reader's reason, in one line
         reason = " ".join(str(exc).split())[:160] or type(exc).__name__
         raise ConfigError(f"cannot read the target table ({reason})", file=path,

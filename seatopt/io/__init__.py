@@ -84,6 +84,26 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or " ".join(str(exc).split())[:120] or type(exc).__name__
 
 
+def count_rows(path: str | Path) -> int:
+    """Count the data rows of a CSV (lines after the header) or a Parquet file (its metadata).
+
+    The table is not read (a CSV is streamed): a size limit is checked before anything is
+    allocated.
+    """
+    path = Path(path)
+    if path.suffix.lower() == ".parquet":
+        import pyarrow.parquet as pq
+
+        return int(pq.ParquetFile(path).metadata.num_rows)
+    lines, last = 0, b"\n"
+    with open(path, "rb") as fh:
+        while chunk := fh.read(1 << 20):
+            lines += chunk.count(b"\n")
+            last = chunk[-1:]
+    lines += last != b"\n"  # a last line without a newline
+    return max(lines - 1, 0)
+
+
 def check_output_path(path: str | Path) -> None:
     """Refuse an output path that exists and is not a regular file.
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from seatopt.config import limits
 from seatopt.config.optimizer import upgrade_optimizer
 from seatopt.config.terms import Grid
 from seatopt.design.diagnostics import Diagnostics, VariableSpace, best_position, diagnose
@@ -29,8 +30,10 @@ from seatopt.io import read_metadata
 from seatopt.model.frequency_response import FrequencyResponse
 
 # The curves stored with every run (Figs. 3-8): from 0.1 Hz, below the bands, so that a
-# resonance an optimum pushes under them is seen.
-CURVE_GRID = Grid(fmin=0.1, fmax=20.0, df=0.01)
+# resonance an optimum pushes under them is seen. A grid of the code, not of a config: built
+# with the limits lifted, so that a bad SEATOPT_MAX_GRID_POINTS breaks no command at import.
+with limits.lifted():
+    CURVE_GRID = Grid(fmin=0.1, fmax=20.0, df=0.01)
 
 
 def resolve_run(run_dir: str | Path, record: str = "run.json") -> Resolved:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any, Literal
 
 import pydantic
 from pydantic import ConfigDict, Field, field_validator, model_validator
 
+from seatopt.config import limits
 from seatopt.config.base import LocatedError, Strict, folder_name
 from seatopt.config.overrides import BOOKKEEPING
 
@@ -47,6 +49,10 @@ class Range(Strict):
         if n + 1 > MAX_SWEEP_VALUES:
             raise ValueError(f"the range holds {n + 1} values, more than {MAX_SWEEP_VALUES}")
         return self
+
+    def size(self) -> int:
+        """Return how many values the range holds (without making them)."""
+        return round((self.to - self.start) / self.step) + 1
 
     def values(self) -> list[float | int]:
         """Return the range's values, counted in whole steps (no accumulated rounding)."""
@@ -130,6 +136,10 @@ class Sweep(Strict):
 
     @model_validator(mode="after")
     def _zip_lengths(self) -> Sweep:
+        sizes = [axis.size() if isinstance(axis, Range) else len(axis) for axis in self.axes.values()]
+        n = len(self.experiments) * (math.prod(sizes) if self.mode == "product" else max(sizes))
+        if n > limits.get("sweep_points"):  # before any point is made (10^8 points: a MemoryError)
+            raise LocatedError(("axes",), limits.message("sweep_points", n))
         if self.mode == "zip":
             lengths = {k: len(self.values(k)) for k in self.axes}
             if len(set(lengths.values())) > 1:

@@ -6,12 +6,20 @@ refused, never stored wrong.
 
 from __future__ import annotations
 
+import os
+import resource
+import subprocess
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 from helpers import assert_error_line, run_quickly
+from helpers.attack import seatopt_cmd
 
 import seatopt
+from seatopt.config import limits
+from seatopt.errors import ConfigError
 
 ROOT = Path(seatopt.__file__).resolve().parent.parent
 CELL = "harsha9_rms_w0.5"
@@ -198,3 +206,132 @@ def test_the_grid_check_of_a_config_within_the_limits_is_not_refused():
     fine = exp.with_grid(df=exp.config.objective.grid.df / 10)
     assert fine.freq.size == 1_950_001 and fine.term_freq["rms_sth"].size == 400_001
     assert exp.freq.size == 195_001  # a new object: the experiment itself is unchanged
+
+
+
+# --------------------------------------------------------------------------- sizes a file or flag sets
+# Requests that, unchecked, allocate before anything refuses them: run in a child process
+# whose address space is capped (3 GiB), so that an unchecked request ends there, in a
+# MemoryError traceback, rather than on the machine.
+
+def capped(argv: list[str], cwd: Path, **env: str) -> subprocess.CompletedProcess:
+    def cap() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+
+    return subprocess.run(seatopt_cmd(*argv), cwd=cwd, capture_output=True, text=True, timeout=120,
+                          preexec_fn=cap, env={**os.environ, **env})
+
+
+def comfort_spec(tmp: Path, grid: str) -> Path:
+    text = (ROOT / "configs" / "comfort" / "white_zx.yaml").read_text()
+    lines = [grid if ln.startswith("grid:") else ln for ln in text.splitlines()]
+    (tmp / "cs.yaml").write_text("\n".join(lines) + "\n")
+    return tmp / "cs.yaml"
+
+
+def big_sweep(tmp: Path) -> Path:
+    """10^4 x 10^4 values, within the per-axis limit: 10^8 points."""
+    (tmp / "big.yaml").write_text(
+        "name: big\nexperiments: [harsha9_rms_w0.5]\naxes:\n"
+        "  objective.w1: {from: 0, to: 0.9999, step: 0.0001}\n"
+        "  optimizer.population: {from: 10, to: 10009, step: 1}\n")
+    return tmp / "big.yaml"
+
+
+SIZES = {  # name: (argv of a temporary folder, words of the error line)
+    "sweep-1e8-points": (lambda t: ["sweep", str(big_sweep(t)), "--out", str(t / "runs"), "--seeds", "1"],
+                         ["SEATOPT_MAX_SWEEP_POINTS", "100000000"]),
+    "comfort-points-per-decade-1e9": (
+        lambda t: ["comfort", "harsha9", "--comfort",
+                   str(comfort_spec(t, "grid: {fmin: 0.1, fmax: 80, points_per_decade: 1000000000}"))],
+        ["cs.yaml", "points_per_decade", "SEATOPT_MAX_GRID_POINTS"]),
+    "ride-points-per-decade-1e9": (
+        lambda t: ["ride", "harsha9", "--duration", "2", "--comfort",
+                   str(comfort_spec(t, "grid: {fmin: 0.1, fmax: 80, points_per_decade: 1000000000}"))],
+        ["points_per_decade", "SEATOPT_MAX_GRID_POINTS"]),
+    "comfort-term-600-decades": (
+        lambda t: ["validate", "harsha9_comfort_roadC", "--set", "objective.terms.head_a_w.fmin=1e-300",
+                   "--set", "objective.terms.head_a_w.fmax=1e300",
+                   "--set", "objective.terms.head_a_w.points_per_decade=100000"],
+        ["points_per_decade", "SEATOPT_MAX_GRID_POINTS"]),
+}
+
+
+@pytest.mark.parametrize("case", list(SIZES))
+def test_sizes_a_file_sets_are_refused_before_allocating(case, tmp_path):
+    argv, words = SIZES[case]
+    argv = argv(tmp_path)
+    before = set(tmp_path.rglob("*"))
+    r = capped(argv, tmp_path)
+    assert_error_line(r.returncode, r.stderr, *words, out=r.stdout)
+    assert set(tmp_path.rglob("*")) == before, "something was created before the refusal"
+
+
+RIDE = {"duration-1e7": ["--duration", "1e7"], "warmup-1e9": ["--duration", "2", "--warmup", "1e9"]}
+
+
+@pytest.mark.parametrize("case", list(RIDE))
+def test_ride_histories_beyond_the_limit_are_refused(case, cwd, capsys):
+    """Held before this round (``time_samples``); kept as a regression."""
+    refused(["ride", "harsha9", "--comfort", "white_zx", *RIDE[case]], capsys, cwd,
+            "SEATOPT_MAX_TIME_SAMPLES")
+
+
+def test_sensitivity_samples_beyond_the_limit_are_refused(cwd, capsys):
+    """Held before this round; kept as a regression."""
+    refused(["sensitivity", "--design", "nosuch.yaml", "--experiment", CELL, "--samples", "1000000000"],
+            capsys, cwd, "--samples", "SEATOPT_MAX_SAMPLES")
+
+
+def _psd_table(tmp: Path, suffix: str, rows: int) -> Path:
+    f = np.linspace(0.5, 80, rows)
+    path = tmp / f"psd{suffix}"
+    df = pd.DataFrame({"freq_hz": f, "psd": np.full(rows, 1e-3)})
+    df.to_parquet(path) if suffix == ".parquet" else df.to_csv(path, index=False)
+    return path
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_psd_table_beyond_the_row_limit_is_refused_unread(suffix, tmp_path, monkeypatch):
+    """The rows are counted (a Parquet file: its metadata) before the table is read whole."""
+    from seatopt.comfort.spectra import TableSpectrum
+
+    path = _psd_table(tmp_path, suffix, 50)
+    monkeypatch.setenv("SEATOPT_MAX_TABLE_ROWS", "20")
+    for reader in ("read_parquet", "read_csv"):
+        monkeypatch.setattr(pd, reader, lambda *a, **k: pytest.fail("the table was read whole"))
+    spec = TableSpectrum(kind="table", file=path.name)
+    with pytest.raises(ConfigError, match="50 rows.*SEATOPT_MAX_TABLE_ROWS"):
+        spec.load(tmp_path)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_target_table_beyond_the_row_limit_is_refused_unread(suffix, tmp_path, monkeypatch):
+    from seatopt.config.targets import load_target, write_target
+
+    path = tmp_path / f"t{suffix}"
+    write_target(path, np.linspace(0.5, 20, 50), np.ones(50), quantity="sth", unit="1", source="test")
+    monkeypatch.setenv("SEATOPT_MAX_TABLE_ROWS", "20")
+    for reader in ("read_parquet", "read_csv"):
+        monkeypatch.setattr(pd, reader, lambda *a, **k: pytest.fail("the table was read whole"))
+    with pytest.raises(ConfigError, match="50 rows.*SEATOPT_MAX_TABLE_ROWS"):
+        load_target(path)
+
+
+# --------------------------------------------------------------------------- bad limit variables
+
+@pytest.mark.parametrize("value", ["abc", "1"])
+def test_bad_limit_variables_break_no_command_at_import(value, tmp_path):
+    """Every SEATOPT_MAX_* at once set to garbage, or to 1 (below the default curve grid):
+    ``--version`` and ``--help`` still work; the limit is refused where it applies."""
+    env = {limits.env(name): value for name in limits.DEFAULTS}
+    for argv in (["--version"], ["run", "--help"]):
+        r = capped(argv, tmp_path, **env)
+        assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr[-2000:]
+
+
+@pytest.mark.parametrize("value", ["abc", "10"])
+def test_a_bad_grid_limit_is_refused_where_it_applies(value, cwd, capsys, monkeypatch):
+    monkeypatch.setenv("SEATOPT_MAX_GRID_POINTS", value)
+    for argv in (["validate", CELL], ["curves", "harsha9", "--out", "c.csv"]):
+        refused(argv, capsys, cwd, "SEATOPT_MAX_GRID_POINTS")
