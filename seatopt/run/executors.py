@@ -26,6 +26,7 @@ seed alone.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import queue
@@ -39,7 +40,7 @@ from typing import Any, Protocol
 from threadpoolctl import threadpool_limits
 
 from seatopt.config.registry import EXECUTORS
-from seatopt.errors import ConfigError
+from seatopt.errors import ConfigError, SeatoptError
 
 Task = tuple[Callable[..., Any], tuple]
 Event = dict[str, Any]
@@ -272,15 +273,15 @@ class DaskExecutor:
         from distributed import Client
 
         self.address = address
+        # A scheduler is asked who it is first, the whole exchange under one deadline: a port
+        # that accepts and never answers would hang a Client for ever, and a Client that
+        # failed to connect spends 20 s closing itself.
+        _probe_scheduler(address, timeout)
         try:
             self.client = Client(address, timeout=timeout, set_as_default=False)
-        except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
-            raise ConfigError(f"cannot reach the Dask scheduler at {address!r} ({exc.__class__.__name__}: "
-                              f"{str(exc).splitlines()[0] if str(exc) else 'no answer'})",
-                              field="--scheduler",
-                              expected="the address of a running `dask scheduler`, e.g. "
-                                       "tcp://127.0.0.1:8786") from None
-        self.workers = max(1, sum(self.client.nthreads().values()))
+            self.workers = max(1, sum(self.client.nthreads().values()))
+        except Exception as exc:  # OSError, TimeoutError: the scheduler went away since
+            raise _unreachable(address, exc) from None
 
     def describe(self) -> str:
         """Say where the tasks run: the scheduler, its workers and threads."""
@@ -306,20 +307,78 @@ class DaskExecutor:
                 _drain(events, on_event)
                 finished = [i for i, f in pending.items() if f.done()]
                 for i in finished:
-                    result = pending.pop(i).result()
+                    future = pending.pop(i)
+                    if future.status == "cancelled" or self.client.status != "running":
+                        raise self._lost(future)
+                    result = future.result()
                     _drain(events, on_event, 0.05)
                     yield i, result
                 if pending and not finished:
+                    if self.client.status != "running":
+                        raise self._lost(None)
                     time.sleep(POLL_S)
         except BaseException:
-            self.client.cancel(futures)
+            if self.client.status == "running":  # a lost scheduler cancels nothing more
+                with contextlib.suppress(Exception):
+                    self.client.cancel(futures)
             raise
         finally:
-            self.client.unsubscribe_topic(topic)
+            if self.client.status == "running":
+                with contextlib.suppress(Exception):
+                    self.client.unsubscribe_topic(topic)
+
+    def _lost(self, future: Any) -> SeatoptError:
+        """Return the one-line error of a scheduler lost mid-run (finished seeds are on disk)."""
+        reason = ""
+        if future is not None:
+            with contextlib.suppress(Exception):
+                exc = future.exception(timeout=0)
+                reason = f" ({exc.__class__.__name__})" if exc is not None else ""
+        return SeatoptError(f"lost the Dask scheduler at {self.address!r} during the run{reason}; the "
+                            "seeds that finished are kept: run again (with a running scheduler) to "
+                            "resume", field="--scheduler")
 
     def close(self) -> None:
-        """Close the client's connection to the scheduler."""
-        self.client.close()
+        """Close the client's connection to the scheduler (at once if it is gone)."""
+        with contextlib.suppress(Exception):
+            self.client.close(timeout=2 if self.client.status == "running" else 0.1)
+
+
+def _unreachable(address: str, exc: BaseException | None) -> ConfigError:
+    text = str(exc).splitlines()[0] if exc is not None and str(exc) else "no answer"
+    return ConfigError(f"cannot reach the Dask scheduler at {address!r} "
+                       f"({exc.__class__.__name__ if exc is not None else 'TimeoutError'}: {text})",
+                       field="--scheduler",
+                       expected="the address of a running `dask scheduler`, e.g. tcp://127.0.0.1:8786")
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Ask the scheduler at ``address`` for its identity within ``timeout`` seconds [s].
+
+    Raises
+    ------
+    ConfigError
+        A malformed address, nothing listening, or no scheduler's answer in time (a port
+        that accepts and never answers included).
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def ask() -> None:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            reply = await comm.read()
+        finally:
+            comm.abort()
+        if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+            raise ValueError(f"it answered, but not as a Dask scheduler: {str(reply)[:80]!r}")
+
+    try:
+        asyncio.run(asyncio.wait_for(ask(), timeout))
+    except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address ...
+        raise _unreachable(address, exc) from None
 
 
 def make_executor(workers: int | None = None, scheduler: str | None = None) -> Executor:
