@@ -27,6 +27,7 @@ seed alone.
 from __future__ import annotations
 
 import contextlib
+import logging
 import multiprocessing
 import os
 import queue
@@ -34,7 +35,7 @@ import signal
 import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor, wait
 from typing import Any, Protocol
 
 from threadpoolctl import threadpool_limits
@@ -273,15 +274,25 @@ class DaskExecutor:
         from distributed import Client
 
         self.address = address
+        # The scheduler's faults are this executor's one-line errors: distributed, tornado
+        # and asyncio log them as tracebacks on stderr (a lost connection, its retries).
+        names = [n for n in (*_QUIET, *logging.root.manager.loggerDict) if n.split(".")[0] in _QUIET]
+        self._levels = {n: logging.getLogger(n).level for n in names}  # dask sets some children's
+        for n in names:
+            logging.getLogger(n).setLevel(logging.CRITICAL + 1)
         # A scheduler is asked who it is first, the whole exchange under one deadline: a port
         # that accepts and never answers would hang a Client for ever, and a Client that
         # failed to connect spends 20 s closing itself.
-        _probe_scheduler(address, timeout)
         try:
-            self.client = Client(address, timeout=timeout, set_as_default=False)
-            self.workers = max(1, sum(self.client.nthreads().values()))
-        except Exception as exc:  # OSError, TimeoutError: the scheduler went away since
-            raise _unreachable(address, exc) from None
+            _probe_scheduler(address, timeout)
+            try:
+                self.client = Client(address, timeout=timeout, set_as_default=False)
+                self.workers = max(1, sum(self.client.nthreads().values()))
+            except Exception as exc:  # OSError, TimeoutError: the scheduler went away since
+                raise _unreachable(address, exc) from None
+        except BaseException:
+            self._restore()
+            raise
 
     def describe(self) -> str:
         """Say where the tasks run: the scheduler, its workers and threads."""
@@ -310,7 +321,12 @@ class DaskExecutor:
                     future = pending.pop(i)
                     if future.status == "cancelled" or self.client.status != "running":
                         raise self._lost(future)
-                    result = future.result()
+                    try:
+                        result = future.result()
+                    except (CancelledError, OSError) as exc:  # FutureCancelledError, CommClosedError
+                        if future.status == "error" and self.client.status == "running":
+                            raise  # the task's own error
+                        raise self._lost(future) from exc
                     _drain(events, on_event, 0.05)
                     yield i, result
                 if pending and not finished:
@@ -340,8 +356,18 @@ class DaskExecutor:
 
     def close(self) -> None:
         """Close the client's connection to the scheduler (at once if it is gone)."""
+        lost = self.client.status != "running"
         with contextlib.suppress(Exception):
-            self.client.close(timeout=2 if self.client.status == "running" else 0.1)
+            self.client.close(timeout=0.1 if lost else 2)
+        if not lost:  # a lost client's thread goes on logging its failed reconnects: stay quiet
+            self._restore()
+
+    def _restore(self) -> None:
+        for n, level in self._levels.items():
+            logging.getLogger(n).setLevel(level)
+
+
+_QUIET = ("distributed", "tornado", "asyncio")  # loggers silenced while a DaskExecutor is open
 
 
 def _unreachable(address: str, exc: BaseException | None) -> ConfigError:
