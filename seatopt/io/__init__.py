@@ -84,6 +84,26 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or " ".join(str(exc).split())[:120] or type(exc).__name__
 
 
+def count_rows(path: str | Path) -> int:
+    """Count the data rows of a CSV (lines after the header) or a Parquet file (its metadata).
+
+    The table is not read (a CSV is streamed): a size limit is checked before anything is
+    allocated.
+    """
+    path = Path(path)
+    if path.suffix.lower() == ".parquet":
+        import pyarrow.parquet as pq
+
+        return int(pq.ParquetFile(path).metadata.num_rows)
+    lines, last = 0, b"\n"
+    with open(path, "rb") as fh:
+        while chunk := fh.read(1 << 20):
+            lines += chunk.count(b"\n")
+            last = chunk[-1:]
+    lines += last != b"\n"  # a last line without a newline
+    return max(lines - 1, 0)
+
+
 def check_output_path(path: str | Path) -> None:
     """Refuse an output path that exists and is not a regular file.
 
@@ -109,6 +129,34 @@ def check_output_path(path: str | Path) -> None:
                           "to replace it", file=path, expected="a regular file name")
 
 
+def folder_problem(folder: str | Path) -> str | None:
+    """Say why ``folder`` could not be created and written, or None; creates nothing.
+
+    The reasons: a file in its place or on its path, a read-only parent, a symlink to
+    nothing (``mkdir`` would fail on it) or a symlink loop on its path.
+    """
+    if "\0" in str(folder):  # os.stat would raise ValueError: no file system name has one
+        return f"{str(folder)!r} holds a NUL character, which no file name may"
+    probe = Path(folder).absolute()
+    while True:
+        try:
+            mode = os.stat(probe).st_mode
+            break
+        except (FileNotFoundError, NotADirectoryError):  # missing, or a file on the path
+            if os.path.islink(probe):
+                return f"{probe} is a symlink to nothing (a dangling symlink)"
+            if probe == probe.parent:
+                return f"{probe} does not exist"
+            probe = probe.parent
+        except OSError as exc:  # ELOOP (a symlink loop), ENOTDIR, ENAMETOOLONG, EACCES
+            return f"{probe} cannot be examined ({_reason(exc)})"
+    if not stat.S_ISDIR(mode):
+        return f"{probe} is a file (it is not a folder)" if stat.S_ISREG(mode) else f"{probe} is not a folder"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return f"{probe} is not writable"
+    return None
+
+
 def check_output_folder(folder: str | Path, files: tuple[str, ...] = ()) -> None:
     """Refuse, before any work, an output folder that could not be created and written.
 
@@ -116,13 +164,9 @@ def check_output_folder(folder: str | Path, files: tuple[str, ...] = ()) -> None
     inside it that :func:`check_output_path` refuses. Creates nothing.
     """
     folder = Path(folder)
-    probe = folder.absolute()
-    while not probe.exists() and probe != probe.parent:
-        probe = probe.parent
-    if not probe.is_dir():
-        raise OutputError(f"the output folder cannot be created: {probe} is not a folder", file=folder)
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputError(f"the output folder cannot be written: {probe} is not writable", file=folder)
+    problem = folder_problem(folder)
+    if problem:
+        raise OutputError(f"the output folder cannot be written: {problem}", file=folder)
     for name in files:
         check_output_path(folder / name)
 

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -44,7 +43,7 @@ from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
-from seatopt.io import digest, provenance, read_metadata, write_json, write_parquet
+from seatopt.io import digest, folder_problem, provenance, read_metadata, write_json, write_parquet
 from seatopt.model.response import EvaluatorCounts
 from seatopt.optimize.api import Callbacks, SeedResult, minimize
 from seatopt.optimize.decomposed import describe
@@ -403,15 +402,7 @@ def check_writable(exp: Resolved) -> None:
 
     This runs before any work and creates nothing.
     """
-    folder = exp.run_dir.absolute()
-    probe = folder
-    while not probe.exists():
-        probe = probe.parent
-    problem = None
-    if not probe.is_dir():
-        problem = f"{probe} is a file, not a folder"
-    elif not os.access(probe, os.W_OK | os.X_OK):
-        problem = f"{probe} is not writable"
+    problem = folder_problem(exp.run_dir)  # a file, a read-only parent, a dangling symlink, a loop
     if problem:
         raise exp.error(("output",), f"the output folder cannot be written: {problem}",
                         found=str(exp.config.output))
@@ -560,8 +551,12 @@ def check_workers(workers: object) -> int:
 def run_resolved(exps: Sequence[Resolved], *, workers: int = 1,
                  progress: Callable[[str], None] | None = print, executor: Executor | None = None,
                  seeds_per_unit: int | None = None, live: bool | None = None,
-                 label: str = "experiment") -> list[RunResult]:
-    """:func:`run_jobs` for experiments already resolved and checked."""
+                 label: str = "experiment", fresh: bool = False) -> list[RunResult]:
+    """Run experiments already resolved and checked, as :func:`run_jobs` does.
+
+    ``fresh``: delete the run folders' files once their locks are held (recompute every
+    seed).
+    """
     for e in exps:  # every caller (run, table11, sweep): the GA needs one objective
         if e.config.optimizer.algorithm != "ga":
             raise e.error(("optimizer", "algorithm"), f"{e.config.optimizer.algorithm} finds a Pareto "
@@ -577,7 +572,7 @@ def run_resolved(exps: Sequence[Resolved], *, workers: int = 1,
     try:
         # One process at a time per run folder (a second one stops with the first's pid);
         # damaged seed files are set aside and recomputed before anything is counted.
-        with locked(exp.run_dir for exp in exps):
+        with locked((exp.run_dir for exp in exps), fresh=fresh):
             for exp in exps:
                 heal(exp, progress)
             return _run(list(exps), executor, progress, seeds_per_unit, live, label)
@@ -700,7 +695,7 @@ def run_experiment(source: str | Path | dict, *, seeds: Sequence[int] | None = N
     out : path, optional
         Root of the run folders (default: the config's ``output``, ``runs``).
     fresh : bool
-        Delete the run folder first: recompute every seed.
+        Delete the run folder's files first (once its lock is held): recompute every seed.
     workers : int
         Processes; results do not depend on it.
     """
@@ -710,8 +705,6 @@ def run_experiment(source: str | Path | dict, *, seeds: Sequence[int] | None = N
         ov["output"] = str(out)
     exp = Job(source if isinstance(source, dict) else str(source), overrides=ov or None,
               seeds=tuple(seeds) if seeds is not None else None).resolve()
-    if fresh:
-        shutil.rmtree(exp.run_dir, ignore_errors=True)
     check_writable(exp)
-    (result,) = run_resolved([exp], workers=workers, progress=progress)
+    (result,) = run_resolved([exp], workers=workers, progress=progress, fresh=fresh)
     return result
