@@ -9,6 +9,7 @@ The commands' bodies import the study they run when they run (``# deferred``): `
 from __future__ import annotations
 
 import argparse
+import sys
 
 import pandas as pd
 
@@ -52,12 +53,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def warn(line: str) -> None:
+    """Print a notice on stderr, ``seatopt: warning: <line>``, one line."""
+    print(f"seatopt: warning: {line}", file=sys.stderr)
+
+
 def cmd_collect(args: argparse.Namespace) -> int:
     """Run ``seatopt collect``: write one row per finished run folder to a table; the exit status."""
     from seatopt.studies.sweep import collect  # deferred: start-up cost (matplotlib, pymoo, numba)
 
     check_table_path(args.out)  # .parquet or .csv, before any folder is read
-    table = collect(args.dirs)
+    table = collect(args.dirs, skip=warn)
     if table.empty:
         raise ConfigError("no finished run folder (run.json beside optima.parquet) under "
                           + ", ".join(args.dirs), field="DIR")
@@ -80,7 +86,7 @@ def cmd_pareto(args: argparse.Namespace) -> int:
     exps = [load_experiment(c, overrides=overrides) for c in args.config]
     for e in exps:  # everything checked before anything runs
         check_writable(e)
-    for r in pareto(exps, progress=print):
+    for r in pareto(exps, progress=print, skip=warn):
         print(f"{r.folder}: {len(r.front)} non-dominated design(s) -> pareto.parquet, pareto.png")
     return 0
 

@@ -44,6 +44,7 @@ from seatopt.optimize.nsga2 import ParetoResult as SeedFront
 from seatopt.optimize.nsga2 import merge_fronts
 from seatopt.run.result import resolve_run
 from seatopt.run.runner import units as run_units
+from seatopt.run.stored import find_folders, read_record, read_table
 from seatopt.studies.pick import pick_index, pick_row
 
 REFERENCE = PACKAGE.parent / "runs" / "reference" / "runs"
@@ -202,7 +203,8 @@ def run_pareto(exp: Resolved, seeds: list[int] | None = None,
 
 
 def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
-                        runs_root: Path | None = None) -> pd.DataFrame:
+                        runs_root: Path | None = None,
+                        skip: Callable[[str], None] | None = None) -> pd.DataFrame:
     """Collect the weighted-sum optima of the same model and the same two terms.
 
     The best seed of every stored GA run under ``reference`` (and under ``runs_root``)
@@ -211,7 +213,9 @@ def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
     ``sweep.parquet`` under ``runs_root`` with those terms.
 
     Returns columns ``source``, ``experiment``, ``w1``, ``w2`` (the two terms' weights),
-    ``objective`` and the experiment's first two term names.
+    ``objective`` and the experiment's first two term names. A damaged run folder (its
+    ``run.json`` or ``optima.parquet`` unreadable, a FIFO or device, incomplete or too
+    long) is left out, and ``skip``, when given, is called with one line naming it.
     """
     names = list(exp.terms)[:2]
     want = {_term_key(exp.terms[n]): n for n in names}
@@ -222,17 +226,23 @@ def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
     if runs_root is not None and Path(runs_root).resolve() != Path(reference).resolve():
         folders.append((Path(runs_root), "GA run"))
     for root, source in folders:
-        for run_json in sorted(root.glob("*/*/run.json")) if root.is_dir() else []:
-            cfg = json.loads(run_json.read_text())["config"]
-            if cfg["model"] != mine["model"] or any(cfg.get(k) != mine.get(k) for k in same):
-                continue  # another model, or other limits, occupants
-            if not (run_json.parent / "optima.parquet").is_file():
+        for d in find_folders([root]) if root.is_dir() else []:
+            if d.parent.parent != root:
+                continue  # <root>/<experiment>/<run-id> only
+            try:
+                info = read_record(d / "run.json")
+                cfg = info["config"]
+                if cfg.get("model") != mine["model"] or any(cfg.get(k) != mine.get(k) for k in same):
+                    continue  # another model, or other limits, occupants
+                cell = resolve_run(d)
+                keys = {_term_key(t): n for n, t in cell.terms.items()}
+                if set(keys) != set(want) or cell.config.objective.combine != "sum":
+                    continue
+                optima = read_table(d / "optima.parquet", ["objective", *keys.values()])
+            except ConfigError as err:  # a damaged folder: left out
+                if skip is not None:
+                    skip(f"skipped {d}: {err}")
                 continue
-            cell = resolve_run(run_json.parent)
-            keys = {_term_key(t): n for n, t in cell.terms.items()}
-            if set(keys) != set(want) or cell.config.objective.combine != "sum":
-                continue
-            optima = pd.read_parquet(run_json.parent / "optima.parquet")  # a stored run (load)
             best = optima.loc[optima["objective"].idxmin()]
             w = [cell.terms[keys[k]].weight for k in want]
             rows.append({"source": source, "experiment": cell.config.name, "w1": w[0], "w2": w[1],
@@ -330,10 +340,13 @@ def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
 
 
 def pareto(exps: list[Resolved], seeds: list[int] | None = None,
-           progress: Callable[[str], None] | None = print) -> list[ParetoResult]:
+           progress: Callable[[str], None] | None = print,
+           skip: Callable[[str], None] | None = None) -> list[ParetoResult]:
     """Run every experiment's front (or reuse a finished one), then draw all fronts.
 
-    The figure goes into each run folder's ``pareto.png``.
+    The figure goes into each run folder's ``pareto.png``. ``skip`` is called with one
+    line for each damaged run folder the weighted-sum optima leave out
+    (:func:`weighted_sum_optima`).
     """
     for e in exps:
         if not (e.config.objective.combine == "vector" and e.terms and len(e.terms) >= 2):
@@ -360,7 +373,8 @@ def pareto(exps: list[Resolved], seeds: list[int] | None = None,
             continue
         done.append(run_pareto(e, seeds, progress))
     fronts = [(f"{r.experiment.model.name} ({r.name})", r.front, list(r.experiment.terms)) for r in done]
-    optima = [(r.name, weighted_sum_optima(r.experiment, runs_root=Path(r.experiment.config.output)))
+    optima = [(r.name, weighted_sum_optima(r.experiment, runs_root=Path(r.experiment.config.output),
+                                           skip=skip))
               for r in done]
     nominal = [(r.experiment.model.name, nominal_terms(r.experiment)) for r in done]
     for r in done:

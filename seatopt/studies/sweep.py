@@ -44,6 +44,7 @@ from seatopt.plots import sweep_figure
 from seatopt.run.executors import Executor
 from seatopt.run.result import RunResult
 from seatopt.run.runner import assembled, check_writable, finished_seeds, run_resolved
+from seatopt.run.stored import find_folders, read_record, read_table
 from seatopt.studies.sweep_spec import Sweep
 
 __all__ = ["Point", "SweepResult", "collect", "expand", "load_sweep", "point_name", "run_sweep"]
@@ -435,29 +436,51 @@ def _overridden(rj: dict) -> dict[str, Any]:
 
 
 def find_runs(dirs: Sequence[str | Path]) -> list[Path]:
-    """Finished run folders (``run.json`` beside ``optima.parquet``) under ``dirs``."""
-    found = []
-    for d in dirs:
-        d = Path(d)
-        if not d.is_dir():
-            raise ConfigError("no such folder", file=d, expected="a folder of run folders")
-        for rj in sorted(d.rglob("run.json")):
-            if (rj.parent / "optima.parquet").is_file() and rj.parent not in found:
-                found.append(rj.parent)
-    return found
+    """Finished run folders (``run.json`` beside ``optima.parquet``) under ``dirs``.
+
+    Walked without recursion and without following links to folders
+    (:func:`seatopt.run.stored.find_folders`).
+    """
+    return find_folders(dirs)
 
 
-def collect(dirs: Sequence[str | Path]) -> pd.DataFrame:
+def _read_finished(d: Path) -> tuple[dict, pd.DataFrame]:
+    """Read a found run folder's ``run.json`` and ``optima.parquet``; ConfigError if damaged."""
+    rj = read_record(d / "run.json")
+    cfg = rj["config"]
+    if (not isinstance(rj.get("experiment"), str) or not isinstance(cfg.get("variables"), dict)
+            or not isinstance(rj.get("overrides", {}), dict)):
+        raise ConfigError("no experiment name, variables or overrides", file=d / "run.json",
+                          expected="the run record seatopt wrote")
+    optima = read_table(d / "optima.parquet", ["model", "seed", "objective", *cfg["variables"]])
+    return rj, optima
+
+
+def collect(dirs: Sequence[str | Path], skip: Callable[[str], None] | None = None) -> pd.DataFrame:
     """Tabulate the optima of every finished run folder under ``dirs``, one row per run.
 
     The fields each run overrode (one column per dotted path) come first.
+
+    Parameters
+    ----------
+    dirs : sequence of str or Path
+        Folders searched (at any depth) for run folders.
+    skip : callable, optional
+        Called with one line for each damaged run folder (its ``run.json`` or
+        ``optima.parquet`` unreadable, a FIFO or device, incomplete or too long), which
+        is then left out; by default the first one raises its ConfigError.
     """
     rows, fields = [], []
     for d in find_runs(dirs):
-        rj = json.loads((d / "run.json").read_text())
+        try:
+            rj, optima = _read_finished(d)
+        except ConfigError as err:
+            if skip is None:
+                raise
+            skip(f"skipped {d}: {err}")
+            continue
         ov = {k: _cell(v) for k, v in _overridden(rj).items()}
         fields += [k for k in ov if k not in fields]
-        optima = pd.read_parquet(d / "optima.parquet")  # a stored run, read back (collect)
         rows.append({**ov, "experiment": rj["experiment"], **optimum_row(optima, rj), "run_dir": str(d)})
     table = pd.DataFrame(rows)
     if table.empty:
