@@ -69,7 +69,24 @@ class SeatoptError(ValueError):
         if self.found is not None:
             text += f", found {self.found}"
         where = self.where()
-        return f"{where}: {text}" if where else text
+        return one_line(f"{where}: {text}" if where else text)
+
+
+def one_line(text: str) -> str:
+    r"""Return ``text`` with every character that is not printable escaped (``\n``, ``\x00``).
+
+    A file name or a quoted YAML key may hold a newline: the error line stays one line.
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+
+
+class SeatoptWarning(UserWarning):
+    """A notice about a user's input that does not stop the work.
+
+    The CLI prints each one once, as one line ``seatopt: warning: <message>`` on stderr.
+    """
 
 
 class ConfigError(SeatoptError):

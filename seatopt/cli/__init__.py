@@ -20,6 +20,7 @@ import errno
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from importlib import metadata
 from types import FrameType
@@ -37,7 +38,7 @@ from seatopt.cli import (
     studies,
     target,
 )
-from seatopt.errors import SeatoptError
+from seatopt.errors import SeatoptError, SeatoptWarning, one_line
 
 DESCRIPTION = "seatopt: vehicle seat design on lumped-parameter seated-occupant models."
 # The command groups, one module each, in the order of `seatopt --help`.
@@ -100,13 +101,37 @@ def _say(line: str) -> None:
         pass
 
 
+def _notices() -> Callable[..., None]:
+    """Return a ``warnings.showwarning`` that prints a :class:`SeatoptWarning` once, as one line.
+
+    ``seatopt: warning: <message>`` on stderr, without the source path and line Python's
+    own format shows; other warnings are shown as Python shows them.
+    """
+    shown: set[str] = set()
+    python = warnings.showwarning
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        if not issubclass(category, SeatoptWarning):
+            python(message, category, filename, lineno, file, line)
+            return
+        text = f"seatopt: warning: {one_line(str(message))}"
+        if text not in shown:
+            shown.add(text)
+            print(text, file=sys.stderr)
+    return show
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``seatopt`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
     previous = _on_sigterm()
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", SeatoptWarning)  # each shown once, by _notices
+            warnings.showwarning = _notices()
+            return int(args.func(args) or 0)
     except Terminated:
         _say("seatopt: terminated (SIGTERM); finished results are kept, run again to resume")
         return 143

@@ -30,12 +30,12 @@ from seatopt.config.terms import Grid, Term, merge_objectives, shorthand_terms
 from seatopt.config.yamlio import FileLines, Lines, locate, parse_yaml, tag_lines
 from seatopt.design.export import load_design
 from seatopt.design.terms import term_unit
-from seatopt.errors import ConfigError, SeatoptError
+from seatopt.errors import ConfigError, SeatoptError, SeatoptWarning
 from seatopt.io import config_hash, provenance
 from seatopt.model.core import Model, load_model
 
 
-class NominalOutsideBounds(UserWarning):
+class NominalOutsideBounds(SeatoptWarning):
     """A variable's nominal value lies outside its bounds (the paper's Table 7 has one)."""
 
 
@@ -513,6 +513,7 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
     lower: list[float] = []
     upper: list[float] = []
     integer: list[bool] = []
+    outside: list[str] = []  # NominalOutsideBounds notices
     # Variables in name order: the GA's numbers then depend on the config's content, not
     # on the order its keys were written in (the config hash ignores key order too).
     for name, var in sorted(cfg.variables.items()):
@@ -532,8 +533,8 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
                 raise _err(file, lines, ("variables", name),
                            f"no integer lies between the bounds {lo} and {hi}")
         if not lo <= nominal <= hi:
-            warnings.warn(f"{file or 'config'}: variables.{name}: nominal value {nominal:g} lies "
-                          f"outside the bounds [{lo:g}, {hi:g}]", NominalOutsideBounds, stacklevel=4)
+            outside.append(f"{file or 'config'}: variables.{name}: nominal value {nominal:g} lies "
+                           f"outside the bounds [{lo:g}, {hi:g}]")
         if cfg.optimizer.encoding == "log" and lo <= 0:
             raise _err(file, lines, ("variables", name), "log encoding needs a lower bound > 0",
                        found=f"{lo:g}")
@@ -541,6 +542,8 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
         lower.append(lo)
         upper.append(hi)
         integer.append(var.integer)
+    for text in outside:  # once every variable is valid: no notice before an error line
+        warnings.warn(text, NominalOutsideBounds, stacklevel=4)
     return names, lower, upper, integer
 
 

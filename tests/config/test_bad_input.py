@@ -389,8 +389,9 @@ def test_nominal_outside_bounds_does_not_stop_a_run(tmp_path, capsys):
     exp = tmp_path / "exp.yaml"
     exp.write_text(fill(HEAD, tmp_path) + NOMINAL_OUTSIDE
                    + "optimizer: {population: 4, max_generations: 2, seeds: [0]}\n")
-    with pytest.warns(UserWarning, match="outside the bounds"):
-        assert main(["run", str(exp), "--workers", "1"]) == 0
+    assert main(["run", str(exp), "--workers", "1"]) == 0
+    notices = [x for x in capsys.readouterr().err.splitlines() if "outside the bounds" in x]
+    assert len(notices) == 1 and notices[0].startswith("seatopt: warning: "), notices
     assert len(list((tmp_path / "out" / "bad").glob("*/optima.parquet"))) == 1
 
 
