@@ -32,11 +32,13 @@ from seatopt.run.executors import make_executor
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run ``seatopt sweep``: every point of a sweep file, then its table and figure; the exit status."""
+    from seatopt.run.runner import check_seeds_per_unit  # deferred: start-up cost (pymoo, numba)
     from seatopt.studies.sweep import (  # deferred: start-up cost (matplotlib, pymoo, numba)
         load_sweep,
         run_sweep,
     )
 
+    check_seeds_per_unit(args.seeds_per_task)  # before any folder is made
     load_sweep(args.file)  # a bad file fails before anything starts (a scheduler included)
     seeds = parse_seeds(args.seeds)
     executor = make_executor(args.workers, args.scheduler)

@@ -316,6 +316,13 @@ class ComfortEvaluator:
             if ref not in self.inputs:
                 raise ConfigError(f"{where}: the seat reference input {ref!r} has no spectrum",
                                   field=f"{field}.input", expected=f"one of {', '.join(self.inputs)}")
+            i = self.inputs.index(ref)
+            power = float(np.sum(self.W2.get(name, 1.0) * self.G[i] * self.w))
+            if not power > 0:  # SEAT would be 0/0
+                raise ConfigError(f"{where}: the seat reference input {ref!r} has no (weighted) "
+                                  "power on the grid, so SEAT is undefined (a road at a --speed so "
+                                  "low that its spectrum lies below the grid?)", field=field,
+                                  found=f"mean square {power:g}")
 
     def seat_input(self, name: str) -> int:
         """Index (into :attr:`inputs`) of the reference input of a seat measure."""

@@ -256,7 +256,13 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
             if meas.metric == "seat":
                 ref = frames[name]
                 cols[f"{name}_frame"], units[f"{name}_frame"] = ref, "m/s^2"
-                row["seat"] = row["a_w"] / math.sqrt(float(np.mean(ref**2)))
+                power = float(np.mean(ref**2))
+                if not power > 0:  # SEAT would be 0/0
+                    raise ConfigError(f"measure {name}: the frame input has no power in the "
+                                      "simulated history, so SEAT is undefined (a road at a speed "
+                                      "--speed so low that its spectrum lies below the band?)",
+                                      field=f"measures.{name}", found=f"mean square {power:g}")
+                row["seat"] = row["a_w"] / math.sqrt(power)
         rows_out.append(row)
     cols.update(extra)
     units.update(units_extra)

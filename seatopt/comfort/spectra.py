@@ -61,6 +61,13 @@ class WhiteSpectrum(Strict):
             raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
         if (self.psd is None) == (self.rms is None):
             raise ValueError("give exactly one of psd [(m/s^2)^2/Hz] and rms [m/s^2]")
+        try:
+            level = self.level
+        except OverflowError:
+            level = math.inf
+        if not math.isfinite(level):
+            raise ValueError(f"the level (psd, or rms^2 / (fmax - fmin)) is not a finite number "
+                             f"(psd {self.psd}, rms {self.rms} m/s^2)")
         return self
 
     @property

@@ -246,6 +246,11 @@ def design_from_row(exp: Resolved, row: pd.Series, *, run_dir: Path | None = Non
     if paths.looks_like_path(name):
         name = str(m.source)
     params = {**exp.config.model.parameters, **{n: float(row[n]) for n in exp.names}}
+    bad = [n for n in exp.names if not np.isfinite(params[n])]
+    if bad:  # a design seatopt would refuse to read back
+        raise ConfigError(f"the optimum of seed {row.get('seed')} has no finite value of "
+                          f"{', '.join(bad)}", file=run_dir, field=bad[0], expected="finite numbers",
+                          found=str(params[bad[0]]))
     units = {n: m.parameter_unit(n) for n in params}
     metric_cols = [c for c in ("objective", *exp.metrics) if c in row.index]
     col_units = exp.units()

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from seatopt.errors import ModelError
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -67,6 +69,9 @@ class FrequencyResponse:
                              f"{len(self.frequency)}), not {r.shape}")
         if not self.designs:
             object.__setattr__(self, "designs", [f"design {i}" for i in range(r.shape[0])])
+        elif len(self.designs) != r.shape[0]:
+            raise ModelError(f"{len(self.designs)} design label(s) for {r.shape[0]} design(s)",
+                             field="designs", expected=f"{r.shape[0]} label(s)")
         if not self.units:  # the outputs' units are the model's (Model.output_unit)
             object.__setattr__(self, "units", {"freq_hz": "Hz"})
 

@@ -8,7 +8,6 @@ in a later session, so nobody re-reads Parquet by hand.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -26,8 +25,8 @@ from seatopt.design.export import Design, design_from_row
 from seatopt.design.problem import Problem
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
-from seatopt.io import read_metadata
 from seatopt.model.frequency_response import FrequencyResponse
+from seatopt.run.stored import read_record, read_table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -63,7 +62,7 @@ def resolve_run(run_dir: str | Path, record: str = "run.json") -> Resolved:
     Resolved
         The experiment the folder was run with.
     """
-    info = json.loads((Path(run_dir) / record).read_text())
+    info = read_record(Path(run_dir) / record)
     cfg = dict(info["config"])
     cfg["optimizer"] = upgrade_optimizer(cfg.get("optimizer", {}))
     cfg["output"] = str(Path(run_dir).parent.parent)
@@ -108,12 +107,11 @@ class RunResult:
     def read(cls, experiment: Resolved, folder: str | Path, *, reused: int = 0) -> RunResult:
         """Read the complete run folder ``folder`` (one with ``run.json``) of ``experiment``."""
         folder = Path(folder)
-        frames = {}
-        for name in ("optima", "history", "curves"):
-            frames[name] = pd.read_parquet(folder / f"{name}.parquet")
-            frames[name].attrs["units"] = read_metadata(folder / f"{name}.parquet").get("units", {})
+        need = {"optima": ["seed", "objective", *experiment.names], "history": [], "curves": []}
+        frames = {name: read_table(folder / f"{name}.parquet", cols, min_rows=0, limit=False)
+                  for name, cols in need.items()}
         return cls(experiment, folder, frames["optima"], frames["history"], frames["curves"],
-                   json.loads((folder / "run.json").read_text()), reused)
+                   read_record(folder / "run.json", keys=()), reused)
 
     @classmethod
     def load(cls, folder: str | Path, *, reused: int = 0) -> RunResult:
@@ -186,7 +184,8 @@ class RunResult:
         else:
             rows = self.optima[self.optima["seed"] == seed]
             if rows.empty:
-                raise KeyError(f"no seed {seed} in {self.folder}; seeds are {self.seeds}")
+                raise ConfigError(f"the run has no seed {seed}", file=self.folder, field="--seed",
+                                  expected=f"one of {self.seeds}")
             row = rows.iloc[0]
         # the run id the folder was written under (the code may have changed since)
         return design_from_row(self.experiment, row, run_dir=self.folder,

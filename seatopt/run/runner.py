@@ -619,11 +619,17 @@ def _make_units(exps: list[Resolved], work: list[tuple[int, list[int]]], workers
     return units_, tasks, total
 
 
+def check_seeds_per_unit(seeds_per_unit: int | None) -> None:
+    """Refuse a number of seeds per unit of work that is not None or a whole number >= 1."""
+    if seeds_per_unit is not None and (isinstance(seeds_per_unit, bool)
+                                       or not isinstance(seeds_per_unit, int) or seeds_per_unit < 1):
+        raise ConfigError("seeds per unit of work must be a whole number >= 1",
+                          field="--seeds-per-task", found=str(seeds_per_unit))
+
+
 def _run(exps: list[Resolved], executor: Executor, progress: Callable[[str], None] | None,
          seeds_per_unit: int | None, live: bool | None, label: str) -> list[RunResult]:
-    if seeds_per_unit is not None and seeds_per_unit < 1:
-        raise ConfigError("seeds per unit of work must be >= 1", field="--seeds-per-task",
-                          found=str(seeds_per_unit))
+    check_seeds_per_unit(seeds_per_unit)
     started = provenance.now()
     work, reused = _pending(exps)
     n_seeds = sum(len(w[1]) for w in work)

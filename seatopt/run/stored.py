@@ -67,7 +67,8 @@ def read_record(path: str | Path, keys: Iterable[str] = ("config",)) -> dict[str
     return info
 
 
-def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int = 1) -> pd.DataFrame:
+def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int = 1,
+               limit: bool = True) -> pd.DataFrame:
     """Read a stored Parquet table, its units in ``attrs["units"]``.
 
     Parameters
@@ -78,6 +79,9 @@ def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int =
         Columns it must have.
     min_rows : int
         The fewest rows it may hold.
+    limit : bool
+        Bound its rows by the ``table_rows`` limit (False: a run's own tables, read back by
+        :func:`~seatopt.run.result.load_run`).
 
     Returns
     -------
@@ -88,8 +92,8 @@ def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int =
     ------
     ConfigError
         Missing, not a regular file, not Parquet, more rows than ``table_rows`` allows
-        (checked in its metadata, before reading), fewer than ``min_rows``, or a column
-        missing.
+        (checked in its metadata, before reading; with ``limit``), fewer than
+        ``min_rows``, or a column missing.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -110,7 +114,7 @@ def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int =
     except (OSError, pa.ArrowException) as exc:
         raise ConfigError(f"not a readable Parquet file ({' '.join(str(exc).split())[:120]})",
                           file=path, expected="the table seatopt wrote") from None
-    if rows > limits.get("table_rows"):
+    if limit and rows > limits.get("table_rows"):
         raise ConfigError(limits.message("table_rows", rows), file=path)
     if rows < min_rows:
         raise ConfigError(f"holds {rows} row(s)", file=path, expected=f"at least {min_rows}")

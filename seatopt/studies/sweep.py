@@ -43,7 +43,13 @@ from seatopt.io import provenance, write_parquet, write_text
 from seatopt.plots import sweep_figure
 from seatopt.run.executors import Executor
 from seatopt.run.result import RunResult
-from seatopt.run.runner import assembled, check_writable, finished_seeds, run_resolved
+from seatopt.run.runner import (
+    assembled,
+    check_seeds_per_unit,
+    check_writable,
+    finished_seeds,
+    run_resolved,
+)
 from seatopt.run.stored import find_folders, read_record, read_table
 from seatopt.studies.sweep_spec import Sweep
 
@@ -266,6 +272,7 @@ def run_sweep(source: str | Path, *, seeds: Sequence[int] | None = None,
     -------
     SweepResult
     """
+    check_seeds_per_unit(seeds_per_unit)  # before any folder is made
     sweep, file, lines = load_sweep(source)
     folder = Path(out if out is not None else sweep.output) / sweep.name
     seeds = list(seeds) if seeds else sweep.seeds
