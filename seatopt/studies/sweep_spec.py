@@ -40,6 +40,9 @@ class Range(Strict):
     @model_validator(mode="after")
     def _whole_steps(self) -> Range:
         span = (self.to - self.start) / self.step
+        if not math.isfinite(span):  # a step so small that the count overflows (5e-324)
+            raise ValueError(f"the range from {self.start:g} to {self.to:g} in steps of "
+                             f"{self.step:g} holds more than {MAX_SWEEP_VALUES} values")
         n = round(span)
         if span < -1e-9:
             raise ValueError(f"'to' ({self.to:g}) must not be below 'from' ({self.start:g})")

@@ -121,3 +121,13 @@ def test_frequency_response_refuses_labels_that_do_not_match_the_designs():
         m.frequency_response(np.ones((2, 3)))
     with pytest.raises(SeatoptError, match="label"):
         m.frequency_response([1.0, 2.0], designs=["a", "b", "c"])
+
+
+def test_a_sweep_range_step_of_5e_324_is_one_line(tmp_path, capsys):
+    text = (ROOT / "configs" / "sweeps" / "w1w2.yaml").read_text()
+    assert "step: 0.1}" in text
+    sweep = tmp_path / "sw.yaml"
+    sweep.write_text(text.replace("step: 0.1}", "step: 5e-324}"))
+    rc = main(["sweep", str(sweep), "--out", str(tmp_path / "s")])
+    assert_error_line(rc, capsys.readouterr().err, "sw.yaml", "step")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sw.yaml"]
