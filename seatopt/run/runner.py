@@ -51,6 +51,7 @@ from seatopt.run.executors import Executor, ProcessExecutor, SerialExecutor, Tas
 from seatopt.run.lock import locked
 from seatopt.run.progress import Progress
 from seatopt.run.result import CURVE_GRID, RunResult
+from seatopt.run.stored import read_record
 
 FINAL_FILES = ("optima.parquet", "history.parquet", "curves.parquet", "run.json")
 RUN_UNITS = {"wall_s": "s", "grid_rel_change": "1"}  # the run's own columns beside the metrics
@@ -473,10 +474,24 @@ def assembled(exp: Resolved) -> bool:
     if not all((d / f).is_file() for f in FINAL_FILES):
         return False
     try:
-        rj = json.loads((d / "run.json").read_text())
-    except (OSError, ValueError):
+        rj = read_record(d / "run.json", keys=())  # a FIFO or device is not opened
+    except ConfigError:
         return False
     return rj.get("run_id") == exp.hash and rj.get("seeds") == list(exp.config.optimizer.seeds)
+
+
+def _reread(exp: Resolved, started: str) -> RunResult:
+    """Read back a run whose seeds were all finished before.
+
+    It is assembled (again) from the seed files when its assembled files are missing,
+    stale or cannot be read (damaged).
+    """
+    if assembled(exp):
+        try:
+            return RunResult.read(exp, exp.run_dir, reused=len(exp.config.optimizer.seeds))
+        except ConfigError:  # an unreadable optima, history or curves file: rebuilt below
+            pass
+    return assemble(exp, None, started)
 
 
 def split_seeds(seeds: Sequence[int], groups: int) -> list[tuple[int, ...]]:
@@ -675,8 +690,7 @@ def _run(exps: list[Resolved], executor: Executor, progress: Callable[[str], Non
         bar.close()
     for i, exp in enumerate(exps):  # runs whose seeds were all finished before
         if i not in results:
-            results[i] = RunResult.read(exp, exp.run_dir, reused=len(exp.config.optimizer.seeds)) \
-                if assembled(exp) else assemble(exp, None, started)
+            results[i] = _reread(exp, started)
     if progress and n_seeds:
         progress(f"done in {time.perf_counter() - t0:.1f} s")
     sys.stdout.flush()
