@@ -360,7 +360,7 @@ def pareto(exps: list[Resolved], seeds: list[int] | None = None,
         d = e.run_dir
         want = list(e.config.optimizer.seeds if seeds is None else seeds)
         try:  # a finished front of the same config and seeds is reused (the folder is its run id)
-            info = json.loads((d / "pareto.json").read_text())
+            info = read_record(d / "pareto.json", keys=())  # a FIFO or device is not opened
             reuse = info["run_id"] == e.hash and info["seeds"] == want
         except (OSError, ValueError, KeyError):
             reuse = False
