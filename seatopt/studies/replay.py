@@ -155,6 +155,23 @@ def load_config(name_or_path: str | Path = "replay") -> tuple[ReplayConfig, Path
     return cfg, path
 
 
+def check_paper_optima(study: Study, path: Path) -> None:
+    """Refuse a published optimum whose values its model does not admit (a stiffness < 0).
+
+    The values are checked as ``seatopt curves --set`` checks one (``Model.params``).
+    """
+    lines = load_yaml(path)[1]
+    for i, po in enumerate(study.paper_optima):
+        model = load_experiment(po.experiment).model
+        for name, value in po.values.items():
+            try:
+                model.params({name: value})
+            except SeatoptError as exc:
+                raise ConfigError(exc.message, file=path, field=f"paper_optima.{i}.values.{name}",
+                                  line=lines.get(("paper_optima", i, "values", name)),
+                                  expected=exc.expected, found=exc.found) from None
+
+
 def check_against_study(cfg: ReplayConfig, path: Path, study: Study) -> None:
     """Claims name known designs and value orders name the study's optima."""
     lines = load_yaml(path)[1]
@@ -510,6 +527,7 @@ def run_replay(config: str | Path = "replay", *, out: str | Path = "runs/replay"
     """
     cfg, cfg_file = load_config(config)
     study, study_file = load_study(cfg.study)
+    check_paper_optima(study, study_file)
     check_against_study(cfg, cfg_file, study)
     opt_path = Path(our_optima or cfg.our_optima)
     if not opt_path.is_file():

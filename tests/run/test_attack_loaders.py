@@ -131,3 +131,32 @@ def test_a_sweep_range_step_of_5e_324_is_one_line(tmp_path, capsys):
     rc = main(["sweep", str(sweep), "--out", str(tmp_path / "s")])
     assert_error_line(rc, capsys.readouterr().err, "sw.yaml", "step")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sw.yaml"]
+
+
+def test_a_replay_of_a_published_optimum_with_a_negative_stiffness_is_one_line(tmp_path, capsys):
+    """The study's ``paper_optima`` are checked as ``curves --set k1v=-5`` checks a value."""
+    import signal
+
+    study = (ROOT / "configs" / "studies" / "table11.yaml").read_text()
+    assert "values: {k1v: 116486," in study
+    (tmp_path / "t.yaml").write_text(study.replace("values: {k1v: 116486,", "values: {k1v: -5,", 1))
+    for extra in ("best_known.yaml",):
+        if (ROOT / "configs" / "studies" / extra).is_file():
+            shutil.copy(ROOT / "configs" / "studies" / extra, tmp_path / extra)
+    replay = (ROOT / "configs" / "studies" / "replay.yaml").read_text()
+    assert "\nstudy: table11\n" in replay
+    cfg = tmp_path / "r.yaml"
+    cfg.write_text(replay.replace("\nstudy: table11\n", f"\nstudy: {tmp_path / 't.yaml'}\n")
+                   .replace("our_optima: runs/", f"our_optima: {ROOT}/runs/"))
+
+    def on_alarm(signum, frame):
+        raise TimeoutError("the replay ran (k1v: -5 was not refused)")
+    old = signal.signal(signal.SIGALRM, on_alarm)
+    signal.alarm(60)
+    try:
+        rc = main(["replay", "--config", str(cfg), "--out", str(tmp_path / "out"), "--quiet"])
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert_error_line(rc, capsys.readouterr().err, "t.yaml", "k1v", ">= 0")
+    assert not (tmp_path / "out").exists()
