@@ -4,9 +4,11 @@ Every file is written to a temporary name in the same folder and renamed into pl
 so an interrupted run never leaves a half-written file under the final name
 (:func:`atomic_open`, :func:`write_text`, :func:`write_json`, :func:`write_parquet`,
 :func:`write_table`). Parquet columns carry their units in the field metadata
-(:func:`read_metadata` reads the block back). :func:`config_hash` and :func:`digest` are
-the hashes of a config and of a frame's numbers. What every output records beside its
-numbers (versions, commit, code identity) is :mod:`seatopt.io.provenance`.
+(:func:`read_metadata` reads the block back), and every page a CRC-32 checksum, which
+:func:`read_parquet` verifies: bytes changed inside a page are an error, not other
+numbers. :func:`config_hash` and :func:`digest` are the hashes of a config and of a
+frame's numbers. What every output records beside its numbers (versions, commit, code
+identity) is :mod:`seatopt.io.provenance`.
 """
 
 from __future__ import annotations
@@ -203,8 +205,39 @@ def write_parquet(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] |
     meta[b"seatopt"] = json.dumps({"units": units, **(metadata or {})}, default=str).encode()
     table = pa.Table.from_arrays(table.columns, schema=pa.schema(fields, metadata=meta))
     with atomic_open(path, "wb") as fh:
-        pq.write_table(table, fh)
+        pq.write_table(table, fh, write_page_checksum=True)  # a CRC per page: read_parquet
     return path
+
+
+def read_parquet(path: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
+    """Read a Parquet file seatopt wrote, verifying every page's checksum.
+
+    :func:`write_parquet` stores a CRC-32 of every page (``write_page_checksum``); a page
+    whose bytes were changed on disk (a flipped bit, a partial overwrite) then fails to
+    read instead of reading back as other numbers. A page without a checksum (a file
+    written before pages had one) is read unverified.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    columns : list of str, optional
+        The columns to read (default: all).
+
+    Returns
+    -------
+    DataFrame
+        The table.
+
+    Raises
+    ------
+    OSError
+        A page's checksum does not match its bytes (pyarrow's "CRC checksum verification
+        failed"), or the file cannot be read.
+    pyarrow.ArrowException
+        The file is not Parquet.
+    """
+    return pd.read_parquet(path, columns=columns, page_checksum_verification=True)
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:

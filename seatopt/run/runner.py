@@ -43,7 +43,15 @@ from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
-from seatopt.io import digest, folder_problem, provenance, read_metadata, write_json, write_parquet
+from seatopt.io import (
+    digest,
+    folder_problem,
+    provenance,
+    read_metadata,
+    read_parquet,
+    write_json,
+    write_parquet,
+)
 from seatopt.model.response import EvaluatorCounts
 from seatopt.optimize.api import Callbacks, SeedResult, minimize
 from seatopt.optimize.decomposed import describe
@@ -96,15 +104,16 @@ def finished_seeds(exp: Resolved, folder: Path | None = None) -> dict[int, Path]
 def _seed_problem(exp: Resolved, seed: int, p: Path) -> str | None:
     """Why the seed files at ``p`` are not a finished seed of ``exp``, or None.
 
-    Both files are read in full (a truncated or corrupted Parquet file fails here, not
-    later in the assembly) and their content is checked against the run.
+    Both files are read in full, every page's checksum verified (a truncated or corrupted
+    Parquet file fails here, not later in the assembly), and their content is checked
+    against the run.
     """
     hist = p.with_suffix(".history.parquet")
     if not hist.is_file():
         return "its history file is missing"
     try:
         meta, hmeta = read_metadata(p), read_metadata(hist)
-        row, h = pd.read_parquet(p), pd.read_parquet(hist)
+        row, h = read_parquet(p), read_parquet(hist)  # every page's checksum verified
     except Exception as exc:  # noqa: BLE001 - any failure to read means damaged
         return f"unreadable ({type(exc).__name__}: {' '.join(str(exc).split())[:80]})"
     for m, frame, name in ((meta, row, "seed file"), (hmeta, h, "history")):
@@ -324,13 +333,13 @@ def assemble(exp: Resolved, runs: SeedRuns | None = None, started: str | None = 
     missing = [s for s in seeds if s not in runs.rows and s not in files]
     if missing:
         raise RuntimeError(f"seeds {missing} of {exp.config.name} are not finished")
-    optima = pd.concat([runs.rows[s] if s in runs.rows else pd.read_parquet(files[s]) for s in seeds],
+    optima = pd.concat([runs.rows[s] if s in runs.rows else read_parquet(files[s]) for s in seeds],
                        ignore_index=True)
     # per variable, whether the seed's optimum sits on a bound ("lower"/"upper"/""; strings,
     # no unit): seatopt.design.diagnostics.bound_flags
     optima = optima.join(bound_columns(optima, VariableSpace.of(exp)))
     history = pd.concat([runs.histories[s] if s in runs.histories else
-                         pd.read_parquet(files[s].with_suffix(".history.parquet")) for s in seeds],
+                         read_parquet(files[s].with_suffix(".history.parquet")) for s in seeds],
                         ignore_index=True)
     counts = EvaluatorCounts().add(runs.counts).add(_resumed_counts(d, set(runs.rows)))
     meta = _meta(exp)

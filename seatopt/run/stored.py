@@ -24,7 +24,7 @@ import pandas as pd
 from seatopt.config import limits
 from seatopt.config.yamlio import read_text
 from seatopt.errors import ConfigError
-from seatopt.io import read_metadata
+from seatopt.io import read_metadata, read_parquet
 
 __all__ = ["find_folders", "read_record", "read_table"]
 
@@ -91,8 +91,9 @@ def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int =
     Raises
     ------
     ConfigError
-        Missing, not a regular file, not Parquet, more rows than ``table_rows`` allows
-        (checked in its metadata, before reading; with ``limit``), fewer than
+        Missing, not a regular file, not Parquet, a page whose checksum does not match
+        its bytes (:func:`~seatopt.io.read_parquet`), more rows than ``table_rows``
+        allows (checked in its metadata, before reading; with ``limit``), fewer than
         ``min_rows``, or a column missing.
     """
     import pyarrow as pa
@@ -123,7 +124,7 @@ def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int =
         raise ConfigError(f"has no column {', '.join(missing)}", file=path,
                           expected="the table seatopt wrote")
     try:
-        df = pd.read_parquet(path)  # a stored table, read back by a loader
+        df = read_parquet(path)  # a stored table, its pages' checksums verified
         df.attrs["units"] = read_metadata(path).get("units", {})
     except (OSError, pa.ArrowException) as exc:
         raise ConfigError(f"not a readable Parquet file ({' '.join(str(exc).split())[:120]})",

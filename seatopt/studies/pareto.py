@@ -38,7 +38,7 @@ from seatopt.design.export import Design, design_from_row
 from seatopt.design.problem import Problem
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
-from seatopt.io import provenance, read_metadata, write_json, write_parquet
+from seatopt.io import provenance, read_parquet, write_json, write_parquet
 from seatopt.optimize.api import Callbacks, minimize
 from seatopt.optimize.nsga2 import ParetoResult as SeedFront
 from seatopt.optimize.nsga2 import merge_fronts
@@ -112,9 +112,8 @@ class ParetoResult:
                               file=folder, expected="runs/<experiment>/<run-id>/ as written by "
                               "`seatopt pareto`")
         exp = resolve_run(folder, "pareto.json")
-        front = pd.read_parquet(folder / "pareto.parquet")  # a finished front (load)
-        front.attrs["units"] = read_metadata(folder / "pareto.parquet").get("units", {})
-        return cls(exp, folder, front, json.loads((folder / "pareto.json").read_text()))
+        front = read_table(folder / "pareto.parquet", min_rows=0, limit=False)  # units in attrs
+        return cls(exp, folder, front, read_record(folder / "pareto.json", keys=()))
 
     def row(self, *, pick: str | None = None, index: int | None = None) -> tuple[int, pd.Series]:
         """Choose a row of the front: ``(position, row)``.
@@ -251,7 +250,7 @@ def weighted_sum_optima(exp: Resolved, reference: Path = REFERENCE,
     sweeps = sorted(Path(runs_root).rglob("sweep.parquet")) if runs_root and Path(runs_root).is_dir() else []
     for sweep in sweeps:
         try:
-            df = pd.read_parquet(sweep)  # a stored sweep table (load)
+            df = read_parquet(sweep)  # a stored sweep table, its pages' checksums verified
         except Exception:  # not ours to judge: skip what cannot be read
             continue
         if not {"model", "objective.w1", *names} <= set(df.columns):
@@ -365,12 +364,16 @@ def pareto(exps: list[Resolved], seeds: list[int] | None = None,
         except (OSError, ValueError, KeyError):
             reuse = False
         if reuse and (d / "pareto.parquet").is_file():
-            if progress:
-                progress(f"  {e.config.name}: reusing the finished front in {d}")
-            front = pd.read_parquet(d / "pareto.parquet")  # resume: an earlier process's front
-            front.attrs["units"] = read_metadata(d / "pareto.parquet").get("units", {})
-            done.append(ParetoResult(e, d, front, info))
-            continue
+            try:  # an earlier process's front; a damaged one is computed again
+                front = read_table(d / "pareto.parquet", min_rows=0, limit=False)
+            except ConfigError as err:
+                if progress:
+                    progress(f"  {e.config.name}: {err.message}; the front is computed again")
+            else:
+                if progress:
+                    progress(f"  {e.config.name}: reusing the finished front in {d}")
+                done.append(ParetoResult(e, d, front, info))
+                continue
         done.append(run_pareto(e, seeds, progress))
     fronts = [(f"{r.experiment.model.name} ({r.name})", r.front, list(r.experiment.terms)) for r in done]
     optima = [(r.name, weighted_sum_optima(r.experiment, runs_root=Path(r.experiment.config.output),
