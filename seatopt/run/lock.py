@@ -9,8 +9,9 @@ again when the first has finished, and it reuses every seed the first computed. 
 processes inherit the lock from their parent; it is released (and the file removed) when the run
 ends, and released by the kernel when its processes die (a killed run leaves a ``.lock``
 file but no lock). A ``.lock`` that is not a regular file (a symlink, a folder, a FIFO) is
-refused, never followed or opened; ``--fresh`` deletes a folder's other files only once its
-lock is held, so it never deletes a folder another process is running into.
+refused, never followed or opened, and so is a run folder (or its ``seeds``) that is a
+symlink; ``--fresh`` deletes a folder's other files only once its lock is held, so it
+never deletes a folder another process is running into.
 """
 
 from __future__ import annotations
@@ -55,6 +56,26 @@ def _open_lock(path: Path) -> int:
     return fd
 
 
+def check_not_linked(folder: Path) -> None:
+    """Refuse a run folder, or its ``seeds`` folder, that is a symlink; creates nothing.
+
+    seatopt makes these folders itself: one planted as a link to a folder outside the
+    output tree would have the run write its lock and seeds there, and ``--fresh`` delete
+    what that folder holds.
+
+    Raises
+    ------
+    OutputError
+        ``folder`` or ``folder/seeds`` is a symlink.
+    """
+    folder = Path(folder)
+    for path, what in ((folder, "run folder"), (folder / "seeds", "run folder's seeds folder")):
+        if path.is_symlink():
+            raise OutputError(f"the {what} is a symlink (to {os.readlink(path)}); seatopt writes "
+                              "only into folders it made; nothing was done. Remove the link",
+                              file=path)
+
+
 def _clear(folder: Path, keep: str) -> None:
     """Delete every entry of ``folder`` but ``keep`` (symlinks themselves, not their targets)."""
     for entry in folder.iterdir():
@@ -96,11 +117,13 @@ def locked(folders: Iterable[Path], fresh: bool = False) -> Iterator[None]:
     RunFolderBusyError
         Another process holds one of the locks; none is held then.
     OutputError
-        A ``.lock`` is not a regular file (a symlink, folder, FIFO ...); none is held then.
+        A ``.lock`` is not a regular file (a symlink, folder, FIFO ...), or a folder is a
+        symlink (:func:`check_not_linked`); none is held then.
     """
     held: list[tuple[Path, int]] = []
     try:
         for folder in sorted({Path(f).absolute() for f in folders}):
+            check_not_linked(folder)  # before anything is made, written or deleted in it
             folder.mkdir(parents=True, exist_ok=True)
             path = folder / ".lock"
             while True:

@@ -56,7 +56,7 @@ from seatopt.model.response import EvaluatorCounts
 from seatopt.optimize.api import Callbacks, SeedResult, minimize
 from seatopt.optimize.decomposed import describe
 from seatopt.run.executors import Executor, ProcessExecutor, SerialExecutor, Task
-from seatopt.run.lock import locked
+from seatopt.run.lock import check_not_linked, locked
 from seatopt.run.progress import Progress
 from seatopt.run.result import CURVE_GRID, RunResult
 from seatopt.run.stored import read_record
@@ -416,6 +416,7 @@ def check_writable(exp: Resolved) -> None:
     if problem:
         raise exp.error(("output",), f"the output folder cannot be written: {problem}",
                         found=str(exp.config.output))
+    check_not_linked(exp.run_dir)  # a run folder planted as a symlink to elsewhere
 
 
 @dataclass(frozen=True)

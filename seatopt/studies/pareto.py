@@ -43,6 +43,7 @@ from seatopt.optimize.api import Callbacks, minimize
 from seatopt.optimize.nsga2 import ParetoResult as SeedFront
 from seatopt.optimize.nsga2 import merge_fronts
 from seatopt.run.result import resolve_run
+from seatopt.run.runner import check_writable
 from seatopt.run.runner import units as run_units
 from seatopt.run.stored import find_folders, read_record, read_table
 from seatopt.studies.pick import pick_index, pick_row
@@ -354,6 +355,7 @@ def pareto(exps: list[Resolved], seeds: list[int] | None = None,
         if e.config.optimizer.algorithm != "nsga2":
             raise e.error(("optimizer", "algorithm"), "a Pareto front is found by NSGA-II",
                           expected="algorithm: nsga2")
+        check_writable(e)  # a file in its place, a run folder planted as a symlink
     done = []
     for e in exps:
         d = e.run_dir

@@ -1,7 +1,9 @@
 """Attack suite, the run folder's lock: a ``.lock`` that is a symlink (to a file, dangling,
 to a folder), a folder, a FIFO or a socket is refused in one line without touching what it
 points at; ``--fresh`` (``run``, ``run_experiment(fresh=True)``, ``table11``) takes the lock
-before it deletes anything, so a busy folder is refused (exit 2) with every file kept.
+before it deletes anything, so a busy folder is refused (exit 2) with every file kept; a
+run folder (or its ``seeds``) planted as a symlink to a folder elsewhere is refused before
+anything is written or deleted there.
 """
 
 from __future__ import annotations
@@ -16,9 +18,11 @@ from helpers.attack import CELL, SEEDS, set_args, small
 
 from seatopt.cli import main
 from seatopt.config import paths
+from seatopt.design.experiment import load_experiment
 from seatopt.errors import SeatoptError
 from seatopt.run.lock import RunFolderBusyError, locked
 from seatopt.run.runner import Job, run_experiment
+from seatopt.studies.pareto import pareto
 from seatopt.studies.study_spec import load_study
 
 
@@ -153,3 +157,51 @@ def test_fresh_keeps_the_lock_and_recomputes(tmp_path, capsys):
     assert not (rdir / "seeds" / "stale.txt").exists()
     assert len(list((rdir / "seeds").glob("seed-*.history.parquet"))) == 4
     assert not (rdir / ".lock").exists()
+
+
+# --------------------------------------------------------------------------- a symlinked run folder
+
+def _tree(p: Path) -> dict[str, tuple]:
+    return {str(f.relative_to(p)): _state(f) for f in sorted(p.rglob("*"))}
+
+
+@pytest.mark.parametrize("where", ["run-folder", "seeds-folder"])
+@pytest.mark.parametrize("fresh", [False, True], ids=["resume", "fresh"])
+def test_a_symlinked_run_folder_is_refused_before_anything_is_written(where, fresh, tmp_path, capsys):
+    """``runs/<experiment>/<id>`` (or its ``seeds``) planted as a symlink to a folder outside
+    the output tree: followed, the run wrote its lock and seeds there, and ``--fresh``
+    deleted what the folder held."""
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    (outside / "precious.txt").write_text("precious\n")
+    rdir = run_dir(tmp_path / "runs")
+    if where == "run-folder":
+        rdir.parent.mkdir(parents=True)
+        rdir.symlink_to(outside)
+    else:
+        rdir.mkdir(parents=True)
+        (rdir / "seeds").symlink_to(outside)
+    before = _tree(outside)
+    rc = main(["run", CELL, "--workers", "1", "--seeds", "0:4", *set_args(tmp_path / "runs"),
+               *(["--fresh"] if fresh else [])])
+    assert_error_line(rc, capsys.readouterr().err, "symlink", str(outside))
+    assert _tree(outside) == before, "the folder outside the output tree was touched"
+
+
+def test_a_symlinked_run_folder_is_refused_by_every_writer(tmp_path):
+    """The lock (every run, sweep and table11 takes it) and the API refuse it too."""
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    rdir = run_dir(tmp_path / "runs")
+    rdir.parent.mkdir(parents=True)
+    rdir.symlink_to(outside)
+    with pytest.raises(SeatoptError, match="symlink"), locked([rdir], fresh=True):
+        pytest.fail("the lock was taken")
+    with pytest.raises(SeatoptError, match="symlink"):
+        run_experiment(CELL, seeds=SEEDS, overrides=small(tmp_path / "runs"), progress=None)
+    front = load_experiment("harsha9_pareto_rms", overrides={"output": str(tmp_path / "runs")})
+    front.run_dir.parent.mkdir(parents=True)
+    front.run_dir.symlink_to(outside)
+    with pytest.raises(SeatoptError, match="symlink"):
+        pareto([front], progress=None)
+    assert list(outside.iterdir()) == []
