@@ -38,6 +38,7 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from seatopt.config import limits
 from seatopt.design.diagnostics import VariableSpace, bound_columns
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
@@ -560,16 +561,20 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1, progress: Callable[[str],
 
 
 def check_workers(workers: object) -> int:
-    """Return ``workers`` (processes), refusing what is not a whole number >= 1.
+    """Return ``workers`` (processes), refusing what is not a whole number from 1 to the limit.
+
+    The limit is ``--workers``' (``workers``, :mod:`seatopt.config.limits`).
 
     Raises
     ------
     ConfigError
-        ``0``, ``-3``, ``1.5``, ``True``: before any folder is made.
+        ``0``, ``-3``, ``1.5``, ``True``, ``10**6``: before any folder is made.
     """
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ConfigError("workers is a whole number >= 1 (processes)", field="workers",
                           found=repr(workers))
+    if workers > limits.get("workers"):
+        raise ConfigError(limits.message("workers", int(workers)), field="workers")
     return int(workers)
 
 

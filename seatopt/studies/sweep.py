@@ -46,6 +46,7 @@ from seatopt.run.result import RunResult
 from seatopt.run.runner import (
     assembled,
     check_seeds_per_unit,
+    check_workers,
     check_writable,
     finished_seeds,
     run_resolved,
@@ -273,6 +274,8 @@ def run_sweep(source: str | Path, *, seeds: Sequence[int] | None = None,
     SweepResult
     """
     check_seeds_per_unit(seeds_per_unit)  # before any folder is made
+    if executor is None:
+        check_workers(workers)
     sweep, file, lines = load_sweep(source)
     folder = Path(out if out is not None else sweep.output) / sweep.name
     seeds = list(seeds) if seeds else sweep.seeds

@@ -1,12 +1,15 @@
 """Issue 25 #7, the API's run entry point: nonsense is refused, not run, before any folder
-is made (``run_experiment(seeds=[0.5])`` ran seed 0; ``workers=0`` or ``-3`` ran serially)."""
+is made (``run_experiment(seeds=[0.5])`` ran seed 0; ``workers=0`` or ``-3`` ran serially;
+``workers`` above the limit ``SEATOPT_MAX_WORKERS`` of ``--workers`` ran)."""
 
 from __future__ import annotations
 
 import pytest
+from helpers import ROOT
 
 import seatopt
 from seatopt.errors import ConfigError
+from seatopt.studies.sweep import run_sweep
 
 TINY = {"optimizer.max_generations": 2, "optimizer.population": 4, "optimizer.polish.budget": 0}
 
@@ -34,3 +37,31 @@ def test_whole_seeds_and_workers_still_run(tmp_path):
     r = seatopt.run_experiment("harsha9_rms_w0.5", out=tmp_path, progress=None, overrides=TINY,
                                seeds=[np.int64(1)], workers=1)
     assert r.optima["seed"].tolist() == [1]
+
+
+def _tiny_sweep(tmp_path):
+    experiments = ROOT / "configs" / "experiments"
+    sweep = tmp_path / "tiny.yaml"
+    sweep.write_text(f"name: tiny\nexperiments: [{experiments}/harsha9_rms_w0.5.yaml]\n"
+                     "axes:\n  objective.w1: [0.2, 0.7]\nseeds: [0]\n"
+                     f"output: {tmp_path / 'out'}\nset:\n  optimizer.population: 4\n"
+                     "  optimizer.max_generations: 2\n  optimizer.polish.budget: 0\n")
+    return sweep
+
+
+@pytest.mark.parametrize("api", ["run_experiment", "run_sweep"])
+@pytest.mark.parametrize("workers, limit", [(10**6, None), (3, "2")])
+def test_the_api_refuses_more_workers_than_the_limit(api, workers, limit, tmp_path, monkeypatch):
+    """``--workers`` is bounded by SEATOPT_MAX_WORKERS; the API took any number (a run of
+    one seed runs one process, so the old code ran these)."""
+    if limit:
+        monkeypatch.setenv("SEATOPT_MAX_WORKERS", limit)
+    with pytest.raises(ConfigError) as err:
+        if api == "run_experiment":
+            seatopt.run_experiment("harsha9_rms_w0.5", out=tmp_path / "out", progress=None,
+                                   overrides=TINY, seeds=[0], workers=workers)
+        else:
+            run_sweep(_tiny_sweep(tmp_path), progress=None, workers=workers)
+    assert err.value.field == "workers" and "SEATOPT_MAX_WORKERS" in str(err.value)
+    assert f"{workers} worker processes exceeds the limit {limit or 1024}" in str(err.value)
+    assert not (tmp_path / "out").exists()  # no run folder made
