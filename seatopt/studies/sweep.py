@@ -52,7 +52,7 @@ from seatopt.run.runner import (
     run_resolved,
 )
 from seatopt.run.stored import find_folders, read_record, read_table
-from seatopt.studies.sweep_spec import Sweep
+from seatopt.studies.sweep_spec import SWEEP_FORBIDDEN_FIELDS, Sweep
 
 __all__ = ["Point", "SweepResult", "collect", "expand", "load_sweep", "point_name", "run_sweep"]
 
@@ -114,6 +114,13 @@ def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] |
     """Every point of ``sweep``, base experiment by base experiment (not validated yet)."""
     overrides = dict(overrides or {})
     for key in overrides:
+        if key in SWEEP_FORBIDDEN_FIELDS or key.startswith("optimizer.seeds."):
+            # ignored before: each point is named by the sweep (its folder), under the sweep's
+            # folder, with the sweep's seeds; refused as the sweep file's `set:` refuses them
+            raise ConfigError("the sweep sets this field itself: each point is named by its folder "
+                              "<experiment>__<field>_<value>, under <out>/<sweep name>/, and runs "
+                              "the sweep's seeds", field=f"--set {key}", expected="the sweep file's "
+                              "name: for its folder, --out for where it goes, --seeds for its seeds")
         if key in sweep.axes:
             raise ConfigError(f"--set {key}: this field is an axis of the sweep", field="--set",
                               **_where(lines, ("axes", key)))

@@ -160,3 +160,21 @@ def test_a_replay_of_a_published_optimum_with_a_negative_stiffness_is_one_line(t
         signal.signal(signal.SIGALRM, old)
     assert_error_line(rc, capsys.readouterr().err, "t.yaml", "k1v", ">= 0")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("field, value", [("name", "mine"), ("output", "elsewhere"),
+                                          ("optimizer.seeds", "[7]"), ("description", "x")])
+def test_sweep_set_of_a_field_the_sweep_sets_itself_is_one_line(field, value, tmp_path, capsys,
+                                                                monkeypatch):
+    """``sweep --set name=mine`` was ignored: every point's experiment is named by the sweep
+    (its folder ``<experiment>__<field>_<value>``), under the sweep's folder (``--out``), with
+    the sweep's seeds. Refused as the sweep file's ``set:`` refuses them."""
+    monkeypatch.chdir(tmp_path)
+    experiments = ROOT / "configs" / "experiments"
+    (tmp_path / "tiny.yaml").write_text(
+        f"name: tiny\nexperiments: [{experiments}/harsha9_rms_w0.5.yaml]\n"
+        "axes:\n  objective.w1: [0.2, 0.7]\nseeds: [0]\nset:\n  optimizer.population: 4\n"
+        "  optimizer.max_generations: 2\n  optimizer.polish.budget: 0\n")
+    rc = main(["sweep", "tiny.yaml", "--workers", "1", "--set", f"{field}={value}", "--out", "s"])
+    assert_error_line(rc, capsys.readouterr().err, f"--set {field}", "the sweep")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
