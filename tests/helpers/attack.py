@@ -70,3 +70,17 @@ def run_cli(args: list[str], cwd: Path, timeout: float = 300, **kw) -> subproces
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     return subprocess.run(seatopt_cmd(*args), cwd=cwd, capture_output=True, text=True, timeout=timeout,
                           env=env, **kw)
+
+
+def tiny_sweep(folder: Path, seeds: str = "[0]", output: Path | None = None) -> Path:
+    """Write ``folder/tiny.yaml``: a sweep of two points (``harsha9_rms_w0.5`` at
+    ``objective.w1`` 0.2 and 0.7) of ``seeds`` at a tiny budget, into ``output`` (default:
+    the sweep's own default, or ``--out``)."""
+    experiments = Path(__file__).resolve().parents[2] / "configs" / "experiments"
+    sweep = folder / "tiny.yaml"
+    sweep.write_text(f"name: tiny\nexperiments: [{experiments}/harsha9_rms_w0.5.yaml]\n"
+                     f"axes:\n  objective.w1: [0.2, 0.7]\nseeds: {seeds}\n"
+                     + (f"output: {output}\n" if output else "")
+                     + "set:\n  optimizer.population: 4\n  optimizer.max_generations: 2\n"
+                     "  optimizer.polish.budget: 0\n")
+    return sweep

@@ -5,7 +5,7 @@ is made (``run_experiment(seeds=[0.5])`` ran seed 0; ``workers=0`` or ``-3`` ran
 from __future__ import annotations
 
 import pytest
-from helpers import ROOT
+from helpers.attack import tiny_sweep
 
 import seatopt
 from seatopt.errors import ConfigError
@@ -39,16 +39,6 @@ def test_whole_seeds_and_workers_still_run(tmp_path):
     assert r.optima["seed"].tolist() == [1]
 
 
-def _tiny_sweep(tmp_path):
-    experiments = ROOT / "configs" / "experiments"
-    sweep = tmp_path / "tiny.yaml"
-    sweep.write_text(f"name: tiny\nexperiments: [{experiments}/harsha9_rms_w0.5.yaml]\n"
-                     "axes:\n  objective.w1: [0.2, 0.7]\nseeds: [0]\n"
-                     f"output: {tmp_path / 'out'}\nset:\n  optimizer.population: 4\n"
-                     "  optimizer.max_generations: 2\n  optimizer.polish.budget: 0\n")
-    return sweep
-
-
 @pytest.mark.parametrize("api", ["run_experiment", "run_sweep"])
 @pytest.mark.parametrize("workers, limit", [(10**6, None), (3, "2")])
 def test_the_api_refuses_more_workers_than_the_limit(api, workers, limit, tmp_path, monkeypatch):
@@ -61,7 +51,7 @@ def test_the_api_refuses_more_workers_than_the_limit(api, workers, limit, tmp_pa
             seatopt.run_experiment("harsha9_rms_w0.5", out=tmp_path / "out", progress=None,
                                    overrides=TINY, seeds=[0], workers=workers)
         else:
-            run_sweep(_tiny_sweep(tmp_path), progress=None, workers=workers)
+            run_sweep(tiny_sweep(tmp_path, output=tmp_path / "out"), progress=None, workers=workers)
     assert err.value.field == "workers" and "SEATOPT_MAX_WORKERS" in str(err.value)
     assert f"{workers} worker processes exceeds the limit {limit or 1024}" in str(err.value)
     assert not (tmp_path / "out").exists()  # no run folder made

@@ -22,7 +22,8 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from helpers import ROOT, assert_frames_bitwise_equal
+from helpers import assert_frames_bitwise_equal
+from helpers.attack import tiny_sweep
 
 import seatopt
 from seatopt.design.experiment import load_experiment
@@ -121,12 +122,7 @@ def test_a_flipped_value_in_a_seed_file_recomputes_the_seed(which, undamaged, tm
 
 
 def test_a_damaged_sweep_point_is_rebuilt_from_its_seed_files(tmp_path):
-    experiments = ROOT / "configs" / "experiments"
-    sweep = tmp_path / "tiny.yaml"
-    sweep.write_text(f"name: tiny\nexperiments: [{experiments}/harsha9_rms_w0.5.yaml]\n"
-                     "axes:\n  objective.w1: [0.2, 0.7]\nseeds: [0, 1]\n"
-                     f"output: {tmp_path / 'out'}\nset:\n  optimizer.population: 4\n"
-                     "  optimizer.max_generations: 2\n  optimizer.polish.budget: 0\n")
+    sweep = tiny_sweep(tmp_path, seeds="[0, 1]", output=tmp_path / "out")
     first = run_sweep(sweep, progress=None)
     point = first.runs[1].folder
     kept = {p: p.read_bytes() for p in point.rglob("*.parquet")}

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from helpers import ROOT, assert_error_line
+from helpers.attack import tiny_sweep
 
 import seatopt
 from seatopt.cli import main
@@ -170,11 +171,7 @@ def test_sweep_set_of_a_field_the_sweep_sets_itself_is_one_line(field, value, tm
     (its folder ``<experiment>__<field>_<value>``), under the sweep's folder (``--out``), with
     the sweep's seeds. Refused as the sweep file's ``set:`` refuses them."""
     monkeypatch.chdir(tmp_path)
-    experiments = ROOT / "configs" / "experiments"
-    (tmp_path / "tiny.yaml").write_text(
-        f"name: tiny\nexperiments: [{experiments}/harsha9_rms_w0.5.yaml]\n"
-        "axes:\n  objective.w1: [0.2, 0.7]\nseeds: [0]\nset:\n  optimizer.population: 4\n"
-        "  optimizer.max_generations: 2\n  optimizer.polish.budget: 0\n")
+    tiny_sweep(tmp_path)
     rc = main(["sweep", "tiny.yaml", "--workers", "1", "--set", f"{field}={value}", "--out", "s"])
     assert_error_line(rc, capsys.readouterr().err, f"--set {field}", "the sweep")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
