@@ -3,7 +3,8 @@
 Work is counted in *seed-generations*: a seed with a budget of ``max_generations`` is that
 many; a seed that stops early (stall) counts its whole budget as done when it stops. On a
 terminal a live line on stderr shows it; elsewhere (CI, a log file) the messages are
-printed as they come and a plain status line every ``interval`` seconds.
+printed as they come and a plain status line every ``interval`` seconds
+(:data:`STATUS_EVERY_S`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ BAR = ("{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} seed-generations "
        "[{elapsed}<{remaining}]{postfix}")
 PLAIN = ("{desc}: {percentage:3.0f}% of {total_fmt} seed-generations, {elapsed} elapsed, "
          "{remaining} left{postfix}")
+STATUS_EVERY_S = 30.0  # seconds between plain status lines, by default [s]
 # Before this share is done the time left is not extrapolated: the first generations of a
 # new model include compiling its kernels (tens of seconds), which a linear estimate would
 # spread over the whole run (an estimate of hours for a run of a minute).
@@ -37,15 +39,16 @@ class Progress:
         Where message and status lines go (``print``); None shows nothing.
     live : bool
         A live tqdm line on stderr (for a terminal) instead of status lines.
-    interval : float
-        Seconds between status lines when not live [s].
+    interval : float, optional
+        Seconds between status lines when not live [s]; default :data:`STATUS_EVERY_S`.
     desc : str
         The line's label.
     """
 
     def __init__(self, total: int, *, emit: Callable[[str], None] | None, live: bool,
-                 interval: float = 30.0, desc: str = "GA") -> None:
-        self.total, self.emit, self.interval, self.desc = max(int(total), 0), emit, interval, desc
+                 interval: float | None = None, desc: str = "GA") -> None:
+        self.total, self.emit, self.desc = max(int(total), 0), emit, desc
+        self.interval = STATUS_EVERY_S if interval is None else interval
         self.done: dict[Hashable, int] = {}
         self.t0 = self._last = time.monotonic()
         self.postfix = ""

@@ -14,6 +14,7 @@ import shutil
 import socket
 import stat
 import subprocess
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -194,18 +195,31 @@ def test_run_with_stdout_on_dev_full_keeps_the_finished_seeds(tmp_path, referenc
     same_results(rdir, reference)
 
 
+def status_every(seconds: float, *args: str) -> list[str]:
+    """The command, its plain status lines every ``seconds`` (seatopt.run.progress.STATUS_EVERY_S)."""
+    return [sys.executable, "-c", f"import sys; import seatopt.run.progress as p; "
+            f"p.STATUS_EVERY_S = {seconds}; from seatopt.cli import main; sys.exit(main())", *args]
+
+
+@pytest.mark.parametrize("first", ["seed-line", "status-line"])
 @pytest.mark.parametrize("workers", ["1", pytest.param("2", marks=pytest.mark.slow)])
-def test_a_closed_pipe_keeps_every_finished_seed(workers, tmp_path):
-    """Output read up to its first seed line, then the pipe closed (``| head``): the run
-    stops with one line and status 141; every seed that finished is kept and is not run
-    again; the resumed run equals the uninterrupted one."""
+def test_a_closed_pipe_keeps_every_finished_seed(workers, first, tmp_path):
+    """Output read up to its first line, then the pipe closed (``| head -1``): the run
+    stops with one line and status 141, nothing partial; every seed that finished is kept
+    and is not run again by the rerun, which completes.
+
+    The first write into the closed pipe is a seed's line, or a status line: left to the
+    clock (a status line every 30 s), a run slowed by load past 30 s before its seeds
+    finished failed on the status line, with no seed finished (the test flaked). Each
+    order is now chosen by the status lines' interval: never, or at once."""
     other = CELL.replace("headrest10", "harsha9")
     args = ["run", CELL, *([other] if workers == "2" else []), "--workers", workers, "--seeds", "0:4",
             *set_args(tmp_path / "runs", **{"optimizer.max_generations": 40})]
-    proc = subprocess.Popen(seatopt_cmd(*args), cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    cmd = status_every(1e9 if first == "seed-line" else 0.0, *args)
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
-    first = proc.stdout.readline()
-    assert first.startswith(b"running")
+    line = proc.stdout.readline()
+    assert line.startswith(b"running")
     proc.stdout.close()
     err = proc.stderr.read().decode()
     rc = proc.wait(timeout=300)
@@ -216,11 +230,12 @@ def test_a_closed_pipe_keeps_every_finished_seed(workers, tmp_path):
     kept = {p: p.stat().st_mtime_ns for p in (rdir / "seeds").glob("*.parquet")} if rdir.exists() else {}
     if workers == "1":
         # The four seeds stop together (generation 40): the pipe fails on the first one's
-        # message, and the other three, finished beside it, must be kept too.
-        assert len(kept) == 8, sorted(p.name for p in kept)
+        # message, and the other three, finished beside it, must be kept too. A status
+        # line fails at the first generation, before any seed has finished.
+        assert len(kept) == (8 if first == "seed-line" else 0), sorted(p.name for p in kept)
     again = run_cli(args, tmp_path)
     assert again.returncode == 0, again.stderr
-    if workers == "1":
+    if workers == "1" and first == "seed-line":
         assert "running" not in again.stdout, again.stdout  # nothing to recompute
     for p, mtime in kept.items():
         assert p.stat().st_mtime_ns == mtime, f"{p.name} was recomputed although it had finished"
