@@ -237,7 +237,7 @@ def read_parquet(path: str | Path, columns: list[str] | None = None) -> pd.DataF
     pyarrow.ArrowException
         The file is not Parquet.
     """
-    return pd.read_parquet(path, columns=columns, page_checksum_verification=True)
+    return pd.read_parquet(path, engine="pyarrow", columns=columns, page_checksum_verification=True)
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:
