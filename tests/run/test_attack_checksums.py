@@ -10,7 +10,9 @@ The damaged bytes are found, not guessed: the file's metadata gives the byte ran
 the column's dictionary page (which holds a dictionary-encoded column's values; its data
 pages hold indices into it), and the bytes changed are those of one stored value inside
 that page. Also: a sweep point's assembled ``optima.parquet`` under random bytes is
-rebuilt from the point's seed files by the rerun of the sweep (issue 25 #6, for sweeps).
+rebuilt from the point's seed files by the rerun of the sweep (issue 25 #6, for sweeps);
+a flipped value in a Pareto front is refused and the front computed again; ``collect``
+skips a run folder with a flipped value, in one line.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from helpers import assert_frames_bitwise_equal
 from helpers.attack import tiny_sweep
 
 import seatopt
+from seatopt.cli import main
 from seatopt.design.experiment import load_experiment
 from seatopt.errors import ConfigError
 from seatopt.studies.pareto import ParetoResult, pareto
@@ -157,3 +160,19 @@ def test_a_flipped_value_in_a_pareto_front_is_refused_and_the_front_computed_aga
     assert any("checksum" in m and "the front is computed again" in m for m in lines), lines
     assert path.read_bytes() == kept
     assert_frames_bitwise_equal(again.front, first.front)
+
+
+def test_collect_skips_a_run_folder_with_a_flipped_value(undamaged, tmp_path, capsys):
+    """``collect`` tabulated the other number silently; it now skips the folder, one line."""
+    r, _ = undamaged
+    good, bad = (tmp_path / "runs" / kind / r.folder.name for kind in ("good", "bad"))
+    shutil.copytree(r.folder, good)
+    shutil.copytree(r.folder, bad)
+    flip_a_stored_value(bad / "optima.parquet", "objective")
+    rc = main(["collect", str(tmp_path / "runs"), "--out", str(tmp_path / "all.csv")])
+    cap = capsys.readouterr()
+    assert rc == 0 and "Traceback" not in cap.out + cap.err, cap.err
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("seatopt: warning: skipped"), lines
+    assert str(bad) in lines[0] and "checksum" in lines[0]
+    assert pd.read_csv(tmp_path / "all.csv")["run_dir"].tolist() == [str(good)]
