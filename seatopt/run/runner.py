@@ -38,17 +38,26 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from seatopt.config import limits
 from seatopt.design.diagnostics import VariableSpace, bound_columns
 from seatopt.design.experiment import Resolved, load_experiment
 from seatopt.design.problem import Problem
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
-from seatopt.io import digest, folder_problem, provenance, read_metadata, write_json, write_parquet
+from seatopt.io import (
+    digest,
+    folder_problem,
+    provenance,
+    read_metadata,
+    read_parquet,
+    write_json,
+    write_parquet,
+)
 from seatopt.model.response import EvaluatorCounts
 from seatopt.optimize.api import Callbacks, SeedResult, minimize
 from seatopt.optimize.decomposed import describe
 from seatopt.run.executors import Executor, ProcessExecutor, SerialExecutor, Task
-from seatopt.run.lock import locked
+from seatopt.run.lock import check_not_linked, locked
 from seatopt.run.progress import Progress
 from seatopt.run.result import CURVE_GRID, RunResult
 from seatopt.run.stored import read_record
@@ -96,15 +105,16 @@ def finished_seeds(exp: Resolved, folder: Path | None = None) -> dict[int, Path]
 def _seed_problem(exp: Resolved, seed: int, p: Path) -> str | None:
     """Why the seed files at ``p`` are not a finished seed of ``exp``, or None.
 
-    Both files are read in full (a truncated or corrupted Parquet file fails here, not
-    later in the assembly) and their content is checked against the run.
+    Both files are read in full, every page's checksum verified (a truncated or corrupted
+    Parquet file fails here, not later in the assembly), and their content is checked
+    against the run.
     """
     hist = p.with_suffix(".history.parquet")
     if not hist.is_file():
         return "its history file is missing"
     try:
         meta, hmeta = read_metadata(p), read_metadata(hist)
-        row, h = pd.read_parquet(p), pd.read_parquet(hist)
+        row, h = read_parquet(p), read_parquet(hist)  # every page's checksum verified
     except Exception as exc:  # noqa: BLE001 - any failure to read means damaged
         return f"unreadable ({type(exc).__name__}: {' '.join(str(exc).split())[:80]})"
     for m, frame, name in ((meta, row, "seed file"), (hmeta, h, "history")):
@@ -324,13 +334,13 @@ def assemble(exp: Resolved, runs: SeedRuns | None = None, started: str | None = 
     missing = [s for s in seeds if s not in runs.rows and s not in files]
     if missing:
         raise RuntimeError(f"seeds {missing} of {exp.config.name} are not finished")
-    optima = pd.concat([runs.rows[s] if s in runs.rows else pd.read_parquet(files[s]) for s in seeds],
+    optima = pd.concat([runs.rows[s] if s in runs.rows else read_parquet(files[s]) for s in seeds],
                        ignore_index=True)
     # per variable, whether the seed's optimum sits on a bound ("lower"/"upper"/""; strings,
     # no unit): seatopt.design.diagnostics.bound_flags
     optima = optima.join(bound_columns(optima, VariableSpace.of(exp)))
     history = pd.concat([runs.histories[s] if s in runs.histories else
-                         pd.read_parquet(files[s].with_suffix(".history.parquet")) for s in seeds],
+                         read_parquet(files[s].with_suffix(".history.parquet")) for s in seeds],
                         ignore_index=True)
     counts = EvaluatorCounts().add(runs.counts).add(_resumed_counts(d, set(runs.rows)))
     meta = _meta(exp)
@@ -407,6 +417,7 @@ def check_writable(exp: Resolved) -> None:
     if problem:
         raise exp.error(("output",), f"the output folder cannot be written: {problem}",
                         found=str(exp.config.output))
+    check_not_linked(exp.run_dir)  # a run folder planted as a symlink to elsewhere
 
 
 @dataclass(frozen=True)
@@ -550,16 +561,20 @@ def run_jobs(jobs: Sequence[Job], *, workers: int = 1, progress: Callable[[str],
 
 
 def check_workers(workers: object) -> int:
-    """Return ``workers`` (processes), refusing what is not a whole number >= 1.
+    """Return ``workers`` (processes), refusing what is not a whole number from 1 to the limit.
+
+    The limit is ``--workers``' (``workers``, :mod:`seatopt.config.limits`).
 
     Raises
     ------
     ConfigError
-        ``0``, ``-3``, ``1.5``, ``True``: before any folder is made.
+        ``0``, ``-3``, ``1.5``, ``True``, ``10**6``: before any folder is made.
     """
     if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
         raise ConfigError("workers is a whole number >= 1 (processes)", field="workers",
                           found=repr(workers))
+    if workers > limits.get("workers"):
+        raise ConfigError(limits.message("workers", int(workers)), field="workers")
     return int(workers)
 
 

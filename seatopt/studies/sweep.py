@@ -46,12 +46,13 @@ from seatopt.run.result import RunResult
 from seatopt.run.runner import (
     assembled,
     check_seeds_per_unit,
+    check_workers,
     check_writable,
     finished_seeds,
     run_resolved,
 )
 from seatopt.run.stored import find_folders, read_record, read_table
-from seatopt.studies.sweep_spec import Sweep
+from seatopt.studies.sweep_spec import SWEEP_FORBIDDEN_FIELDS, Sweep
 
 __all__ = ["Point", "SweepResult", "collect", "expand", "load_sweep", "point_name", "run_sweep"]
 
@@ -113,6 +114,13 @@ def expand(sweep: Sweep, file: Path, lines: dict, *, overrides: dict[str, Any] |
     """Every point of ``sweep``, base experiment by base experiment (not validated yet)."""
     overrides = dict(overrides or {})
     for key in overrides:
+        if key in SWEEP_FORBIDDEN_FIELDS or key.startswith("optimizer.seeds."):
+            # ignored before: each point is named by the sweep (its folder), under the sweep's
+            # folder, with the sweep's seeds; refused as the sweep file's `set:` refuses them
+            raise ConfigError("the sweep sets this field itself: each point is named by its folder "
+                              "<experiment>__<field>_<value>, under <out>/<sweep name>/, and runs "
+                              "the sweep's seeds", field=f"--set {key}", expected="the sweep file's "
+                              "name: for its folder, --out for where it goes, --seeds for its seeds")
         if key in sweep.axes:
             raise ConfigError(f"--set {key}: this field is an axis of the sweep", field="--set",
                               **_where(lines, ("axes", key)))
@@ -273,6 +281,8 @@ def run_sweep(source: str | Path, *, seeds: Sequence[int] | None = None,
     SweepResult
     """
     check_seeds_per_unit(seeds_per_unit)  # before any folder is made
+    if executor is None:
+        check_workers(workers)
     sweep, file, lines = load_sweep(source)
     folder = Path(out if out is not None else sweep.output) / sweep.name
     seeds = list(seeds) if seeds else sweep.seeds

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from helpers import ROOT, assert_error_line
+from helpers.attack import tiny_sweep
 
 import seatopt
 from seatopt.cli import main
@@ -160,3 +161,17 @@ def test_a_replay_of_a_published_optimum_with_a_negative_stiffness_is_one_line(t
         signal.signal(signal.SIGALRM, old)
     assert_error_line(rc, capsys.readouterr().err, "t.yaml", "k1v", ">= 0")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("field, value", [("name", "mine"), ("output", "elsewhere"),
+                                          ("optimizer.seeds", "[7]"), ("description", "x")])
+def test_sweep_set_of_a_field_the_sweep_sets_itself_is_one_line(field, value, tmp_path, capsys,
+                                                                monkeypatch):
+    """``sweep --set name=mine`` was ignored: every point's experiment is named by the sweep
+    (its folder ``<experiment>__<field>_<value>``), under the sweep's folder (``--out``), with
+    the sweep's seeds. Refused as the sweep file's ``set:`` refuses them."""
+    monkeypatch.chdir(tmp_path)
+    tiny_sweep(tmp_path)
+    rc = main(["sweep", "tiny.yaml", "--workers", "1", "--set", f"{field}={value}", "--out", "s"])
+    assert_error_line(rc, capsys.readouterr().err, f"--set {field}", "the sweep")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
