@@ -125,7 +125,7 @@ def test_model_variants(name):
 
 @pytest.mark.parametrize("name", MODELS)
 def test_every_fallback_is_exact(name):
-    """Each stage on its own: barycentric, modal (pole–residue), and the forced fallback."""
+    """Each stage on its own: Chebyshev, elimination, modal (pole–residue), the forced fallback."""
     model = load_model(name)
     P = designs(model, random_scale(model, 100, seed=15))
     f = np.linspace(0.5, 20.0, 300)
@@ -138,18 +138,16 @@ def test_every_fallback_is_exact(name):
         ref = response.direct_response(*args, w)
         cheb, bound = response.chebyshev_response(*args, w)
         elim, _ = response.chebyshev_response(*args, w, interpolate=False)
-        bary, bbound = response.barycentric_response(*args, w)
         modal, _ = response.modal_response(*args, w)
-        for H in (cheb, elim, bary, modal):
+        for H in (cheb, elim, modal):
             assert np.max(np.abs(H - ref) / np.abs(ref)) <= TOL
         assert np.mean(bound <= 1e-10) > 0.95  # the fallback stays rare
-        assert np.mean(bbound <= 1e-10) > 0.95
     # rtol below rounding: every point goes through the direct solve
     assert max_rel_error(model, f, P, rtol=1e-300) <= 1e-12  # block vs full solve
 
 
 def test_bound_covers_the_error():
-    """The Chebyshev, barycentric and modal error bounds are upper bounds in practice."""
+    """The Chebyshev and modal error bounds are upper bounds in practice."""
     model = load_model("headrest10")
     P = designs(model, random_scale(model, 300, seed=16))
     w = 2 * np.pi * np.linspace(0.5, 20.0, 400)
@@ -159,9 +157,8 @@ def test_bound_covers_the_error():
         args = (mats.M[ix], mats.C[ix], mats.K[ix], mats.Kb[:, dofs, u], mats.Cb[:, dofs, u],
                 mats.R[:, outs][:, :, dofs])
         ref = response.direct_response(*args, w)
-        for fn in (response.chebyshev_response, response.barycentric_response):
-            H, bound = fn(*args, w)
-            assert np.all(np.abs(H - ref) / np.abs(ref) <= bound[:, :, None])
+        H, bound = response.chebyshev_response(*args, w)
+        assert np.all(np.abs(H - ref) / np.abs(ref) <= bound[:, :, None])
         form = response.modal_form(*args)
         H, bound = response.evaluate_modal(form, w)
         assert np.all(np.abs(H - ref) / np.abs(ref) <= bound)
