@@ -156,27 +156,6 @@ def bench_timedomain(designs: int = 2, repeats: int = 3, *, seed: int = 0, rtol:
             f"max_rel_diff={E:.3g}")
 
 
-def ga_seconds_per_evaluation(batch: int = 50, repeats: int = 3, *, seed: int = 0,
-                              record: dict[str, Any] | None = None) -> float:
-    """Return the best time [s] per design of :func:`simulate` on a batch of ``batch`` designs.
-
-    Under the GA record, head a_w, VDV and travel recorded: what one GA evaluation costs in
-    the simulator (the GA's own work not included).
-    """
-    r = {**GA_RECORD, **(record or {})}
-    model = load_model("suspension_seat")
-    P = bench_designs(model, batch, seed)
-    h = bench_input(r)
-    chans = head_channel(r["fs"])
-    simulate(model, P[:1], {"z0": h}, r["fs"], chans, warmup=r["warmup"])
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        simulate(model, P, {"z0": h}, r["fs"], chans, warmup=r["warmup"])
-        best = min(best, time.perf_counter() - t0)
-    return best / batch
-
-
 def accuracy_table(substeps: tuple[int, ...] = (1, 2, 4, 8), *, seed: int = 0,
                    record: dict[str, Any] | None = None, rtol_ref: float = 1e-9
                    ) -> list[dict[str, float]]:

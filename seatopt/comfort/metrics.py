@@ -403,8 +403,3 @@ def _edges(s: object) -> list[float]:
     if isinstance(s, sp.TableSpectrum) and s._f is not None:
         return [float(s._f[0]), float(s._f[-1])]
     return []
-
-
-def evaluate_comfort(model: Model, spec: ComfortSpec, P: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """Shortcut: :meth:`ComfortEvaluator.evaluate` for one call."""
-    return ComfortEvaluator(model, spec).evaluate(P)

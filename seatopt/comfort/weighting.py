@@ -90,8 +90,7 @@ class Weighting:
         """Digital second-order sections by the bilinear transform at ``fs`` [Hz].
 
         No pre-warping: the digital response at ``f`` is the analogue one at
-        ``(fs/pi)*tan(pi*f/fs)``, within 1% of ``f`` below ``fs/18`` (see
-        :func:`bilinear_frequency_error`).
+        ``(fs/pi)*tan(pi*f/fs)``, within 1% of ``f`` below ``fs/18``.
         """
         import scipy.signal  # lazy: the spectral metrics do not need it
 
@@ -156,8 +155,3 @@ def apply_weighting(name: str, signal: np.ndarray, fs: float) -> np.ndarray:
     import scipy.signal
 
     return scipy.signal.sosfilt(get(name).sos(fs), np.asarray(signal, float), axis=-1)
-
-
-def bilinear_frequency_error(f_hz: float, fs: float) -> float:
-    """Relative frequency warping of the bilinear transform at ``f_hz`` for rate ``fs``."""
-    return (fs / np.pi) * math.tan(np.pi * f_hz / fs) / f_hz - 1

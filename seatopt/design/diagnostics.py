@@ -31,7 +31,7 @@ Functions take plain values (a DataFrame, a :class:`VariableSpace`, limits), not
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -415,8 +415,3 @@ def diagnose(optima: pd.DataFrame, space: VariableSpace, *,
     return Diagnostics(seed, active, counts, len(optima), margins, flat,
                        {n: (float(space.lower[j]), float(space.upper[j])) for j, n in enumerate(space.names)},
                        dict(units))
-
-
-def names_of(flat: Sequence[FlatVariable]) -> list[str]:
-    """Return the names of flat variables."""
-    return [f.name for f in flat]

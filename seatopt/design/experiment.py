@@ -27,7 +27,7 @@ from seatopt.config.optimizer import optimizer_fields, without_inert
 from seatopt.config.overrides import apply, blamed, culprit, run_name, with_weights
 from seatopt.config.registry import AGGREGATES
 from seatopt.config.terms import Grid, Term, merge_objectives, shorthand_terms
-from seatopt.config.yamlio import FileLines, Lines, locate, parse_yaml, tag_lines
+from seatopt.config.yamlio import FileLines, Lines, locate, tag_lines
 from seatopt.design.export import load_design
 from seatopt.design.terms import term_unit
 from seatopt.errors import ConfigError, SeatoptError, SeatoptWarning
@@ -753,9 +753,3 @@ def _apply_design(data: dict, lines: Lines, file: Path | None) -> None:
                    f"{design.model!r}, not {model['name']!r}")
     model.setdefault("name", design.model)
     model["parameters"] = {**design.parameters, **(model.get("parameters") or {})}
-
-
-def parse_experiment_text(text: str, file: str = "<string>") -> Resolved:
-    """Validate an experiment given as YAML text (for tests and notebooks)."""
-    data, _ = parse_yaml(text, file)
-    return load_experiment(data)

@@ -1386,12 +1386,3 @@ class Model:
                 df = pd.DataFrame(getattr(mats, key)[0], index=self.dofs, columns=self.dofs)
                 lines.append(f"\n{key}:\n{df.to_string(float_format=lambda v: f'{v:.6g}')}")
         return "\n".join(lines)
-
-    def variables_info(self) -> pd.DataFrame:
-        """Every parameter with its nominal value, kind and SI unit."""
-        return pd.DataFrame({
-            "name": self.param_names,
-            "value": self.nominal,
-            "kind": [k.value for k in self.kinds],
-            "unit": [self.parameter_unit(n) for n in self.param_names],
-        })
