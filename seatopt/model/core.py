@@ -109,6 +109,14 @@ def _merge(base: dict, patch: dict, file: Path, lines: FileLines) -> dict:
     return out
 
 
+def _model_path(name_or_path: str | Path) -> Path:
+    """Find a model file by name or path; an unknown name is a ModelError."""
+    try:
+        return paths.resolve(name_or_path, "models")
+    except SeatoptError as exc:  # an unknown name, re-typed as a model error
+        raise ModelError(exc.message, expected=exc.expected) from None
+
+
 def load_model(name_or_path: str | Path) -> Model:
     """Load a model by name (``harsha9``, ``headrest10``, a variant) or by file path.
 
@@ -127,10 +135,7 @@ def load_model(name_or_path: str | Path) -> Model:
     ModelError, ConfigError
         The file is missing or invalid; the message names the file, field and line.
     """
-    try:
-        path = paths.resolve(name_or_path, "models")
-    except SeatoptError as exc:  # an unknown name, re-typed as a model error
-        raise ModelError(exc.message, expected=exc.expected) from None
+    path = _model_path(name_or_path)
     raw, lines = _read_raw(path)
     spec = validate(ModelSpec, raw, file=path, lines=lines, error=ModelError)
     return Model(spec, source=path.resolve())
@@ -166,11 +171,8 @@ def compose_model(base: str | Path, variants: list[str | Path] | tuple = (), *,
     ModelError
         A variant does not extend ``base``, or two variants touch the same entry.
     """
-    try:
-        base_path = paths.resolve(base, "models").resolve()
-        vpaths = [paths.resolve(v, "models").resolve() for v in variants]
-    except SeatoptError as exc:
-        raise ModelError(exc.message, expected=exc.expected) from None
+    base_path = _model_path(base).resolve()
+    vpaths = [_model_path(v).resolve() for v in variants]
     chains = {} if chains is None else chains
 
     def read(path: Path) -> list:
@@ -967,6 +969,19 @@ class Model:
             raise ModelError(f"the mass matrix of design {b} is singular or not positive definite "
                              f"(smallest eigenvalue {w[b]:.3g})", field="inertia") from None
 
+    def _rows(self, params: dict[str, Any] | pd.DataFrame | np.ndarray | None) -> np.ndarray:
+        """Parameter rows from overrides by name (:meth:`params`) or full rows (:meth:`checked_rows`)."""
+        if params is None or isinstance(params, (dict, pd.DataFrame)):
+            return self.params(params)
+        return self.checked_rows(params)
+
+    def _check_outputs(self, names: list[str], known: list[str]) -> None:
+        """Refuse output names that are not among ``known`` (a ModelError naming them)."""
+        unknown = [o for o in names if o not in known]
+        if unknown:
+            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
+                             expected=f"one of {', '.join(known)}")
+
     # ----------------------------------------------------------------- response
     def _frf(self, freq_hz: ArrayLike, P: np.ndarray | None = None, *,
              outputs: list[str] | None = None, method: str = "fast", rtol: float = 1e-10,
@@ -979,10 +994,7 @@ class Model:
         self.require_linear("frequency response")
         omega = 2 * np.pi * checked_frequencies(freq_hz)
         names = self.outputs if outputs is None else list(outputs)
-        unknown = [o for o in names if o not in self.outputs]
-        if unknown:
-            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
-                             expected=f"one of {', '.join(self.outputs)}")
+        self._check_outputs(names, self.outputs)
         want = np.array([self.outputs.index(o) for o in names], int)
         mats = self.assemble(P)
         B = mats.M.shape[0]
@@ -1035,10 +1047,7 @@ class Model:
         than ``rtol`` relative to the result.
         """
         self.require_linear("transmissibility (the optimiser's magnitude path)")
-        unknown = [o for o, _ in pairs if o not in self.outputs]
-        if unknown:
-            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
-                             expected=f"one of {', '.join(self.outputs)}")
+        self._check_outputs([o for o, _ in pairs], self.outputs)
         pairs = [(name, checked_frequencies(f, f"bands[{name!r}]")) for name, f in pairs]
         # The optimiser's path: shapes checked, a non-physical design gives a non-finite
         # value (penalised and counted), not an error.
@@ -1221,16 +1230,9 @@ class Model:
             Unknown outputs or parameters, inadmissible values, bad frequencies.
         """
         f = checked_frequencies(freq_hz)
-        P: np.ndarray
-        if params is None or isinstance(params, (dict, pd.DataFrame)):
-            P = self.params(params)
-        else:
-            P = self.checked_rows(params)
+        P = self._rows(params)
         names = self.output_names if outputs is None else list(outputs)
-        unknown = [o for o in names if o not in self.output_kinds]
-        if unknown:
-            raise ModelError(f"unknown output(s) {unknown} for model {self.name!r}",
-                             expected=f"one of {', '.join(self.output_names)}")
+        self._check_outputs(names, self.output_names)
         H = np.empty((P.shape[0], len(names), f.size), complex)
         plain = [j for j, o in enumerate(names) if self.output_kinds[o] == "response"]
         if plain:
@@ -1282,9 +1284,7 @@ class Model:
             Damped and undamped frequency [Hz], damping ratio [1] and shape over the
             named DOFs (largest entry 1) of every mode (:mod:`seatopt.model.modes`).
         """
-        P = (self.params(params) if params is None or isinstance(params, (dict, pd.DataFrame))
-             else self.checked_rows(params))
-        return modes.damped_modes(self, P)
+        return modes.damped_modes(self, self._rows(params))
 
     def summary(self, params: dict[str, Any] | None = None) -> dict[str, Any]:
         """Return what :meth:`describe` prints, as plain JSON-ready data.
@@ -1349,12 +1349,10 @@ class Model:
         lines.append(f"model {s.name}: {s.description}".rstrip(": "))
         if self.source:
             lines.append(f"file: {self.source}")
-        lines.append(f"\nDOFs ({len(self.dofs)}):")
-        for name, d in s.dofs.items():
-            lines.append(f"  {name:8s} {d.kind:11s} {d.direction:10s} [{d.unit}]  {d.description}")
-        lines.append(f"\ninputs ({len(self.inputs)}):")
-        for name, d in s.inputs.items():
-            lines.append(f"  {name:8s} {d.kind:11s} {d.direction:10s} [{d.unit}]  {d.description}")
+        for title, coords in (("DOFs", s.dofs), ("inputs", s.inputs)):
+            lines.append(f"\n{title} ({len(coords)}):")
+            for name, d in coords.items():
+                lines.append(f"  {name:8s} {d.kind:11s} {d.direction:10s} [{d.unit}]  {d.description}")
         lines.append(f"\nelements ({len(s.elements)}):")
         w = max((len(n) for n in s.elements), default=6)  # names aligned, however long
         for name, e in s.elements.items():
