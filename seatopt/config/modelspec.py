@@ -7,7 +7,6 @@ outputs. Validated by :func:`seatopt.config.base.validate`, unknown keys rejecte
 from __future__ import annotations
 
 import math
-import typing
 from enum import StrEnum
 from typing import Annotated, Any, Literal
 
@@ -232,7 +231,6 @@ class Element(Strict):
 
 
 OutputKind = Literal["response", "apparent_mass", "impedance", "interface_force"]
-OUTPUT_KINDS: tuple[str, ...] = typing.get_args(OutputKind)
 # The unit of a biodynamic output's value (a response's follows its coordinates).
 KIND_UNITS = {"apparent_mass": "kg", "impedance": "N*s/m", "interface_force": "N/(m/s^2)"}
 

@@ -86,9 +86,7 @@ class Problem:
         self.n_var = len(exp.names)
         self.n_obj = len(self.objective_names)
         self.n_constr = len(self.constraint_names)
-        occ = exp.occupants
-        self.occupant_names = list(occ)
-        self.occupant_rows = np.array(list(occ.values())) if occ else None
+        self.occupant_rows = np.array(list(exp.occupants.values())) if exp.occupants else None
         default = exp.config.occupants.aggregate if exp.config.occupants else "mean"
         self.over_occupants = {n: t.occupants or default for n, t in {**self.terms, **self.report}.items()}
         self.over_occupants.update({n: t.occupants or "worst" for n, t in self.constraints.items()})
