@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import importlib
 import json
-from collections.abc import Callable, Iterator, MutableMapping
+from collections import UserDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
@@ -42,49 +43,31 @@ from pydantic import BaseModel, ConfigDict
 from seatopt.config.base import Located, first_error
 
 
-class Registry(MutableMapping[str, Any]):
+class Registry(UserDict[str, Any]):
     """Names to plug-ins; built-ins given as ``"module:attribute"`` are imported on first lookup.
 
-    ``kind`` names the plug-in in error messages (``"aggregate"``).
+    ``kind`` names the plug-in in error messages (``"aggregate"``). A mapping in the order
+    names were added; ``registry[name] = value`` replaces an entry (:meth:`register`
+    refuses that), and ``name in registry`` imports nothing.
     """
 
     def __init__(self, kind: str, builtins: dict[str, str]) -> None:
+        super().__init__(builtins)
         self.kind = kind
-        self._entries: dict[str, Any] = dict(builtins)
 
     def __getitem__(self, name: str) -> Any:
         """Return the plug-in ``name``, importing a built-in on its first lookup."""
-        entry = self._entries[name]
+        entry = self.data[name]
         if isinstance(entry, str):  # a built-in not loaded yet
             module, attribute = entry.split(":")
-            entry = self._entries[name] = getattr(importlib.import_module(module), attribute)
+            entry = self.data[name] = getattr(importlib.import_module(module), attribute)
         return entry
-
-    def __setitem__(self, name: str, value: Any) -> None:
-        """Set ``name`` to ``value`` (replacing an entry; :meth:`register` refuses that)."""
-        self._entries[name] = value
-
-    def __delitem__(self, name: str) -> None:
-        """Remove the entry ``name``."""
-        del self._entries[name]
-
-    def __iter__(self) -> Iterator[str]:
-        """Iterate over the registered names, in the order they were added."""
-        return iter(self._entries)
-
-    def __len__(self) -> int:
-        """Return the number of registered names."""
-        return len(self._entries)
-
-    def __contains__(self, name: object) -> bool:
-        """Whether ``name`` is registered (without importing a built-in)."""
-        return name in self._entries
 
     def register(self, name: str, value: Any) -> Any:
         """Add ``value`` under ``name`` (a name may be registered once); returns ``value``."""
-        if name in self._entries:
+        if name in self.data:
             raise ValueError(f"{self.kind} {name!r} is already registered")
-        self._entries[name] = value
+        self.data[name] = value
         return value
 
     def check(self, name: Any, loc: tuple = ()) -> Any:
@@ -95,7 +78,7 @@ class Registry(MutableMapping[str, Any]):
         Located
             At ``loc``, listing the registered names, when ``name`` is not one of them.
         """
-        if not isinstance(name, str) or name not in self._entries:
+        if not isinstance(name, str) or name not in self.data:
             names = [repr(n) for n in self]
             listed = ", ".join(names[:-1]) + f" or {names[-1]}" if len(names) > 1 else "".join(names)
             raise Located(loc, f"unknown {self.kind} {name!r}; registered: {listed}", repr(name))
