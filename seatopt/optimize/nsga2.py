@@ -151,7 +151,8 @@ class NSGA2Algorithm:
         G = np.concatenate([a[2] for a in wrapped.archive])
         feasible = np.all(G <= 0, axis=1) & np.all(F < BAD, axis=1)
         idx = np.flatnonzero(feasible)[non_dominated(F[feasible])]
-        r = ParetoResult(seed, X[idx], F[idx], G[idx], int(res.algorithm.n_gen), len(X),
+        # pymoo counts the generation it would run next: one more than it ran
+        r = ParetoResult(seed, X[idx], F[idx], G[idx], int(res.algorithm.n_gen) - 1, len(X),
                          wrapped.n_penalised, int(feasible.sum()), time.perf_counter() - t0)
         self.results.append(r)
         self.callbacks.seed_done(r)

@@ -61,6 +61,10 @@ def test_pareto_writes_the_front_with_every_variable_term_and_constraint(tmp_pat
         assert (d / "pareto.png").stat().st_size > 10_000
         info = json.loads((d / "pareto.json").read_text())
         assert info["seeds"] == [0, 1] and info["front"] == len(front) and info["run_id"] == d.name
+        # 8 generations asked, 8 run (pymoo's own counter says 9): at most population x 8
+        # distinct designs evaluated (duplicates are eliminated before evaluation)
+        for s in info["per_seed"]:
+            assert s["n_gen"] == 8 and 24 < s["n_eval"] <= 24 * 8
         terms = ["rms_sth_x", "rms_sth"]
         cons = ["sag", "torso_braking"] if name.endswith("seat") else []
         assert {"seed", *exp.names, *terms, *cons, "feasible"} <= set(front.columns)
