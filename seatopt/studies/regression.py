@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from seatopt.design.problem import Problem
-from seatopt.io import write_text
+from seatopt.io import read_parquet, write_text
 from seatopt.run.result import resolve_run
 from seatopt.run.runner import curves
 
@@ -68,7 +68,7 @@ def recompute_metrics(run_dir: str | Path) -> pd.DataFrame:
     """
     run_dir = Path(run_dir)
     exp = resolve_run(run_dir)
-    optima = pd.read_parquet(run_dir / "optima.parquet")
+    optima = read_parquet(run_dir / "optima.parquet")
     obj = Problem(exp)
     X = optima[exp.names].to_numpy(float)
     m = obj.metrics(X)
@@ -80,7 +80,7 @@ def recompute_metrics(run_dir: str | Path) -> pd.DataFrame:
 def recompute_curves(run_dir: str | Path) -> pd.DataFrame:
     """Recompute the stored curves from the stored optimal variables."""
     run_dir = Path(run_dir)
-    return curves(resolve_run(run_dir), pd.read_parquet(run_dir / "optima.parquet"))
+    return curves(resolve_run(run_dir), read_parquet(run_dir / "optima.parquet"))
 
 
 def run_folders(root: str | Path) -> list[Path]:

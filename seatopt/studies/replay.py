@@ -47,6 +47,7 @@ from seatopt.errors import ConfigError, SeatoptError
 from seatopt.io import check_output_folder, provenance, write_parquet, write_text
 from seatopt.model.core import Model, compose_model
 from seatopt.optimize.common import Encoding
+from seatopt.run.stored import read_table
 from seatopt.studies.study_spec import Study, load_study
 
 METRICS = ("rms_sth_x", "max_sth_x", "rms_sth", "max_sth")
@@ -534,7 +535,7 @@ def run_replay(config: str | Path = "replay", *, out: str | Path = "runs/replay"
         raise ConfigError("our optima file does not exist (run `make table11` or give --optima)",
                           file=opt_path, field="our_optima", expected="an optima.parquet")
     check_output_folder(out)  # a dangling symlink or a file in its place: before any work
-    mine = pd.read_parquet(opt_path)
+    mine = read_table(opt_path)  # one located line if damaged, its pages' CRCs verified
     cache = _Cache(cfg)
     rs = readings(cfg)
     if progress:

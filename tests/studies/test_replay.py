@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from helpers import DATA, ROOT, seatopt_exe
+from helpers import DATA, ROOT, assert_error_line, seatopt_exe
 
 from seatopt.config.registry import POLISHERS
 from seatopt.design.experiment import load_experiment
@@ -367,3 +367,16 @@ def test_same_config_same_numbers(tmp_path):
     for k in frames[0]:
         pd.testing.assert_frame_equal(frames[0][k], frames[1][k], check_exact=True)
     assert (tmp_path / "a" / "replay.md").read_text() == (tmp_path / "b" / "replay.md").read_text()
+
+
+@pytest.mark.parametrize("content", [b"", b"PAR1" + bytes(range(256)) * 4 + b"PAR1"], ids=["empty", "random"])
+def test_a_damaged_optima_file_is_one_line_exit_2(tmp_path, content):
+    """An ``our_optima`` file that is not Parquet: one line naming it, nothing written."""
+    bad = tmp_path / "bad.parquet"
+    bad.write_bytes(content)
+    cfg = tmp_path / "r.yaml"
+    cfg.write_text(SMALL.format(optima=bad))
+    res = subprocess.run([seatopt_exe(), "replay", "--config", str(cfg), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert_error_line(res.returncode, res.stderr, "bad.parquet", out=res.stdout)
+    assert not (tmp_path / "o").exists()
