@@ -9,13 +9,48 @@ FFT. Used by
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from seatopt.comfort import spectra as sp
 from seatopt.errors import ConfigError
 
-__all__ = ["InputHistory", "synthesise"]
+__all__ = ["InputHistory", "check_rate", "synthesise"]
+
+# The top of the frequency range a weighted acceleration covers, ISO 2631-1:1997 clause 1
+# (scope): 0.5 Hz to 80 Hz for health, comfort and perception, 0.1 Hz to 0.5 Hz for motion
+# sickness (Wf). A history sampled at ``fs`` holds nothing above ``fs / 2``.
+RANGE_TOP_HZ = 80.0
+RANGE_TOP_HZ_OF = {"Wf": 0.5}
+
+
+def check_rate(fs: float, weighting: str | None, what: str, field: str,
+               file: str | Path | None = None) -> None:
+    """Refuse a rate whose Nyquist frequency lies below the weighting's frequency range.
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate [Hz] of the history (of the simulation, or a record's own).
+    weighting : str or None
+        The ISO 2631-1 weighting applied to it (None: no check).
+    what, field : str
+        Name the history and the option in the error; ``file`` the record, if any.
+
+    Raises
+    ------
+    ConfigError
+        ``fs / 2`` below 80 Hz (0.5 Hz for Wf): the weighted value would miss part of
+        the band the standard defines it on.
+    """
+    if weighting is None:
+        return
+    top = RANGE_TOP_HZ_OF.get(weighting, RANGE_TOP_HZ)
+    if not fs / 2 >= top:
+        raise ConfigError(f"{what}: a rate of {fs:g} Hz holds nothing above {fs / 2:g} Hz, below "
+                          f"the top of the range of weighting {weighting} ({top:g} Hz, ISO 2631-1 "
+                          "clause 1)", file=file, field=field, expected=f"at least {2 * top:g} Hz")
 
 
 @dataclass(frozen=True)
@@ -56,7 +91,8 @@ def synthesise(spectrum: sp.Spectrum, duration: float, fs: float,
     """
     n = int(round(duration * fs))
     if n < 4:
-        raise ConfigError("the record is too short", field="--duration", found=f"{duration} s at {fs} Hz")
+        raise ConfigError(f"the history is too short: {duration:g} s at {fs:g} Hz make {n} "
+                          "samples", field="duration", expected="at least 4 samples")
     f = np.fft.rfftfreq(n, 1 / fs)
     df = f[1] - f[0]
     road = spectrum if isinstance(spectrum, sp.RoadSpectrum) else None

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from seatopt.comfort.history import InputHistory, synthesise
+from seatopt.comfort.history import InputHistory, check_rate, synthesise
 from seatopt.comfort.records import load_record, with_warmup
 from seatopt.config import limits
 from seatopt.errors import ConfigError
@@ -74,7 +74,8 @@ def check_steps(steps: float, what: str, field: str | None = None) -> None:
 
 
 def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None,
-                  what: str = "input") -> tuple[InputHistory, float]:
+                  what: str = "input", weighting: str | None = None
+                  ) -> tuple[InputHistory, float]:
     """Return the history of one input, warm-up first, and its sampling rate [Hz].
 
     Parameters
@@ -87,6 +88,9 @@ def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None
         Folder a record's relative path is resolved against.
     what : str
         Names the input in errors.
+    weighting : str, optional
+        The ISO 2631-1 weighting the simulation applies: the rate (and a record's own)
+        must cover its frequency range (:func:`seatopt.comfort.history.check_rate`).
 
     Returns
     -------
@@ -113,13 +117,16 @@ def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None
         if not (math.isfinite(duration) and duration > 0):
             raise ConfigError(f"{what}: the duration must be a finite number > 0 s",
                               field="duration", found=repr(duration))
+        check_rate(fs, weighting, what, "fs")
         check_steps((duration + s.warmup) * fs * s.substeps, what, "duration")
         h = synthesise(spec, duration, fs, s.seed)
         return with_warmup(h, s.warmup, fs), fs
     if s.duration is not None:
         raise ConfigError(f"{what}: a record has its own length; remove the duration",
                           field="duration", found=repr(s.duration))
-    h = load_record(spec, base, fs=s.fs, warmup=s.warmup)
+    h = load_record(spec, base, fs=s.fs, warmup=s.warmup,
+                    weightings=() if weighting is None else (weighting,))
     check_steps(h.t.size * s.substeps, what, "substeps")
     assert h.fs is not None  # load_record gives the rate it sampled at
+    check_rate(h.fs, weighting, what, "fs")
     return h, float(h.fs)

@@ -59,6 +59,7 @@ than the ``record_samples`` limit (:mod:`seatopt.config.limits`), a known quanti
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from fractions import Fraction
 from pathlib import Path
 from typing import ClassVar, Literal
@@ -66,7 +67,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, PrivateAttr
 
-from seatopt.comfort.history import InputHistory
+from seatopt.comfort.history import InputHistory, check_rate
 from seatopt.config import limits
 from seatopt.config.base import Strict
 from seatopt.errors import ConfigError
@@ -113,8 +114,7 @@ class RecordInput(Strict):
         """
         self._base = None if base is None else Path(base)
         path = self.path()
-        if not path.is_file():
-            raise ConfigError("record file not found", file=path, field="file")
+        _check_file(path)
         self._digest = file_digest(path)
         return {str(path): self._digest}
 
@@ -130,12 +130,26 @@ class RecordInput(Strict):
 
 
 
+def _check_file(path: Path) -> None:
+    """Refuse a record path that is not a regular file, saying what it is (never opened)."""
+    if path.is_file():
+        return
+    what = ("a directory" if path.is_dir() else "a FIFO" if path.is_fifo() else
+            "a device" if path.is_char_device() or path.is_block_device() else
+            "a socket" if path.is_socket() else
+            "a symbolic link that leads nowhere (dangling or a loop)" if path.is_symlink()
+            else None)
+    if what is None:
+        raise ConfigError("record file not found", file=path, field="file")
+    raise ConfigError(f"the record is {what}, not a regular file", file=path, field="file",
+                      expected="a CSV or Parquet file")
+
+
 def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
     """Read the time and value columns as floats; errors name the file and the column."""
     import pandas as pd
 
-    if not path.is_file():
-        raise ConfigError("record file not found", file=path, field="file")
+    _check_file(path)
     try:
         rows = count_rows(path)
     except Exception as exc:  # unreadable file or Parquet footer
@@ -149,10 +163,17 @@ def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
 
             names = pq.read_schema(path).names
         else:
-            names = list(pd.read_csv(path, nrows=0).columns)
+            # the header as written (read_csv renames a repeated name "x" to "x.1")
+            names = [str(c) for c in pd.read_csv(path, nrows=1, header=None,
+                                                 dtype=str).iloc[0].tolist()]
     except Exception as exc:
         raise ConfigError(f"cannot read the record ({exc.__class__.__name__}: {exc})",
                           file=path) from None
+    for field, col in (("time", spec.time), ("column", spec.column)):
+        if names.count(col) > 1:
+            raise ConfigError(f"column {col!r} appears {names.count(col)} times: which one is "
+                              "meant is ambiguous", file=path, field=field,
+                              expected="each column name once")
     for field, col in (("time", spec.time), ("column", spec.column)):
         if col not in names:
             raise ConfigError(f"column {col!r} is missing", file=path, field=field,
@@ -173,6 +194,7 @@ def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raw = df[col].iloc[i]
+            raw = float(raw) if isinstance(raw, (float, np.floating)) else raw
             where = f"data row {i + 1}" + (f" (line {i + 2})" if path.suffix.lower() != ".parquet"
                                             else "")
             raise ConfigError(f"column {col!r} must hold finite numbers; {where} holds "
@@ -189,13 +211,13 @@ def _uniform(t: np.ndarray, path: Path) -> float:
     dt = np.diff(t)
     if not (dt > 0).all():
         i = int(np.flatnonzero(~(dt > 0))[0])
-        raise ConfigError(f"time must increase strictly; data row {i + 2} ({t[i + 1]!r} s) "
-                          f"follows {t[i]!r} s", file=path, field="time")
+        raise ConfigError(f"time must increase strictly; data row {i + 2} ({float(t[i + 1])!r} "
+                          f"s) follows {float(t[i])!r} s", file=path, field="time")
     step = (t[-1] - t[0]) / (t.size - 1)
     dev = np.abs(t - (t[0] + step * np.arange(t.size))) / step
     if dev.max() > TIME_TOLERANCE:
         i = int(np.argmax(dev))
-        raise ConfigError(f"uneven sampling: the time stamp of data row {i + 1} ({t[i]!r} s) is "
+        raise ConfigError(f"uneven sampling: the time stamp of data row {i + 1} ({float(t[i])!r} s) is "
                           f"{dev[i]:.3g} sample intervals off the uniform grid",
                           file=path, field="time",
                           expected=f"within {TIME_TOLERANCE:g} of {step:.6g} s steps")
@@ -294,7 +316,7 @@ def integrate(values: np.ndarray, fs: float, quantity: str, highpass: float,
 
 
 def load_record(spec: RecordInput, base: Path | None = None, *, fs: float | None = None,
-                warmup: float = 0.0) -> InputHistory:
+                warmup: float = 0.0, weightings: Sequence[str] = ()) -> InputHistory:
     """Read, check, integrate and (if asked) resample a record input.
 
     Parameters
@@ -307,6 +329,10 @@ def load_record(spec: RecordInput, base: Path | None = None, *, fs: float | None
     warmup : float
         Warm-up [s] the simulation will discard from the record's start; the record must
         be longer by at least :data:`MIN_EVALUATED`.
+    weightings : sequence of str
+        The ISO 2631-1 weightings its simulation will apply: the record's own rate must
+        cover their frequency range (:func:`seatopt.comfort.history.check_rate`);
+        resampling adds no content above the record's own Nyquist frequency.
 
     Returns
     -------
@@ -329,6 +355,17 @@ def load_record(spec: RecordInput, base: Path | None = None, *, fs: float | None
         raise ConfigError("the warm-up must be >= 0 s", field="warmup", found=repr(warmup))
     t, values = _read(spec, path)
     rate = _uniform(t, path)
+    for w in weightings:
+        check_rate(rate, w, f"the record's own rate ({t.size} time stamps)", "time", file=path)
+    if not spec.highpass < rate / 2:
+        raise ConfigError(f"the high-pass at {spec.highpass:g} Hz is not below the record's "
+                          f"Nyquist frequency {rate / 2:.6g} Hz (it would remove everything)",
+                          file=path, field="highpass", expected=f"below {rate / 2:.6g} Hz")
+    with np.errstate(over="ignore"):
+        values = values * spec.scale
+    if not np.isfinite(values).all():
+        raise ConfigError(f"scale {spec.scale!r} takes the record's values beyond the "
+                          "floating-point range", file=path, field="scale")
     duration = t.size / rate
     if duration < warmup + MIN_EVALUATED:
         raise ConfigError(f"the record lasts {duration:.6g} s, too short for the warm-up of "
@@ -339,7 +376,7 @@ def load_record(spec: RecordInput, base: Path | None = None, *, fs: float | None
     n_out = int(math.floor((t.size - 1) * out_rate / rate + 1e-9)) + 1
     if n_out > limits.get("record_samples"):
         raise ConfigError(limits.message("record_samples", n_out), file=path)
-    disp, vel, acc = integrate(values * spec.scale, rate, spec.quantity, spec.highpass,
+    disp, vel, acc = integrate(values, rate, spec.quantity, spec.highpass,
                                None if fs is None else out_rate, path=path)
     return InputHistory(np.arange(disp.size) / out_rate, disp, vel, acc, None, out_rate)
 

@@ -43,12 +43,13 @@ import pandas as pd
 import scipy.signal
 
 from seatopt.comfort.exposure import category_applies
-from seatopt.comfort.history import InputHistory, synthesise
+from seatopt.comfort.history import InputHistory, check_rate, synthesise
 from seatopt.comfort.inputs import DEFAULT_DURATION, DEFAULT_FS, check_steps
 from seatopt.comfort.metrics import ComfortEvaluator, ComfortSpec, comfort_category
 from seatopt.comfort.records import load_record, with_warmup
 from seatopt.comfort.weighting import WEIGHTINGS, apply_weighting
-from seatopt.errors import ConfigError
+from seatopt.config import limits
+from seatopt.errors import ConfigError, ModelError
 from seatopt.model.core import Model
 from seatopt.model.timedomain import Channel
 from seatopt.model.timedomain import simulate as simulate_nonlinear
@@ -213,11 +214,11 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
     if records and duration is not None:
         raise ConfigError(f"input {records[0]!r} is a record, which has its own length; "
                           "remove the duration", field="--duration", found=repr(duration))
+    weightings = sorted({m.weighting for m in spec.measures.values() if m.weighting})
     if not records:
-        duration = DEFAULT_DURATION if duration is None else duration
-        fs = DEFAULT_FS if fs is None else fs
-        check_steps((duration + warmup) * fs * (substeps if timed else 1), "ride", "--duration")
-    hist, fs, nw = _input_histories(model, spec, duration, fs, seed, warmup)
+        duration, fs = _synthesised_span(duration, fs, warmup, substeps if timed else 1,
+                                         weightings)
+    hist, fs, nw = _input_histories(model, spec, duration, fs, seed, warmup, weightings)
     warmup = nw / fs
     names = list(spec.measures)
     if timed:
@@ -273,8 +274,34 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
     return RideResult(pd.DataFrame(cols), units, pd.DataFrame(rows_out), spectral, info)
 
 
+def _synthesised_span(duration: float | None, fs: float | None, warmup: float, substeps: int,
+                      weightings: list[str]) -> tuple[float, float]:
+    """Return the duration [s] and rate [Hz] of a synthesised ride, checked before anything is made.
+
+    The rate must cover every weighting's range; the history must fit the ``time_samples``
+    limit and hold at least 4 samples. An error names the option responsible: ``--fs``
+    when the spans would do at the default rate, else the larger of ``--duration`` and
+    ``--warmup``.
+    """
+    given_fs = fs
+    duration = DEFAULT_DURATION if duration is None else duration
+    fs = DEFAULT_FS if fs is None else fs
+    for w in weightings:
+        check_rate(fs, w, "ride", "--fs")
+    at_default = (duration + warmup) * DEFAULT_FS * substeps <= limits.get("time_samples")
+    check_steps((duration + warmup) * fs * substeps, "ride", "--fs" if given_fs is not None and
+                at_default else "--warmup" if warmup > duration else "--duration")
+    n = round(duration * fs)
+    if n < 4:
+        field = "--fs" if given_fs is not None and round(duration * DEFAULT_FS) >= 4 else "--duration"
+        raise ConfigError(f"ride: {duration:g} s at {fs:g} Hz make {n} samples", field=field,
+                          expected="at least 4 samples")
+    return duration, fs
+
+
 def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs: float | None,
-                     seed: int, warmup: float) -> tuple[list[InputHistory | None], float, int]:
+                     seed: int, warmup: float, weightings: list[str] | None = None
+                     ) -> tuple[list[InputHistory | None], float, int]:
     """Return one history per model input (None: still), the rate [Hz], the warm-up's samples.
 
     Each history has its warm-up first. Records first (they set the length and, unless
@@ -286,7 +313,7 @@ def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs
     for u, s in spec.input.items():
         if getattr(s, "spectral", True):
             continue
-        h = load_record(s, None, fs=fs, warmup=warmup)
+        h = load_record(s, None, fs=fs, warmup=warmup, weightings=weightings or ())
         fs = h.fs
         if length is not None and h.t.size != length:
             raise ConfigError(f"the records of one ride must have one length: input {u!r} has "
@@ -299,6 +326,8 @@ def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs
         if length - nw < 2:
             raise ConfigError("the record is too short for the warm-up", field="--warmup")
         duration = (length - nw) / fs
+        for w in weightings or ():
+            check_rate(fs, w, "ride", "--fs")
         check_steps(length, "ride", "--warmup")
     assert duration is not None  # the records' length, else ride()'s (given or the default)
     for k, (u, s) in enumerate(spec.input.items()):
@@ -395,6 +424,12 @@ def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputH
                              histories=True)
     assert res.histories is not None  # asked for with histories=True
     H = {c: v[0] for c, v in res.histories.items()}
+    bad = [c for c, x in H.items() if not np.isfinite(x).all()]
+    if bad:  # never a NaN written as a result
+        raise ModelError(f"the simulation of this design is not finite (channel {bad[0]!r}; "
+                         f"{int(res.unconverged[0])} steps whose stop or friction forces could "
+                         "not be solved): it diverged; check the stops' and friction's values",
+                         file=model.source)
     series = {n: H[n] for n in spec.measures}
     frames = {n: H[f"{n}_frame"] for n, m in spec.measures.items() if m.metric == "seat"}
     extra = {c: H[c] for e in model.nonlinear_elements for c in (f"{e}_deflection", f"{e}_force")}

@@ -63,7 +63,7 @@ from typing import Literal, get_args
 import numpy as np
 from pydantic import Field, PrivateAttr, model_validator
 
-from seatopt.comfort.history import InputHistory
+from seatopt.comfort.history import InputHistory, check_rate
 from seatopt.comfort.inputs import (
     DEFAULT_DURATION,
     DEFAULT_FS,
@@ -127,7 +127,8 @@ class TimeOptions(AggregateOptions):
         Returns ``(InputHistory, fs [Hz], warm-up [s], substeps)``; the warm-up rounded to
         whole samples.
         """
-        h, fs = input_history(self.spectrum, self.settings, base=self._base, what=what)
+        h, fs = input_history(self.spectrum, self.settings, base=self._base, what=what,
+                              weighting=getattr(self, "weighting", None))
         return h, fs, round(self.warmup * fs) / fs, self.substeps
 
     def check_history(self, what: str) -> None:
@@ -139,6 +140,7 @@ class TimeOptions(AggregateOptions):
         if is_spectral(self.spectrum):
             steps = ((s.duration or DEFAULT_DURATION) + s.warmup) * (s.fs or DEFAULT_FS) * s.substeps
             check_steps(steps, what, "duration")
+            check_rate(s.fs or DEFAULT_FS, getattr(self, "weighting", None), what, "fs")
         else:
             self.history(what)
 
