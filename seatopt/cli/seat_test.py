@@ -6,13 +6,21 @@ import argparse
 from pathlib import Path
 
 from seatopt.cli.options import add_command
-from seatopt.studies.seat_test import load_seat_test, run_seat_test, seat_test_id, write_seat_test
+from seatopt.io import check_output_folder
+from seatopt.studies.seat_test import (
+    OUTPUTS,
+    load_seat_test,
+    run_seat_test,
+    seat_test_id,
+    write_seat_test,
+)
 
 
 def cmd_seat_test(args: argparse.Namespace) -> int:
     """Run ``seatopt seat-test``: resolve the spec, run both tests, write and print the table."""
     t = load_seat_test(args.spec, design=args.design)
     out = Path(args.out) if args.out else Path("runs/seat_test") / t.spec.name / seat_test_id(t)
+    check_output_folder(out, OUTPUTS)  # before the simulations
     res = run_seat_test(t)
     names = write_seat_test(out, t, res)
     print(f"seat test {t.spec.name}: {t.label}; input {t.spec.input}: {res.info['input']}")

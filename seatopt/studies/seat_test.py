@@ -45,7 +45,7 @@ import pandas as pd
 from pydantic import Field, model_validator
 
 from seatopt.comfort.history import InputHistory
-from seatopt.comfort.inputs import check_steps
+from seatopt.comfort.inputs import check_steps, input_history
 from seatopt.comfort.terms import TimeOptions
 from seatopt.comfort.weighting import WEIGHTINGS
 from seatopt.config import paths
@@ -54,12 +54,13 @@ from seatopt.config.modelspec import Coef, ParameterKind
 from seatopt.config.yamlio import Lines, load_yaml, locate
 from seatopt.design.experiment import mass_parameters
 from seatopt.design.export import resolve_design
-from seatopt.errors import ConfigError, SeatoptError
+from seatopt.errors import ConfigError, ModelError, SeatoptError
 from seatopt.io import config_hash, provenance, write_json, write_parquet, write_text
 from seatopt.model.core import Model, load_model
 from seatopt.model.timedomain import Channel, simulate
 
 MAX_FREQUENCIES = 1000  # points of a damping-test sweep
+OUTPUTS = ("seat_test.parquet", "damping.parquet", "seat_test.md", "seat_test.json", "seat_test.png")
 
 
 class Point(Strict):
@@ -292,8 +293,15 @@ def _person_rows(spec: SeatTestSpec, model: Model, row: np.ndarray, file: Path,
     if len(set(idx)) != len(idx):
         raise _fail(file, lines, ("persons", "masses"), "a mass parameter is named twice")
     rows = np.repeat(row[None, :], len(spec.persons.members), axis=0)
-    for b, person in enumerate(spec.persons.members.values()):
+    for b, (name, person) in enumerate(spec.persons.members.items()):
         rows[b, idx] = row[idx] * (person.body_mass / spec.persons.reference_body_mass)
+        try:  # the scaled masses must be admissible parameter values: say which person
+            model.params(pd.DataFrame(rows[b:b + 1], columns=model.param_names))
+        except SeatoptError as exc:
+            raise _fail(file, lines, ("persons", "members", name, "body_mass"),
+                        f"test person {name!r}: body mass {person.body_mass:g} kg over the "
+                        f"reference {spec.persons.reference_body_mass:g} kg scales the occupant "
+                        f"out of range ({exc.message})") from None
     return model.params(pd.DataFrame(rows, columns=model.param_names))
 
 
@@ -325,12 +333,13 @@ def _check_point(point: Point, model: Model, file: Path, lines: Lines, loc: tupl
 
 
 def _history(spec: SeatTestSpec, file: Path, lines: Lines) -> tuple[InputHistory, float]:
-    try:
-        h, fs, _, _ = spec.seat.history("seat-test input")
+    try:  # the rate (a record's own too) must cover the weighting's range
+        h, fs = input_history(spec.seat.spectrum, spec.seat.settings, base=spec.seat._base,
+                              what="seat-test input", weighting=spec.weighting)
     except SeatoptError as exc:
         if exc.file is None:
             raise _fail(file, lines, ("seat", *(exc.field or "spectrum").split(".")),
-                        exc.message) from None
+                        exc.message, expected=exc.expected) from None
         raise
     return h, fs
 
@@ -359,7 +368,17 @@ def _rig(spec: SeatTestSpec, model: Model, row: np.ndarray, folder: Path, file: 
     shared = {p: float(row[model.param_index[p]]) for p in rig.param_names if p in model.param_index}
     steps = d.frequencies.values().size * (d.settle + d.cycles) * d.samples_per_cycle
     check_steps(steps, "seat-test damping", "damping.samples_per_cycle")
-    return rig, rig.params({**shared, d.mass_parameter: d.mass})
+    top = float(d.frequencies.values()[-1])
+    with np.errstate(over="ignore"):
+        peak_acc = d.amplitude * np.square(2 * np.pi * top)
+    if not (math.isfinite(top * d.samples_per_cycle) and np.isfinite(peak_acc)):
+        raise _fail(file, lines, ("damping", "frequencies", "stop"), f"a sine at {top:g} Hz "
+                    "cannot be sampled: its rate or its acceleration is beyond the floating-point "
+                    "range")
+    try:
+        return rig, rig.params({**shared, d.mass_parameter: d.mass})
+    except SeatoptError as exc:
+        raise _fail(file, lines, ("damping", "mass"), exc.message) from None
 
 
 # --------------------------------------------------------------------------- the tests
@@ -463,6 +482,13 @@ def run_seat_test(t: SeatTest) -> SeatTestResult:
             rows.append(_row("damping", case, f"{d.travel}_travel_peak",
                              curve["travel_peak"].max(), "m", lim.travel))
     table = pd.DataFrame(rows)
+    bad = table[~np.isfinite(table["value"].to_numpy(float))]
+    if len(bad):  # a diverged simulation: never a NaN written as a result
+        r = bad.iloc[0]
+        raise ModelError(f"seat test {t.spec.name!r}: the {r.test} test's {r.quantity} of "
+                         f"{r.case} is not finite: the simulation diverged (stop or friction "
+                         "forces that could not be solved); check the design's stops and friction",
+                         file=t.model.source)
     verdicts = [v for v in table["passed"] if v is not None]
     info = {"spec": t.spec.name, "design": t.label, "model": t.model.name, "fs_hz": t.fs,
             "warmup_s": t.warmup, "duration_s": (t.history.t.size / t.fs) - t.warmup,
