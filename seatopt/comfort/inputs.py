@@ -20,6 +20,7 @@ time steps (a record: its samples x substeps) at most the limit ``time_samples``
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -73,6 +74,41 @@ def check_steps(steps: float, what: str, field: str | None = None) -> None:
         raise ConfigError(f"{what}: " + limits.message("time_samples", shown), field=field)
 
 
+def check_span(settings: TimeSettings, what: str, weightings: Sequence[str] = (),
+               prefix: str = "") -> tuple[float, float]:
+    """Check a synthesised input's time settings before anything is made; its duration and rate.
+
+    The rate must cover the weighting's range (:func:`seatopt.comfort.history.check_rate`),
+    the history fit the ``time_samples`` limit and hold at least 4 samples. An error names
+    the field responsible: ``fs`` when the spans would fit at the default rate, else the
+    larger of ``duration`` and ``warmup`` (each after ``prefix``: ``--`` for the options of
+    ``seatopt ride``).
+
+    Returns
+    -------
+    (duration [s], fs [Hz])
+    """
+    s = settings
+    duration = DEFAULT_DURATION if s.duration is None else s.duration
+    fs = DEFAULT_FS if s.fs is None else float(s.fs)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ConfigError(f"{what}: the duration must be a finite number > 0 s",
+                          field=f"{prefix}duration", found=repr(duration))
+    for w in weightings:
+        check_rate(fs, w, what, f"{prefix}fs")
+    spans = (duration + s.warmup) * s.substeps
+    check_steps(spans * fs, what, prefix + ("fs" if s.fs is not None and
+                spans * DEFAULT_FS <= limits.get("time_samples") else
+                "warmup" if s.warmup > duration else "duration"))
+    n = round(duration * fs)
+    if n < 4:
+        raise ConfigError(f"{what}: {duration:g} s at {fs:g} Hz make {n} samples",
+                          field=prefix + ("fs" if s.fs is not None and
+                                          round(duration * DEFAULT_FS) >= 4 else "duration"),
+                          expected="at least 4 samples")
+    return duration, fs
+
+
 def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None,
                   what: str = "input", weighting: str | None = None
                   ) -> tuple[InputHistory, float]:
@@ -112,13 +148,7 @@ def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None
         raise ConfigError(f"{what}: the rate must be a finite number > 0 Hz", field="fs",
                           found=repr(s.fs))
     if is_spectral(spec):
-        duration = DEFAULT_DURATION if s.duration is None else s.duration
-        fs = DEFAULT_FS if s.fs is None else float(s.fs)
-        if not (math.isfinite(duration) and duration > 0):
-            raise ConfigError(f"{what}: the duration must be a finite number > 0 s",
-                              field="duration", found=repr(duration))
-        check_rate(fs, weighting, what, "fs")
-        check_steps((duration + s.warmup) * fs * s.substeps, what, "duration")
+        duration, fs = check_span(s, what, () if weighting is None else (weighting,))
         h = synthesise(spec, duration, fs, s.seed)
         return with_warmup(h, s.warmup, fs), fs
     if s.duration is not None:

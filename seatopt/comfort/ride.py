@@ -44,11 +44,10 @@ import scipy.signal
 
 from seatopt.comfort.exposure import category_applies
 from seatopt.comfort.history import InputHistory, check_rate, synthesise
-from seatopt.comfort.inputs import DEFAULT_DURATION, DEFAULT_FS, check_steps
+from seatopt.comfort.inputs import TimeSettings, check_span, check_steps
 from seatopt.comfort.metrics import ComfortEvaluator, ComfortSpec, comfort_category
 from seatopt.comfort.records import load_record, with_warmup
 from seatopt.comfort.weighting import WEIGHTINGS, apply_weighting
-from seatopt.config import limits
 from seatopt.errors import ConfigError, ModelError
 from seatopt.model.core import Model
 from seatopt.model.timedomain import Channel
@@ -216,8 +215,8 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
                           "remove the duration", field="--duration", found=repr(duration))
     weightings = sorted({m.weighting for m in spec.measures.values() if m.weighting})
     if not records:
-        duration, fs = _synthesised_span(duration, fs, warmup, substeps if timed else 1,
-                                         weightings)
+        duration, fs = check_span(TimeSettings(duration, warmup, fs, seed,
+                                               substeps if timed else 1), "ride", weightings, "--")
     hist, fs, nw = _input_histories(model, spec, duration, fs, seed, warmup, weightings)
     warmup = nw / fs
     names = list(spec.measures)
@@ -272,31 +271,6 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
             "method": method, "substeps": substeps if timed else None,
             "inputs": {u: s.describe() for u, s in spec.input.items()}}
     return RideResult(pd.DataFrame(cols), units, pd.DataFrame(rows_out), spectral, info)
-
-
-def _synthesised_span(duration: float | None, fs: float | None, warmup: float, substeps: int,
-                      weightings: list[str]) -> tuple[float, float]:
-    """Return the duration [s] and rate [Hz] of a synthesised ride, checked before anything is made.
-
-    The rate must cover every weighting's range; the history must fit the ``time_samples``
-    limit and hold at least 4 samples. An error names the option responsible: ``--fs``
-    when the spans would do at the default rate, else the larger of ``--duration`` and
-    ``--warmup``.
-    """
-    given_fs = fs
-    duration = DEFAULT_DURATION if duration is None else duration
-    fs = DEFAULT_FS if fs is None else fs
-    for w in weightings:
-        check_rate(fs, w, "ride", "--fs")
-    at_default = (duration + warmup) * DEFAULT_FS * substeps <= limits.get("time_samples")
-    check_steps((duration + warmup) * fs * substeps, "ride", "--fs" if given_fs is not None and
-                at_default else "--warmup" if warmup > duration else "--duration")
-    n = round(duration * fs)
-    if n < 4:
-        field = "--fs" if given_fs is not None and round(duration * DEFAULT_FS) >= 4 else "--duration"
-        raise ConfigError(f"ride: {duration:g} s at {fs:g} Hz make {n} samples", field=field,
-                          expected="at least 4 samples")
-    return duration, fs
 
 
 def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs: float | None,

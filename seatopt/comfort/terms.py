@@ -63,13 +63,11 @@ from typing import Literal, get_args
 import numpy as np
 from pydantic import Field, PrivateAttr, model_validator
 
-from seatopt.comfort.history import InputHistory, check_rate
+from seatopt.comfort.history import InputHistory
 from seatopt.comfort.inputs import (
-    DEFAULT_DURATION,
-    DEFAULT_FS,
     DEFAULT_WARMUP,
     TimeSettings,
-    check_steps,
+    check_span,
     input_history,
     is_spectral,
 )
@@ -136,11 +134,9 @@ class TimeOptions(AggregateOptions):
 
         Checked: the limits; a record's columns, length and sampling.
         """
-        s = self.settings
         if is_spectral(self.spectrum):
-            steps = ((s.duration or DEFAULT_DURATION) + s.warmup) * (s.fs or DEFAULT_FS) * s.substeps
-            check_steps(steps, what, "duration")
-            check_rate(s.fs or DEFAULT_FS, getattr(self, "weighting", None), what, "fs")
+            w = getattr(self, "weighting", None)
+            check_span(self.settings, what, () if w is None else (w,))
         else:
             self.history(what)
 

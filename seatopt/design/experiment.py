@@ -443,6 +443,11 @@ def _resolve(data: dict, lines: Lines, file: Path | None, model_file: str | Path
     except SeatoptError as exc:
         raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
     names, lower, upper, integer = _variables(cfg, model, base, file, lines)
+    fixed = model.fixed_nonlinear_problem(base, names, lower, upper)
+    if fixed:  # e.g. --set model.parameters.stroke=0: every design inadmissible
+        e, section, field, why = fixed
+        raise _err(file, lines, ("model", "parameters"), f"elements.{e}.{section}.{field}: {why} "
+                   "for every design (no variable changes it)")
 
     obj = cfg.objective
     where = {**{n: ("objective", "terms", n) for n in obj.terms},

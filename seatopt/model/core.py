@@ -634,6 +634,37 @@ class Model:
                                  field=f"elements.{e}.{section}.{field}")
         return parts
 
+    def fixed_nonlinear_problem(self, base: np.ndarray, names: list[str], lower: list[float],
+                                upper: list[float]) -> tuple[str, str, str, str] | None:
+        """Say why no design of a search space can have admissible end stops or friction.
+
+        The designs are ``base`` (a parameter row, shape (P,)) with the variables ``names``
+        at their ``lower`` bounds, their midpoints and their ``upper`` bounds. When all three
+        fail on the same part with the same value, the variables do not reach it: every
+        design would be inadmissible (penalised), so the search is refused.
+
+        Returns
+        -------
+        (element, section, field, why) or None
+        """
+        if not self.is_nonlinear:
+            return None
+        rows = np.repeat(np.asarray(base, float)[None, :], 3, axis=0)
+        for j, name in enumerate(names):
+            i = self.param_index[name]
+            rows[:, i] = [lower[j], 0.5 * (lower[j] + upper[j]), upper[j]]
+        parts = self.nonlinear_parts(rows, check=False)
+        found = [parts.problem(b) for b in range(3)]
+        if found[0] is None or any(f is None or f[:3] != found[0][:3] for f in found):
+            return None
+        name, section, field, _ = found[0]
+        e, j = parts.names.index(name), parts._SOURCE.index((section, field))
+        cols = [0, j] if field == "upper" else [j]  # lower < upper involves both
+        V = parts.values[:, e, cols]
+        if not all(np.array_equal(V[0], V[b], equal_nan=True) for b in (1, 2)):
+            return None  # the variables move this part: some designs may be admissible
+        return found[0]
+
     @cached_property
     def structure(self) -> dict[str, np.ndarray]:
         """Per matrix (M, C, K, Kb, Cb, R, D), which entries any term can make non-zero.
