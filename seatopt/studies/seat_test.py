@@ -20,8 +20,10 @@ tested as it is, never linearised:
   At each frequency ``settle`` cycles are simulated and discarded, then ``cycles`` whole
   cycles are measured (``samples_per_cycle`` samples each, so every window holds whole
   cycles); the transmissibility is the ratio of the unweighted RMS accelerations of the
-  mass and of the platform over that window. The peak transmissibility and its frequency
-  are the largest value on the frequency grid (resolution: the grid step).
+  mass and of the platform over that window. The peak transmissibility is the largest
+  value on the frequency grid (as measured, against its limit); its frequency is refined
+  by the parabola through that point and its two neighbours (:func:`peak_frequency`; the
+  grid's frequency at an end of the grid).
 
 Acceptance limits are the spec's (``limits``: SEAT at most, peak transmissibility at most,
 travel peak at most); a value without a limit is reported without a verdict.
@@ -448,6 +450,38 @@ def damping_curve(t: SeatTest) -> pd.DataFrame:
     return df if d.travel else df.drop(columns="travel_peak")
 
 
+def peak_frequency(f: np.ndarray, y: np.ndarray) -> float:
+    """Return the frequency of the largest ``y`` on the uniform grid ``f``, refined.
+
+    The vertex of the parabola through the largest grid value and its two neighbours
+    (three-point quadratic interpolation); the grid frequency itself at either end of the
+    grid or where the three points do not bend down. On the closed-form transmissibility
+    of a mass on a spring and damper (damping ratios 0.03-0.3) it lies within 0.25 grid
+    steps of the true peak, where the grid's own frequency is up to half a step off
+    (``tests/studies/test_attack_seat_test.py``).
+
+    Parameters
+    ----------
+    f : ndarray, shape (F,)
+        Evenly spaced frequencies [Hz].
+    y : ndarray, shape (F,)
+        The values at ``f`` (e.g. a transmissibility [1]).
+
+    Returns
+    -------
+    float
+        [Hz].
+    """
+    k = int(np.argmax(y))
+    if k == 0 or k == len(y) - 1:
+        return float(f[k])
+    a, b, c = float(y[k - 1]), float(y[k]), float(y[k + 1])
+    bend = a - 2 * b + c
+    if not bend < 0:
+        return float(f[k])
+    return float(f[k] + 0.5 * (a - c) / bend * (f[k + 1] - f[k]))
+
+
 def _row(test: str, case: str, quantity: str, value: float, unit: str,
          limit: float | None = None) -> dict[str, Any]:
     value = float(value)
@@ -477,7 +511,9 @@ def run_seat_test(t: SeatTest) -> SeatTestResult:
         case = f"inert mass {d.mass:g} kg, {d.amplitude * 1e3:g} mm"
         rows += [_row("damping", case, "peak_transmissibility", curve["transmissibility"][k], "1",
                       lim.transmissibility),
-                 _row("damping", case, "peak_frequency", curve["frequency_hz"][k], "Hz")]
+                 _row("damping", case, "peak_frequency",
+                      peak_frequency(curve["frequency_hz"].to_numpy(),
+                                     curve["transmissibility"].to_numpy()), "Hz")]
         if d.travel is not None:
             rows.append(_row("damping", case, f"{d.travel}_travel_peak",
                              curve["travel_peak"].max(), "m", lim.travel))
@@ -579,8 +615,9 @@ def seat_test_figure(path: Path, t: SeatTest, res: SeatTestResult) -> Path:
         c = res.curve
         ax.plot(c["frequency_hz"], c["transmissibility"], "o-", ms=3, label="transmissibility")
         k = int(np.argmax(c["transmissibility"].to_numpy()))
+        refined = peak_frequency(c["frequency_hz"].to_numpy(), c["transmissibility"].to_numpy())
         ax.plot(c["frequency_hz"][k], c["transmissibility"][k], "r*", ms=12,
-                label=f"peak {c['transmissibility'][k]:.3f} at {c['frequency_hz'][k]:.3g} Hz")
+                label=f"peak {c['transmissibility'][k]:.3f}; refined frequency {refined:.3g} Hz")
         if s.limits.transmissibility is not None:
             ax.axhline(s.limits.transmissibility, color="k", ls="--",
                        label=f"limit {s.limits.transmissibility:g}")

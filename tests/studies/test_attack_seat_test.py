@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import shutil
 
+import numpy as np
 import pytest
 import yaml
 from helpers import ROOT, assert_error_line
@@ -117,3 +118,34 @@ def test_an_output_folder_that_is_a_file_is_refused_before_the_simulations(capsy
     monkeypatch.setattr(st, "simulate", not_called)
     refused(["seat-test", spec, "--out", str(cwd / "afile")], capsys, cwd, "afile", "is a file")
     assert (cwd / "afile").read_text() == "precious\n"
+
+
+@pytest.mark.parametrize("c", [50.0, 150.0, 450.0])  # damping ratios 0.035, 0.10, 0.31
+def test_the_peak_frequency_is_refined_beyond_the_grid_step(c):
+    """The damping test's peak frequency was the grid's (up to half a step off). Against the
+    closed form ``|k + i w c| / |k - w^2 m + i w c|`` (m 75 kg, k 7000 N/m) and its peak
+    found by scipy to 1e-10 Hz: the refined frequency lies within 0.25 steps on grids of
+    0.05 and 0.2 Hz at eight offsets, and closer on average than the grid's own."""
+    from scipy.optimize import minimize_scalar
+
+    from seatopt.studies.seat_test import peak_frequency
+
+    def closed_form(f):
+        w = 2 * np.pi * f
+        return np.abs(7000 + 1j * w * c) / np.abs(7000 - w**2 * 75 + 1j * w * c)
+
+    true = minimize_scalar(lambda f: -closed_form(f), bounds=(0.5, 3.0), method="bounded",
+                           options={"xatol": 1e-10}).x
+    for step in (0.05, 0.2):
+        refined, grid = [], []
+        for offset in np.linspace(0, step, 8, endpoint=False):
+            f = 0.6 + offset + step * np.arange(int(2.0 / step))
+            y = closed_form(f)
+            refined.append(abs(peak_frequency(f, y) - true) / step)
+            grid.append(abs(f[np.argmax(y)] - true) / step)
+        assert max(refined) < 0.25, (step, refined)
+        assert np.mean(refined) < np.mean(grid), (step, refined, grid)
+    # at an end of the grid, and on a flat top, the grid's own frequency
+    f = np.array([1.0, 1.5, 2.0])
+    assert peak_frequency(f, np.array([3.0, 2.0, 1.0])) == 1.0
+    assert peak_frequency(f, np.array([1.0, 1.0, 1.0])) == 1.0
