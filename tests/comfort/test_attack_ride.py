@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
-from helpers import assert_error_line, assert_frames_bitwise_equal
+from helpers import assert_frames_bitwise_equal
+from helpers.attack import refused_in as refused
 
 from seatopt.cli import main
 
@@ -19,15 +20,6 @@ RIDE = ["ride", "suspension_seat", "--road", "D", "--duration", "2", "--warmup",
 def cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def refused(argv, capsys, cwd, *words):
-    before = set(cwd.rglob("*"))
-    rc = main(argv)
-    out, err = capsys.readouterr()
-    line = assert_error_line(rc, err, *words, out=out)
-    assert set(cwd.rglob("*")) == before, "something was written before the refusal"
-    return line
 
 
 # option values -> the option the one error line must name (and a word of the reason)

@@ -70,3 +70,18 @@ def run_cli(args: list[str], cwd: Path, timeout: float = 300, **kw) -> subproces
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     return subprocess.run(seatopt_cmd(*args), cwd=cwd, capture_output=True, text=True, timeout=timeout,
                           env=env, **kw)
+
+
+def refused_in(argv: list[str], capsys, folder: Path, *words: str) -> str:
+    """``seatopt.cli.main(argv)`` is one user-error line with ``words`` (exit status 2, no
+    traceback: :func:`helpers.assert_error_line`) and writes nothing under ``folder``;
+    returns the line."""
+    from helpers import assert_error_line
+    from seatopt.cli import main
+
+    before = set(folder.rglob("*"))
+    rc = main(argv)
+    out, err = capsys.readouterr()
+    line = assert_error_line(rc, err, *words, out=out)
+    assert set(folder.rglob("*")) == before, "something was written before the refusal"
+    return line

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import assert_error_line
+from helpers.attack import refused_in as refused
 
-from seatopt.cli import main
 from seatopt.model.core import load_model
 
 EXP = "suspension_seat_vdv"
@@ -24,15 +23,6 @@ SHORT = ["--seeds", "1", "--workers", "1", "--set", "optimizer.population=4",
 def cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def refused(argv, capsys, cwd, *words) -> str:
-    before = set(cwd.rglob("*"))
-    rc = main(argv)
-    out, err = capsys.readouterr()
-    line = assert_error_line(rc, err, *words, out=out)
-    assert set(cwd.rglob("*")) == before, "something was written before the refusal"
-    return line
 
 
 FIXED = {

@@ -13,9 +13,8 @@ import shutil
 import numpy as np
 import pytest
 import yaml
-from helpers import ROOT, assert_error_line
-
-from seatopt.cli import main
+from helpers import ROOT
+from helpers.attack import refused_in as refused
 
 SHIPPED = ROOT / "configs" / "seat_tests"
 MODELS = ROOT / "configs" / "models"
@@ -48,15 +47,6 @@ def write_spec(tmp_path, **changes) -> str:
 def cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def refused(argv, capsys, cwd, *words) -> str:
-    before = set(cwd.rglob("*"))
-    rc = main(argv)
-    out, err = capsys.readouterr()
-    line = assert_error_line(rc, err, *words, out=out)
-    assert set(cwd.rglob("*")) == before, "something was written before the refusal"
-    return line
 
 
 HOSTILE = {
