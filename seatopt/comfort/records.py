@@ -369,7 +369,7 @@ def load_record(spec: RecordInput, base: Path | None = None, *, fs: float | None
     duration = t.size / rate
     if duration < warmup + MIN_EVALUATED:
         raise ConfigError(f"the record lasts {duration:.6g} s, too short for the warm-up of "
-                          f"{warmup:g} s", file=path, field="column",
+                          f"{warmup:g} s", file=path, field="warmup",
                           expected=f"at least {warmup + MIN_EVALUATED:g} s "
                                    f"(warm-up + {MIN_EVALUATED:g} s)")
     out_rate = rate if fs is None else float(fs)

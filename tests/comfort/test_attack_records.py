@@ -171,3 +171,17 @@ def test_a_bad_record_through_ride_is_one_line_and_writes_nothing(tmp_path, monk
     out, err = capsys.readouterr()
     assert_error_line(rc, err, "slow.csv", "time", "at least 160 Hz", out=out)
     assert set(tmp_path.rglob("*")) == before
+
+
+def test_a_record_shorter_than_the_warm_up_names_the_warm_up(tmp_path, monkeypatch, capsys):
+    """``ride --warmup 20`` on a 10 s record said "r.csv: column: the record lasts 10 s, too
+    short for the warm-up of 20 s": the field named was the column, not the warm-up."""
+    refused(tmp_path, csv(tmp_path, "r.csv"), "lasts 10 s", "warm-up of 20 s", field="warmup",
+            warmup=20.0)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "rec.yaml").write_text(
+        "name: rec\ninput:\n  z0: {kind: record, file: r.csv, time: t, column: x, "
+        "quantity: acceleration}\nmeasures:\n  seat: {metric: a_w, weighting: Wk, of: {z2: 1}}\n")
+    rc = main(["ride", "suspension_seat", "--comfort", str(tmp_path / "rec.yaml"), "--warmup", "1e9"])
+    out, err = capsys.readouterr()
+    assert_error_line(rc, err, "r.csv: warmup:", "warm-up of 1e+09 s", out=out)

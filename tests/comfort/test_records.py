@@ -162,7 +162,8 @@ def test_a_bad_record_is_one_line_naming_the_file_and_column(tmp_path, case):
     with pytest.raises(ConfigError) as e:
         load_record(spec(write(tmp_path, t, x)), tmp_path, warmup=5.0)
     one_line(e.value, says, "rec.csv")
-    field = "time" if case in ("non-monotonic", "uneven", "single row") else "column"
+    field = ("time" if case in ("non-monotonic", "uneven", "single row") else
+             "warmup" if case == "short" else "column")
     assert e.value.field == field
 
 
