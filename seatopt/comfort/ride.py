@@ -306,8 +306,8 @@ def _input_histories(model: Model, spec: ComfortSpec, duration: float | None, fs
     assert duration is not None  # the records' length, else ride()'s (given or the default)
     for k, (u, s) in enumerate(spec.input.items()):
         if getattr(s, "spectral", True):
-            hist[model.inputs.index(u)] = with_warmup(synthesise(s, duration, fs, (seed, k)),
-                                                      warmup, fs)
+            hist[model.inputs.index(u)] = with_warmup(
+                synthesise(s, duration, fs, (seed, k), field="--fs"), warmup, fs)
     return hist, fs, nw
 
 

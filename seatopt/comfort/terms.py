@@ -136,7 +136,7 @@ class TimeOptions(AggregateOptions):
         """
         if is_spectral(self.spectrum):
             w = getattr(self, "weighting", None)
-            check_span(self.settings, what, () if w is None else (w,))
+            check_span(self.settings, what, () if w is None else (w,), spectrum=self.spectrum)
         else:
             self.history(what)
 

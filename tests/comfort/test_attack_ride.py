@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
-from helpers import assert_frames_bitwise_equal
+from helpers import ROOT, assert_frames_bitwise_equal
 from helpers.attack import refused_in as refused
 
 from seatopt.cli import main
@@ -83,3 +83,15 @@ def test_a_huge_seed_runs_reproducibly(capsys, cwd):
     assert main([*argv, "--out", str(cwd / "b")]) == 0
     assert_frames_bitwise_equal(pd.read_parquet(cwd / "a" / "ride.parquet"),
                                 pd.read_parquet(cwd / "b" / "ride.parquet"))
+
+
+def test_a_spectrum_band_above_the_nyquist_frequency_is_refused(capsys, cwd):
+    """A white input of 1 m/s^2 RMS on 0.5-2000 Hz at 500 Hz: the history silently held only
+    the part below 250 Hz (most of the stated power gone) and the ride was written."""
+    text = (ROOT / "configs" / "comfort" / "white_zx.yaml").read_text()
+    (cwd / "wide.yaml").write_text(text.replace("fmax: 80", "fmax: 2000")
+                                   .replace("name: white_zx", "name: wide"))
+    argv = ["ride", "harsha9", "--comfort", str(cwd / "wide.yaml"), "--duration", "2",
+            "--warmup", "1"]
+    refused([*argv, "--fs", "500"], capsys, cwd, "--fs:", "2000 Hz", "at least 4000 Hz")
+    assert main([*argv, "--fs", "4000", "--out", str(cwd / "r")]) == 0

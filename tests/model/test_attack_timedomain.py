@@ -70,6 +70,10 @@ TERMS = {
                       "SEATOPT_MAX_TIME_SAMPLES"),
     # was "seatopt: error: duration: the record is too short" after "running 1 seed(s)":
     # no file, no term, and the run had started
+    # was accepted: the history dropped everything above 250 Hz of a 0.5-2000 Hz white input
+    "band above Nyquist": ("objective.terms.head_vdv.spectrum={kind: white, fmin: 0.5, "
+                           "fmax: 2000, rms: 1}", "objective.terms.head_vdv.fs", "2000 Hz",
+                           "at least 4000 Hz"),
     "duration 1e-300 s": ("objective.terms.head_vdv.duration=1e-300",
                           "objective.terms.head_vdv.duration", "0 samples"),
 }
