@@ -20,11 +20,12 @@ time steps (a record: its samples x substeps) at most the limit ``time_samples``
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from seatopt.comfort.history import InputHistory, synthesise
+from seatopt.comfort.history import InputHistory, band_top, check_rate, synthesise
 from seatopt.comfort.records import load_record, with_warmup
 from seatopt.config import limits
 from seatopt.errors import ConfigError
@@ -73,8 +74,50 @@ def check_steps(steps: float, what: str, field: str | None = None) -> None:
         raise ConfigError(f"{what}: " + limits.message("time_samples", shown), field=field)
 
 
+def check_span(settings: TimeSettings, what: str, weightings: Sequence[str] = (),
+               prefix: str = "", spectrum: object = None) -> tuple[float, float]:
+    """Check a synthesised input's time settings before anything is made; its duration and rate.
+
+    The rate must cover the weighting's range (:func:`seatopt.comfort.history.check_rate`),
+    the history fit the ``time_samples`` limit and hold at least 4 samples. An error names
+    the field responsible: ``fs`` when the spans would fit at the default rate, else the
+    larger of ``duration`` and ``warmup`` (each after ``prefix``: ``--`` for the options of
+    ``seatopt ride``). With ``spectrum``, its stated band must lie below the Nyquist
+    frequency (:func:`seatopt.comfort.history.band_top`).
+
+    Returns
+    -------
+    (duration [s], fs [Hz])
+    """
+    s = settings
+    duration = DEFAULT_DURATION if s.duration is None else s.duration
+    fs = DEFAULT_FS if s.fs is None else float(s.fs)
+    if not (math.isfinite(duration) and duration > 0):
+        raise ConfigError(f"{what}: the duration must be a finite number > 0 s",
+                          field=f"{prefix}duration", found=repr(duration))
+    for w in weightings:
+        check_rate(fs, w, what, f"{prefix}fs")
+    top = band_top(spectrum)
+    if top is not None and not top <= fs / 2:
+        raise ConfigError(f"{what}: the input's band reaches {top:g} Hz, above the Nyquist "
+                          f"frequency {fs / 2:g} Hz of a {fs:g} Hz rate", field=f"{prefix}fs",
+                          expected=f"a rate of at least {2 * top:g} Hz")
+    spans = (duration + s.warmup) * s.substeps
+    check_steps(spans * fs, what, prefix + ("fs" if s.fs is not None and
+                spans * DEFAULT_FS <= limits.get("time_samples") else
+                "warmup" if s.warmup > duration else "duration"))
+    n = round(duration * fs)
+    if n < 4:
+        raise ConfigError(f"{what}: {duration:g} s at {fs:g} Hz make {n} samples",
+                          field=prefix + ("fs" if s.fs is not None and
+                                          round(duration * DEFAULT_FS) >= 4 else "duration"),
+                          expected="at least 4 samples")
+    return duration, fs
+
+
 def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None,
-                  what: str = "input") -> tuple[InputHistory, float]:
+                  what: str = "input", weighting: str | None = None
+                  ) -> tuple[InputHistory, float]:
     """Return the history of one input, warm-up first, and its sampling rate [Hz].
 
     Parameters
@@ -87,6 +130,9 @@ def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None
         Folder a record's relative path is resolved against.
     what : str
         Names the input in errors.
+    weighting : str, optional
+        The ISO 2631-1 weighting the simulation applies: the rate (and a record's own)
+        must cover its frequency range (:func:`seatopt.comfort.history.check_rate`).
 
     Returns
     -------
@@ -108,18 +154,15 @@ def input_history(spec: Any, settings: TimeSettings, *, base: Path | None = None
         raise ConfigError(f"{what}: the rate must be a finite number > 0 Hz", field="fs",
                           found=repr(s.fs))
     if is_spectral(spec):
-        duration = DEFAULT_DURATION if s.duration is None else s.duration
-        fs = DEFAULT_FS if s.fs is None else float(s.fs)
-        if not (math.isfinite(duration) and duration > 0):
-            raise ConfigError(f"{what}: the duration must be a finite number > 0 s",
-                              field="duration", found=repr(duration))
-        check_steps((duration + s.warmup) * fs * s.substeps, what, "duration")
+        duration, fs = check_span(s, what, () if weighting is None else (weighting,))
         h = synthesise(spec, duration, fs, s.seed)
         return with_warmup(h, s.warmup, fs), fs
     if s.duration is not None:
         raise ConfigError(f"{what}: a record has its own length; remove the duration",
                           field="duration", found=repr(s.duration))
-    h = load_record(spec, base, fs=s.fs, warmup=s.warmup)
+    h = load_record(spec, base, fs=s.fs, warmup=s.warmup,
+                    weightings=() if weighting is None else (weighting,))
     check_steps(h.t.size * s.substeps, what, "substeps")
     assert h.fs is not None  # load_record gives the rate it sampled at
+    check_rate(h.fs, weighting, what, "fs")
     return h, float(h.fs)

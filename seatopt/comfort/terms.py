@@ -65,11 +65,9 @@ from pydantic import Field, PrivateAttr, model_validator
 
 from seatopt.comfort.history import InputHistory
 from seatopt.comfort.inputs import (
-    DEFAULT_DURATION,
-    DEFAULT_FS,
     DEFAULT_WARMUP,
     TimeSettings,
-    check_steps,
+    check_span,
     input_history,
     is_spectral,
 )
@@ -127,7 +125,8 @@ class TimeOptions(AggregateOptions):
         Returns ``(InputHistory, fs [Hz], warm-up [s], substeps)``; the warm-up rounded to
         whole samples.
         """
-        h, fs = input_history(self.spectrum, self.settings, base=self._base, what=what)
+        h, fs = input_history(self.spectrum, self.settings, base=self._base, what=what,
+                              weighting=getattr(self, "weighting", None))
         return h, fs, round(self.warmup * fs) / fs, self.substeps
 
     def check_history(self, what: str) -> None:
@@ -135,10 +134,9 @@ class TimeOptions(AggregateOptions):
 
         Checked: the limits; a record's columns, length and sampling.
         """
-        s = self.settings
         if is_spectral(self.spectrum):
-            steps = ((s.duration or DEFAULT_DURATION) + s.warmup) * (s.fs or DEFAULT_FS) * s.substeps
-            check_steps(steps, what, "duration")
+            w = getattr(self, "weighting", None)
+            check_span(self.settings, what, () if w is None else (w,), spectrum=self.spectrum)
         else:
             self.history(what)
 

@@ -20,8 +20,10 @@ tested as it is, never linearised:
   At each frequency ``settle`` cycles are simulated and discarded, then ``cycles`` whole
   cycles are measured (``samples_per_cycle`` samples each, so every window holds whole
   cycles); the transmissibility is the ratio of the unweighted RMS accelerations of the
-  mass and of the platform over that window. The peak transmissibility and its frequency
-  are the largest value on the frequency grid (resolution: the grid step).
+  mass and of the platform over that window. The peak transmissibility is the largest
+  value on the frequency grid (as measured, against its limit); its frequency is refined
+  by the parabola through that point and its two neighbours (:func:`peak_frequency`; the
+  grid's frequency at an end of the grid).
 
 Acceptance limits are the spec's (``limits``: SEAT at most, peak transmissibility at most,
 travel peak at most); a value without a limit is reported without a verdict.
@@ -45,7 +47,7 @@ import pandas as pd
 from pydantic import Field, model_validator
 
 from seatopt.comfort.history import InputHistory
-from seatopt.comfort.inputs import check_steps
+from seatopt.comfort.inputs import check_steps, input_history
 from seatopt.comfort.terms import TimeOptions
 from seatopt.comfort.weighting import WEIGHTINGS
 from seatopt.config import paths
@@ -54,12 +56,13 @@ from seatopt.config.modelspec import Coef, ParameterKind
 from seatopt.config.yamlio import Lines, load_yaml, locate
 from seatopt.design.experiment import mass_parameters
 from seatopt.design.export import resolve_design
-from seatopt.errors import ConfigError, SeatoptError
+from seatopt.errors import ConfigError, ModelError, SeatoptError
 from seatopt.io import config_hash, provenance, write_json, write_parquet, write_text
 from seatopt.model.core import Model, load_model
 from seatopt.model.timedomain import Channel, simulate
 
 MAX_FREQUENCIES = 1000  # points of a damping-test sweep
+OUTPUTS = ("seat_test.parquet", "damping.parquet", "seat_test.md", "seat_test.json", "seat_test.png")
 
 
 class Point(Strict):
@@ -292,8 +295,15 @@ def _person_rows(spec: SeatTestSpec, model: Model, row: np.ndarray, file: Path,
     if len(set(idx)) != len(idx):
         raise _fail(file, lines, ("persons", "masses"), "a mass parameter is named twice")
     rows = np.repeat(row[None, :], len(spec.persons.members), axis=0)
-    for b, person in enumerate(spec.persons.members.values()):
+    for b, (name, person) in enumerate(spec.persons.members.items()):
         rows[b, idx] = row[idx] * (person.body_mass / spec.persons.reference_body_mass)
+        try:  # the scaled masses must be admissible parameter values: say which person
+            model.params(pd.DataFrame(rows[b:b + 1], columns=model.param_names))
+        except SeatoptError as exc:
+            raise _fail(file, lines, ("persons", "members", name, "body_mass"),
+                        f"test person {name!r}: body mass {person.body_mass:g} kg over the "
+                        f"reference {spec.persons.reference_body_mass:g} kg scales the occupant "
+                        f"out of range ({exc.message})") from None
     return model.params(pd.DataFrame(rows, columns=model.param_names))
 
 
@@ -325,12 +335,13 @@ def _check_point(point: Point, model: Model, file: Path, lines: Lines, loc: tupl
 
 
 def _history(spec: SeatTestSpec, file: Path, lines: Lines) -> tuple[InputHistory, float]:
-    try:
-        h, fs, _, _ = spec.seat.history("seat-test input")
+    try:  # the rate (a record's own too) must cover the weighting's range
+        h, fs = input_history(spec.seat.spectrum, spec.seat.settings, base=spec.seat._base,
+                              what="seat-test input", weighting=spec.weighting)
     except SeatoptError as exc:
         if exc.file is None:
             raise _fail(file, lines, ("seat", *(exc.field or "spectrum").split(".")),
-                        exc.message) from None
+                        exc.message, expected=exc.expected) from None
         raise
     return h, fs
 
@@ -359,7 +370,17 @@ def _rig(spec: SeatTestSpec, model: Model, row: np.ndarray, folder: Path, file: 
     shared = {p: float(row[model.param_index[p]]) for p in rig.param_names if p in model.param_index}
     steps = d.frequencies.values().size * (d.settle + d.cycles) * d.samples_per_cycle
     check_steps(steps, "seat-test damping", "damping.samples_per_cycle")
-    return rig, rig.params({**shared, d.mass_parameter: d.mass})
+    top = float(d.frequencies.values()[-1])
+    with np.errstate(over="ignore"):
+        peak_acc = d.amplitude * np.square(2 * np.pi * top)
+    if not (math.isfinite(top * d.samples_per_cycle) and np.isfinite(peak_acc)):
+        raise _fail(file, lines, ("damping", "frequencies", "stop"), f"a sine at {top:g} Hz "
+                    "cannot be sampled: its rate or its acceleration is beyond the floating-point "
+                    "range")
+    try:
+        return rig, rig.params({**shared, d.mass_parameter: d.mass})
+    except SeatoptError as exc:
+        raise _fail(file, lines, ("damping", "mass"), exc.message) from None
 
 
 # --------------------------------------------------------------------------- the tests
@@ -429,6 +450,38 @@ def damping_curve(t: SeatTest) -> pd.DataFrame:
     return df if d.travel else df.drop(columns="travel_peak")
 
 
+def peak_frequency(f: np.ndarray, y: np.ndarray) -> float:
+    """Return the frequency of the largest ``y`` on the uniform grid ``f``, refined.
+
+    The vertex of the parabola through the largest grid value and its two neighbours
+    (three-point quadratic interpolation); the grid frequency itself at either end of the
+    grid or where the three points do not bend down. On the closed-form transmissibility
+    of a mass on a spring and damper (damping ratios 0.03-0.3) it lies within 0.25 grid
+    steps of the true peak, where the grid's own frequency is up to half a step off
+    (``tests/studies/test_attack_seat_test.py``).
+
+    Parameters
+    ----------
+    f : ndarray, shape (F,)
+        Evenly spaced frequencies [Hz].
+    y : ndarray, shape (F,)
+        The values at ``f`` (e.g. a transmissibility [1]).
+
+    Returns
+    -------
+    float
+        [Hz].
+    """
+    k = int(np.argmax(y))
+    if k == 0 or k == len(y) - 1:
+        return float(f[k])
+    a, b, c = float(y[k - 1]), float(y[k]), float(y[k + 1])
+    bend = a - 2 * b + c
+    if not bend < 0:
+        return float(f[k])
+    return float(f[k] + 0.5 * (a - c) / bend * (f[k + 1] - f[k]))
+
+
 def _row(test: str, case: str, quantity: str, value: float, unit: str,
          limit: float | None = None) -> dict[str, Any]:
     value = float(value)
@@ -458,11 +511,20 @@ def run_seat_test(t: SeatTest) -> SeatTestResult:
         case = f"inert mass {d.mass:g} kg, {d.amplitude * 1e3:g} mm"
         rows += [_row("damping", case, "peak_transmissibility", curve["transmissibility"][k], "1",
                       lim.transmissibility),
-                 _row("damping", case, "peak_frequency", curve["frequency_hz"][k], "Hz")]
+                 _row("damping", case, "peak_frequency",
+                      peak_frequency(curve["frequency_hz"].to_numpy(),
+                                     curve["transmissibility"].to_numpy()), "Hz")]
         if d.travel is not None:
             rows.append(_row("damping", case, f"{d.travel}_travel_peak",
                              curve["travel_peak"].max(), "m", lim.travel))
     table = pd.DataFrame(rows)
+    bad = table[~np.isfinite(table["value"].to_numpy(float))]
+    if len(bad):  # a diverged simulation: never a NaN written as a result
+        r = bad.iloc[0]
+        raise ModelError(f"seat test {t.spec.name!r}: the {r.test} test's {r.quantity} of "
+                         f"{r.case} is not finite: the simulation diverged (stop or friction "
+                         "forces that could not be solved); check the design's stops and friction",
+                         file=t.model.source)
     verdicts = [v for v in table["passed"] if v is not None]
     info = {"spec": t.spec.name, "design": t.label, "model": t.model.name, "fs_hz": t.fs,
             "warmup_s": t.warmup, "duration_s": (t.history.t.size / t.fs) - t.warmup,
@@ -553,8 +615,9 @@ def seat_test_figure(path: Path, t: SeatTest, res: SeatTestResult) -> Path:
         c = res.curve
         ax.plot(c["frequency_hz"], c["transmissibility"], "o-", ms=3, label="transmissibility")
         k = int(np.argmax(c["transmissibility"].to_numpy()))
+        refined = peak_frequency(c["frequency_hz"].to_numpy(), c["transmissibility"].to_numpy())
         ax.plot(c["frequency_hz"][k], c["transmissibility"][k], "r*", ms=12,
-                label=f"peak {c['transmissibility'][k]:.3f} at {c['frequency_hz'][k]:.3g} Hz")
+                label=f"peak {c['transmissibility'][k]:.3f}; refined frequency {refined:.3g} Hz")
         if s.limits.transmissibility is not None:
             ax.axhline(s.limits.transmissibility, color="k", ls="--",
                        label=f"limit {s.limits.transmissibility:g}")

@@ -84,3 +84,18 @@ def tiny_sweep(folder: Path, seeds: str = "[0]", output: Path | None = None) -> 
                      + "set:\n  optimizer.population: 4\n  optimizer.max_generations: 2\n"
                      "  optimizer.polish.budget: 0\n")
     return sweep
+
+
+def refused_in(argv: list[str], capsys, folder: Path, *words: str) -> str:
+    """``seatopt.cli.main(argv)`` is one user-error line with ``words`` (exit status 2, no
+    traceback: :func:`helpers.assert_error_line`) and writes nothing under ``folder``;
+    returns the line."""
+    from helpers import assert_error_line
+    from seatopt.cli import main
+
+    before = set(folder.rglob("*"))
+    rc = main(argv)
+    out, err = capsys.readouterr()
+    line = assert_error_line(rc, err, *words, out=out)
+    assert set(folder.rglob("*")) == before, "something was written before the refusal"
+    return line
