@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +32,7 @@ from seatopt.io import (
     write_table,
 )
 from seatopt.model.core import Model, load_model
+from seatopt.run.stored import read_record, read_table
 
 
 def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
@@ -50,11 +50,15 @@ def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
         run_json, optima_file = folder / "run.json", folder / "optima.parquet"
         if not (run_json.is_file() and optima_file.is_file()):
             raise ConfigError("not a finished run folder (no run.json and optima.parquet)", file=folder)
-        run = json.loads(run_json.read_text())
+        run = read_record(run_json)  # one located line if damaged; a FIFO is not opened
         cfg = run["config"]
+        if not (isinstance(cfg.get("model"), dict) and isinstance(cfg.get("variables"), dict)
+                and isinstance(run.get("experiment"), str)):
+            raise ConfigError("the run's config has no model and variables mappings, or no experiment",
+                              file=run_json, expected="the run record seatopt wrote")
         model_file = Path(run.get("model_file") or "")
-        model = load_model(model_file if model_file.is_file() else cfg["model"]["name"])
-        optima = pd.read_parquet(optima_file)
+        model = load_model(model_file if model_file.is_file() else cfg["model"].get("name", ""))
+        optima = read_table(optima_file, ["seed", "objective", *cfg["variables"]], limit=False)
         if run_seed is None:  # a feasible seed first (constrained runs), then the lowest objective
             key = optima.assign(_infeasible=~optima["feasible"].astype(bool)) if "feasible" in optima \
                 else optima.assign(_infeasible=False)
