@@ -8,9 +8,9 @@ A target is two files side by side:
 * a **table**, CSV (a header row, then numbers) or Parquet, with the columns
 
   - ``frequency`` [Hz]: strictly increasing, finite, >= 0;
-  - ``modulus``: the curve's modulus in the sidecar's ``unit``, finite and > 0;
-  - ``phase`` [deg] (optional): finite; the angle by which the quantity leads the input
-    (a lag is negative), any branch (it is compared modulo 360 degrees);
+  - ``modulus``: the curve's modulus in the sidecar's ``unit``, finite and > 0 (not subnormal);
+  - ``phase`` [deg] (optional): finite, within +-36000 (100 turns); the angle by which the
+    quantity leads the input (a lag is negative), any branch (compared modulo 360 degrees);
   - ``lower`` and ``upper`` (optional, both or neither): an envelope (e.g. the range of
     a standard's population), finite with ``0 <= lower <= modulus <= upper``;
 
@@ -39,6 +39,8 @@ of a missing file).
 from __future__ import annotations
 
 import hashlib
+import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -53,7 +55,7 @@ from seatopt.config import limits
 from seatopt.config.base import Located, Strict, validate
 from seatopt.config.yamlio import Dumper, load_yaml
 from seatopt.errors import ConfigError
-from seatopt.io import count_rows, write_table, write_text
+from seatopt.io import check_output_path, count_rows, write_table, write_text
 
 FORMAT = 1
 SUFFIXES = (".csv", ".parquet")
@@ -66,6 +68,10 @@ QUANTITIES: dict[str, tuple[str, str | None]] = {
     "apparent_mass": ("apparent_mass", "kg"), "impedance": ("impedance", "N*s/m"),
     "interface_force": ("interface_force", "N/(m/s^2)"),
 }
+# [deg] the largest phase magnitude read: 100 turns. A lumped model's phase lags by at most
+# 180 degrees per pole pair, so this allows 200 of them; beyond it the number is a unit
+# error (1e300 degrees has no value modulo 360: its last bit is worth 1e284 degrees).
+MAX_PHASE_DEG = 36000.0
 COLUMNS_TEXT = ("a CSV or Parquet table with columns frequency [Hz], modulus, optional phase "
                 "[deg], optional lower and upper, and beside it a YAML sidecar of the same name "
                 "(.yaml) with seatopt_target: 1, quantity, unit and source")
@@ -173,6 +179,25 @@ def sidecar_path(table: str | Path) -> Path:
     return Path(table).with_suffix(".yaml")
 
 
+def file_problem(path: str | Path) -> str | None:
+    """Say why ``path`` cannot be read as a table or sidecar, or None; opens nothing.
+
+    A FIFO, device, socket or folder is never opened (a FIFO would block the read), and a
+    symlink loop is named as one.
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "does not exist"
+    except (OSError, ValueError) as exc:  # a symlink loop, a NUL in the name ...
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        return f"is not a regular file ({reason})"
+    if stat.S_ISREG(mode):
+        return None
+    what = "a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
+    return f"is not a regular file ({what})"
+
+
 def _read_table(path: Path) -> tuple[pd.DataFrame, int]:
     """Read the table, and the line offset of its first data row.
 
@@ -232,11 +257,11 @@ def _read_sidecar(path: Path) -> Sidecar:
     if path.suffix.lower() not in SUFFIXES:
         raise ConfigError(f"a target table is .csv or .parquet, not {path.suffix or 'no suffix'!r}",
                           file=path, expected=COLUMNS_TEXT)
-    if not path.is_file():
-        raise ConfigError("the target table does not exist", file=path, expected=COLUMNS_TEXT)
+    if problem := file_problem(path):
+        raise ConfigError(f"the target table {problem}", file=path, expected=COLUMNS_TEXT)
     side = sidecar_path(path)
-    if not side.is_file():
-        raise ConfigError(f"the target's sidecar {side.name} does not exist", file=side,
+    if problem := file_problem(side):
+        raise ConfigError(f"the target's sidecar {side.name} {problem}", file=side,
                           expected="seatopt_target: 1, quantity, unit and source beside the table")
     data, lines = load_yaml(side)
     meta: Sidecar = validate(Sidecar, data, file=side, lines=lines)
@@ -284,6 +309,15 @@ def _check_curve(cols: dict[str, np.ndarray], path: Path, first: int, unit: str)
     if (m <= 0).any():
         raise bad("modulus", int(np.flatnonzero(m <= 0)[0]), "a modulus is not > 0",
                   f"a modulus > 0 {unit}")
+    tiny = float(np.finfo(float).tiny)  # a subnormal modulus: relative errors overflow
+    if (m < tiny).any():
+        raise bad("modulus", int(np.flatnonzero(m < tiny)[0]), "a modulus is subnormal",
+                  f"a modulus >= {tiny:.3g} {unit}")
+    phase = cols.get("phase")
+    if phase is not None and (np.abs(phase) > MAX_PHASE_DEG).any():
+        raise bad("phase", int(np.flatnonzero(np.abs(phase) > MAX_PHASE_DEG)[0]),
+                  "a phase is beyond 100 turns (degrees, not another unit?)",
+                  f"a phase within +-{MAX_PHASE_DEG:g} deg")
     lower, upper = cols.get("lower"), cols.get("upper")
     if lower is not None and upper is not None:
         for c, wrong, says in (("lower", (lower < 0) | (lower > m), "0 <= lower <= modulus"),
@@ -294,7 +328,16 @@ def _check_curve(cols: dict[str, np.ndarray], path: Path, first: int, unit: str)
 
 
 def _numbers(col: pd.Series, path: Path, name: str, first: int) -> np.ndarray:
-    """Return a column as finite floats, or refuse it naming the first bad row."""
+    """Return a column as finite floats, or refuse it naming the first bad row.
+
+    A boolean column (Parquet's ``True``), or a cell that is a list (a nested Parquet
+    column) is not a number, as the CSV's text ``True`` is not.
+    """
+    if pd.api.types.is_bool_dtype(col) or col.map(np.ndim).ne(0).any():
+        i = 0 if pd.api.types.is_bool_dtype(col) else int(np.flatnonzero(col.map(np.ndim).ne(0))[0])
+        raise ConfigError(f"a value is not a number (row {i + 1})", file=path, field=name,
+                          line=first + i if first else None, expected="a finite number",
+                          found=" ".join(repr(col.iloc[i]).split())[:40])
     values = pd.to_numeric(col, errors="coerce").to_numpy(float)
     wrong = ~np.isfinite(values)
     if wrong.any():
@@ -342,6 +385,8 @@ def write_target(path: str | Path, frequency: Any, modulus: Any, *, quantity: st
     if output:
         meta["output"] = output
     validate(Sidecar, meta, file=sidecar_path(path))  # refuse a bad sidecar before writing
+    for out in (path, sidecar_path(path)):  # both writable before either is written
+        check_output_path(out)
     write_table(df, path, units={c: COLUMN_UNITS.get(c, unit) for c in df.columns},
                 metadata={"target": meta})
     head = "# seatopt target: the sidecar of " + path.name + " (what the curve is, its unit, its source)\n"

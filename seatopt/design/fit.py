@@ -48,7 +48,7 @@ from pydantic import Field, PrivateAttr
 
 from seatopt.config.base import Located
 from seatopt.config.registry import Aggregate, AggregateOptions
-from seatopt.config.targets import COLUMNS_TEXT, Target, load_target, sidecar_path
+from seatopt.config.targets import COLUMNS_TEXT, Target, file_problem, load_target, sidecar_path
 from seatopt.model.core import Model
 
 _TOL = 1e-9  # [Hz] a target point on a band's edge is inside
@@ -57,7 +57,7 @@ _TOL = 1e-9  # [Hz] a target point on a band's edge is inside
 class FitOptions(AggregateOptions):
     """The options of a ``fit`` term (see the module docstring)."""
 
-    target: str = Field(description="a target table (.csv or .parquet with its .yaml sidecar), "
+    target: str = Field(min_length=1, description="a target table (.csv or .parquet with its .yaml sidecar), "
                         "relative to the file that writes the term")
     phase_weight: float | None = Field(default=None, ge=0, description="weight of the phase error "
                                        "[1/rad]; default 1 with a target phase, 0 without")
@@ -117,10 +117,10 @@ def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
         The target table or sidecar is malformed (its own file and line).
     """
     path = Path(opts.target)
-    if not path.is_file():
-        side = sidecar_path(path)
+    if problem := file_problem(path):
+        side = sidecar_path(path) if path.name else path
         where = f"; its values come from {opts.source}" if opts.source else ""
-        raise Located(("target",), f"the target file {path} does not exist: it needs {COLUMNS_TEXT} "
+        raise Located(("target",), f"the target file {path} {problem}: it needs {COLUMNS_TEXT} "
                       f"({side.name}){where}")
     target = load_target(path)
     kind, unit = model.output_kinds[output], model.output_unit(output)
@@ -191,13 +191,28 @@ def fit_error(values: np.ndarray, freq: np.ndarray | None, opts: FitOptions) -> 
     else:
         assert t.lower is not None and t.upper is not None  # prepare: envelope needs both
         s = (t.upper[i] - t.lower[i]) / 2
-    err = np.mean(((np.abs(values) - m) / s) ** 2, axis=1)
+    rel = (np.abs(values) - m) / s
+    with np.errstate(over="ignore"):
+        err = np.mean(rel**2, axis=1)
     w = opts.weight_of_phase
     if w > 0:
         assert t.phase_deg is not None  # prepare: a phase weight needs the target's phase
         d = np.angle(values * np.exp(-1j * np.radians(t.phase_deg[i])))
-        err = err + w**2 * np.mean(d**2, axis=1)
-    return np.sqrt(err)
+        with np.errstate(over="ignore"):
+            err = err + w**2 * np.mean(d**2, axis=1)
+    fit = np.sqrt(err)
+    over = np.isinf(fit) & np.isfinite(rel).all(axis=1)
+    if over.any():  # squares beyond the float range (a tiny modulus): the same RMS, scaled
+        fit[over] = _scaled_fit(rel[over], None if w == 0 else w * d[over])
+    return fit
+
+
+def _scaled_fit(rel: np.ndarray, wd: np.ndarray | None) -> np.ndarray:
+    """``sqrt(mean(rel^2) + mean(wd^2))`` per row, by scaling with each row's largest entry."""
+    parts = rel if wd is None else np.hstack([rel, wd])
+    big = np.abs(parts).max(axis=1, keepdims=True)
+    n = rel.shape[1]
+    return big[:, 0] * np.sqrt((((parts / big) ** 2).sum(axis=1)) / n)
 
 
 FIT = Aggregate("fit", fit_error, options=FitOptions, points=_points, unit="1", values="complex",
