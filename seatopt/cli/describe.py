@@ -10,12 +10,15 @@ import argparse
 import json
 
 from seatopt.cli.options import add_command
+from seatopt.cli.report import check_output_file
 from seatopt.design.export import resolve_design
 from seatopt.io import write_json
 
 
 def cmd_describe(args: argparse.Namespace) -> int:
     """Run ``seatopt describe``: print (or write as JSON) a model's or design's summary; the exit status."""
+    if args.json not in (None, "-"):
+        check_output_file(args.json)  # before the model is read
     model, params, label = resolve_design(args.model)
     if args.json is not None:
         data = {**model.summary(params or None), "design": {"label": label, "parameters": params}}

@@ -14,8 +14,23 @@ from pathlib import Path
 
 from seatopt.cli.options import add_command
 from seatopt.design.experiment import load_experiment
-from seatopt.errors import ConfigError
+from seatopt.errors import ConfigError, OutputError
 from seatopt.io import check_output_folder, check_output_path
+
+
+def check_output_file(path: str | Path) -> None:
+    """Refuse an output file name before any work.
+
+    Refused are a folder that cannot be written, a device, FIFO or folder in its place, a
+    symlink loop, or a symlink to nothing (the atomic rename would replace the link by a
+    file instead of writing where it points).
+    """
+    path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise OutputError("the output is a symlink to nothing (a dangling symlink)", file=path,
+                          expected="a file name, or a symlink to an existing file")
+    check_output_folder(path.parent)
+    check_output_path(path)
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -33,8 +48,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     if not folder.is_dir():
         folder = load_experiment(args.run).run_dir  # an experiment name: its run folder
     out = Path(args.out) if args.out else folder / "report.html"
-    check_output_folder(out.parent)
-    check_output_path(out)  # nothing is computed for an output that cannot be written
+    check_output_file(out)  # nothing is computed for an output that cannot be written
     pareto = is_pareto_folder(folder)
     if pareto and args.seed is not None:
         raise ConfigError("a Pareto front has no seeds to choose from: --pick or --index", field="--seed")

@@ -115,7 +115,7 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
     """Run ``seatopt sensitivity``: the study, its files and a printed summary; the exit status."""
     from seatopt.studies.sensitivity import FILES, check_options, study, write_outputs  # deferred: matplotlib
 
-    check_options(tolerance=args.tolerance, samples=args.samples, step=args.step)
+    check_options(tolerance=args.tolerance, samples=args.samples, step=args.step, seed=args.seed)
     exp, x, label, default_out, of = _target(args)
     out = Path(args.out) if args.out else default_out
     check_output_folder(out, FILES)  # before any work: nothing is written on a bad folder

@@ -7,10 +7,12 @@ docs/guide/occupants.md, or an identification check of a model's parameters.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 
 from seatopt.cli.options import PARAMETERS, add_command, frequency_grid, parse_parameters
+from seatopt.cli.report import check_output_file
 from seatopt.config.targets import write_target
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
@@ -18,6 +20,8 @@ from seatopt.errors import ConfigError
 
 def cmd_target(args: argparse.Namespace) -> int:
     """Run ``seatopt target``: write one output's curve as a target table and sidecar; the exit status."""
+    for out in (args.out, Path(args.out).with_suffix(".yaml")):  # the table and its sidecar
+        check_output_file(out)
     model, params, label = resolve_design(args.model)
     params = {**params, **parse_parameters(args.set)}
     if args.output not in model.output_kinds:

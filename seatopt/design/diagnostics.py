@@ -38,6 +38,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from seatopt.errors import ConfigError
+
 BOUND_RTOL = 1e-3  # continuous variable at a bound: within 0.1% of its encoded span
 CONSTRAINT_RTOL = 1e-3  # constraint active: margin within 0.1% of |limit|
 FLAT_OBJECTIVE_RTOL = 1e-3  # seeds "as good": objective within 0.1% of the best
@@ -138,7 +140,15 @@ def best_position(optima: pd.DataFrame, objective: str = "objective") -> int:
 
     Feasible rows come first (when ``feasible`` is a column), then the lowest objective,
     then the lowest seed (then the first row).
+
+    Raises
+    ------
+    ConfigError
+        The table has no rows (a tampered ``optima.parquet``): there is no best.
     """
+    if optima.empty:
+        raise ConfigError("the table of optima has no rows: there is no optimum to choose",
+                          field="optima.parquet", expected="one row per seed, as seatopt wrote it")
     key = pd.DataFrame({"_inf": ~optima["feasible"].astype(bool).to_numpy() if "feasible" in optima
                         else np.zeros(len(optima), bool),
                         "_y": optima[objective].to_numpy(float),

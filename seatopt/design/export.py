@@ -230,6 +230,31 @@ def load_design(path: str | Path) -> Design:
     return Design(model_name, values, units, source, path, str(data.get("description", "")))
 
 
+def check_columns(columns: Any, needed: Any, file: str | Path | None) -> None:
+    """Refuse a stored table (``optima.parquet``, ``pareto.parquet``) that lacks a column.
+
+    Parameters
+    ----------
+    columns : iterable of str
+        The table's columns (or a row's index).
+    needed : iterable of str
+        The columns the caller reads: ``seed``, the variables, the terms.
+    file : str or Path, optional
+        The table or its run folder, named in the error.
+
+    Raises
+    ------
+    ConfigError
+        The first missing column, with the table's columns.
+    """
+    have = set(columns)
+    missing = [c for c in needed if c not in have]
+    if missing:
+        raise ConfigError(f"the stored table has no column {missing[0]!r} (tampered?)", file=file,
+                          field=missing[0], expected="the table seatopt wrote, with columns "
+                          + ", ".join(map(str, needed)))
+
+
 def design_from_row(exp: Resolved, row: pd.Series, *, run_dir: Path | None = None,
                     extra: dict[str, Any] | None = None, description: str | None = None) -> Design:
     """Make the design of one optimum of experiment ``exp``.
@@ -245,6 +270,7 @@ def design_from_row(exp: Resolved, row: pd.Series, *, run_dir: Path | None = Non
     name = exp.config.model.name
     if paths.looks_like_path(name):
         name = str(m.source)
+    check_columns(row.index, ["seed", *exp.names], run_dir)
     params = {**exp.config.model.parameters, **{n: float(row[n]) for n in exp.names}}
     bad = [n for n in exp.names if not np.isfinite(params[n])]
     if bad:  # a design seatopt would refuse to read back

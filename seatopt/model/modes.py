@@ -124,7 +124,9 @@ class DampedModes:
 
         Each has ``mode``, ``kind``, ``frequency_hz``, ``undamped_frequency_hz``,
         ``damping_ratio``, ``decay_rate_1_s`` and ``shape``
-        ``{dof: {"magnitude", "phase_deg", "unit"}}``.
+        ``{dof: {"magnitude", "phase_deg", "unit"}}``. A number that does not apply is
+        None (JSON ``null``): the frequency of an overdamped decay, the damping ratio of
+        a rigid motion; JSON has no NaN.
         """
         df = self.design(b)
         out = []
@@ -133,6 +135,10 @@ class DampedModes:
                    for k in ("mode", "kind", "frequency_hz", "undamped_frequency_hz",
                              "damping_ratio", "decay_rate_1_s")}
             rec["mode"] = int(rec["mode"])
+            if rec["kind"] == "overdamped":  # a real decay: no frequency of oscillation
+                rec["frequency_hz"] = None
+            if rec["decay_rate_1_s"] == 0:  # -0.0 of a rigid motion: 0
+                rec["decay_rate_1_s"] = 0.0
             rec["shape"] = {d: {"magnitude": float(r[f"{d}_magnitude"]),
                                 "phase_deg": float(r[f"{d}_phase_deg"]), "unit": self.units[d]}
                             for d in self.dofs}

@@ -4,8 +4,9 @@ Grammar (keywords case-sensitive, whitespace free)::
 
     pick      := ("min" | "max") TERM [ "where" condition ( "and" condition )* ]
     condition := TERM ( "<=" | "<" | ">=" | ">" ) NUMBER
-    TERM      := [A-Za-z_][A-Za-z0-9_]*      (a column of the front)
-    NUMBER    := [+-]? digits [. digits] [(e|E) [+-] digits]   (also .5, 5.)
+    TERM      := [A-Za-z_][A-Za-z0-9_]*      (a column of the front, not a keyword)
+    NUMBER    := [+-]? digits [. digits] [(e|E) [+-] digits]   (also .5, 5.; ASCII digits,
+                 finite: 1e999 is refused)
 
 The expression is read by a small tokenizer and a recursive-descent parser (never
 ``eval``). :func:`pick_row` returns the row of the front that minimises (``min``) or
@@ -27,9 +28,12 @@ import pandas as pd
 
 from seatopt.errors import ConfigError
 
-_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+# Numbers are ASCII (Python's float() would also read "\u0661" or a fullwidth "\uff10.5");
+# a name token takes every word character, so that "rms_\u00e9" is named whole when refused.
+_NUMBER = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
 _TOKEN = re.compile(r"\s*(?:(?P<op><=|>=|<|>)|(?P<num>[+-]?[\d.][\w.+-]*)|"
-                    r"(?P<name>[A-Za-z_][A-Za-z0-9_]*)|(?P<bad>\S))")
+                    r"(?P<name>[^\W\d]\w*)|(?P<bad>\S))")
+_SHOWN = 80  # characters of an expression or a name an error quotes
 KEYWORDS = ("min", "max", "where", "and")
 OPERATORS = ("<=", "<", ">=", ">")
 
@@ -111,9 +115,17 @@ def tokenize(expr: str) -> list[Token]:
     return out
 
 
+def _shown(text: str, quote: bool = True) -> str:
+    """``text`` (quoted), its middle cut when it is longer than :data:`_SHOWN` characters."""
+    q = repr if quote else str
+    if len(text) <= _SHOWN:
+        return q(text)
+    return q(text[:_SHOWN - 20]) + f" ... ({len(text)} characters) ... " + q(text[-12:])
+
+
 def _error(expr: str, tok: Token, expected: str) -> ConfigError:
-    found = "the end of the expression" if tok.kind == "end" else repr(tok.text)
-    return ConfigError(f"cannot read the pick expression {expr!r} at position {tok.pos}",
+    found = "the end of the expression" if tok.kind == "end" else _shown(tok.text)
+    return ConfigError(f"cannot read the pick expression {_shown(expr)} at position {tok.pos}",
                        field="--pick", expected=expected, found=found)
 
 
@@ -151,8 +163,11 @@ def parse_pick(expr: str, terms: Sequence[str]) -> Pick:
     def term() -> str:
         t = toks[i]
         if t.kind == "name" and t.text not in KEYWORDS and t.text not in names:
-            raise ConfigError(f"unknown term {t.text!r} in the pick expression {expr!r} at position "
-                              f"{t.pos}", field="--pick", expected="one of " + ", ".join(names))
+            raise ConfigError(f"unknown term {_shown(t.text)} in the pick expression {_shown(expr)} "
+                              f"at position {t.pos}", field="--pick",
+                              expected="one of " + ", ".join(names))
+        if t.kind == "name" and t.text in KEYWORDS:  # "min where": a keyword is not a term
+            raise _error(expr, t, "a term (one of " + ", ".join(names) + ")")
         return take("name", "a term (one of " + ", ".join(names) + ")").text
 
     first = toks[0]
@@ -167,8 +182,10 @@ def parse_pick(expr: str, terms: Sequence[str]) -> Pick:
         while True:
             name = term()
             op = take("op", "a comparison (<=, <, >=, >)").text
-            num = take("num", "a number (e.g. 0.1 or 1e-3)").text
-            conds.append(Condition(name, op, float(num)))
+            num = take("num", "a number (e.g. 0.1 or 1e-3)")
+            if not np.isfinite(float(num.text)):  # 1e999 overflows to inf
+                raise _error(expr, num, "a finite number (1e999 is beyond the float range)")
+            conds.append(Condition(name, op, float(num.text)))
             if toks[i].kind == "name" and toks[i].text == "and":
                 i += 1
                 continue
@@ -218,14 +235,15 @@ def pick_row(front: pd.DataFrame, expr: str | Pick, *, terms: Sequence[str] | No
     ok &= np.isfinite(y)
     if not ok.any():
         best = []
-        for c in p.conditions:
+        for c in {(c.term, c.op in ("<=", "<")): c for c in p.conditions}.values():  # once each
             v = front[c.term].to_numpy(float)
             v = v[np.isfinite(v)]
             reach = (f"min {v.min():.6g}" if c.op in ("<=", "<") else f"max {v.max():.6g}") if v.size \
                 else "no finite value"
             best.append(f"{c.term} {reach}")
-        raise ConfigError(f"no design of the front meets {' and '.join(map(str, p.conditions))} "
-                          f"(pick {p.text!r}); on the front: {', '.join(best)}", field="--pick",
+        raise ConfigError(f"no design of the front meets "
+                          f"{_shown(' and '.join(map(str, p.conditions)), quote=False)} "
+                          f"(pick {_shown(p.text)}); on the front: {', '.join(best)}", field="--pick",
                           expected="bounds the front can meet")
     idx = np.flatnonzero(ok)
     pos = idx[np.argmin(y[idx])] if p.sense == "min" else idx[np.argmax(y[idx])]

@@ -36,6 +36,7 @@ from seatopt.comfort.exposure import category_applies
 from seatopt.comfort.metrics import comfort_category
 from seatopt.design.diagnostics import VariableSpace, best_position, bound_flags, diagnose
 from seatopt.design.experiment import objective_text
+from seatopt.design.export import check_columns
 from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
 from seatopt.io import write_text
@@ -495,6 +496,8 @@ def report_data_from_front(front: Any, *, pick: str | None = None, index: int | 
     nominal seat.
     """
     exp = front.experiment
+    check_columns(front.front.columns, ["seed", *exp.names, *front.terms],
+                  Path(front.folder) / "pareto.parquet")
     pos, row = front.row(pick=pick, index=index)
     units = run_units(exp)
     space = VariableSpace.of(exp, units={n: units.get(n, "") for n in exp.names})

@@ -409,11 +409,15 @@ def tornado_figure(result: SensitivityResult, path: str | Path | None = None, *,
 FILES = ("sensitivity.parquet", "tornado.png")
 
 
-def check_options(*, tolerance: float, samples: int, step: float = STEP) -> None:
-    """Refuse a tolerance outside ``0 < t < 1``, a bad sample count or step (one line each).
+def check_options(*, tolerance: float, samples: int, step: float = STEP, seed: int = 0) -> None:
+    """Refuse a tolerance outside ``0 < t < 1``, a bad sample count, step or seed (one line each).
 
-    The sample count lies in 1 .. the resource limit ``samples``; the step in 0 < h < 0.5.
+    The sample count lies in 1 .. the resource limit ``samples``; the step in 0 < h < 0.5;
+    the seed of the Monte Carlo stream in 0 .. 2**63 - 1 (stored as int64, as a run's seeds).
     """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= limits.INT64_MAX:
+        raise ConfigError("the Monte Carlo seed must be a whole number in 0 .. 2**63 - 1", field="--seed",
+                          found=str(seed))
     if not (np.isfinite(tolerance) and 0 < tolerance < 1):
         raise ConfigError("the tolerance is relative: 0 < t < 1 (0.1 is +-10%)", field="--tolerance",
                           found=str(tolerance))
@@ -443,7 +447,13 @@ def run_design(run: Any, seed: int | None = None) -> tuple[Any, np.ndarray, str]
                               expected=f"one of {sorted(int(s) for s in optima['seed'])}")
         row = hits.iloc[0]
     exp = run.experiment
-    return exp, row[exp.names].to_numpy(float), f"{exp.config.name} seed {int(row['seed'])} optimum"
+    x = row[exp.names].to_numpy(float)
+    if not np.isfinite(x).all():  # a tampered optima.parquet: name it, not "design 0"
+        bad = exp.names[int(np.flatnonzero(~np.isfinite(x))[0])]
+        raise ConfigError(f"the optimum of seed {int(row['seed'])} has {bad} = {x[exp.names.index(bad)]}",
+                          file=Path(run.folder) / "optima.parquet", field=bad,
+                          expected="a finite value (the table seatopt wrote)")
+    return exp, x, f"{exp.config.name} seed {int(row['seed'])} optimum"
 
 
 def design_point(design: Any, exp: Any) -> tuple[np.ndarray, str]:
@@ -477,7 +487,7 @@ def study(exp: Any, x: Sequence[float] | np.ndarray, *, label: str = "", toleran
 
     With its :class:`~seatopt.design.problem.Problem` and the run's units.
     """
-    check_options(tolerance=tolerance, samples=samples, step=step)
+    check_options(tolerance=tolerance, samples=samples, step=step, seed=seed)
     return sensitivity(Problem(exp), x, exp.names, units=run_units(exp), label=label, step=step,
                        tolerance=tolerance, samples=samples, seed=seed)
 

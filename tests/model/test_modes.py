@@ -191,7 +191,10 @@ def test_records_are_json_ready():
     back = json.loads(text)
     assert back[0]["mode"] == 1 and set(back[0]["shape"]) == set(model.dofs)
     assert back[0]["shape"]["theta"]["unit"] == "rad"
-    assert all(r["frequency_hz"] <= r["undamped_frequency_hz"] + 1e-12 for r in back)
+    # an overdamped decay has no frequency: null, as docs/guide/occupants.md's schema says
+    assert all(r["frequency_hz"] is None if r["kind"] == "overdamped"
+               else r["frequency_hz"] <= r["undamped_frequency_hz"] + 1e-12 for r in back)
+    assert any(r["kind"] == "overdamped" for r in back)  # headrest10 has such decays
 
 
 def test_text_lists_every_mode_of_a_design():

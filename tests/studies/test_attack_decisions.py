@@ -1,0 +1,207 @@
+"""Attack suite, decisions (issue 25 "Done means"): ``export --pick/--index``, ``seatopt
+report``, ``seatopt sensitivity`` on hostile expressions, options and tampered run folders.
+
+Each refusal is one ``seatopt: error:`` line, exit 2, no traceback, and nothing is
+written. The cases that already held when this suite was written (a pick on a GA run
+folder, ``--index`` out of range, ``--samples`` 0 or over the limit, a tolerance of 0,
+NaN or 100 %, a damaged ``run.json``/``optima.parquet``/``history.parquet``, a report
+``--out`` that is a folder or a symlink loop) are guarded where docs/guide/decisions.md's
+promises are tested (``tests/cli/test_cli_decisions.py``, ``tests/studies/test_pick.py``);
+the HTML-escaping case below is kept because the guide promises a page with no scripts.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from helpers import assert_error_line
+
+from seatopt.cli import main
+from seatopt.errors import ConfigError
+from seatopt.studies.pick import parse_pick, pick_row
+
+SMALL = ["--set", "optimizer.population=8", "--set", "optimizer.max_generations=2"]
+HOSTILE = '<script>alert(1)</script> & <img src=x onerror="alert(2)">'
+
+
+def _one_folder(root: Path) -> Path:
+    (exp,) = [p for p in root.iterdir() if p.is_dir()]
+    (folder,) = [p for p in exp.iterdir() if p.is_dir()]
+    return folder
+
+
+def _quiet(argv: list[str]) -> int:
+    with contextlib.redirect_stdout(io.StringIO()):
+        return main(argv)
+
+
+@pytest.fixture(scope="module")
+def ga_run(tmp_path_factory) -> Path:
+    """A 2-seed, 8 x 2 harsha9_comfort_roadC run."""
+    tmp = tmp_path_factory.mktemp("decisions-run")
+    (tmp / "e.yaml").write_text("extends: harsha9_comfort_roadC\nname: decisions\n")
+    assert _quiet(["run", str(tmp / "e.yaml"), "--seeds", "2", "--workers", "1", "--out",
+                   str(tmp / "runs"), *SMALL]) == 0
+    return _one_folder(tmp / "runs")
+
+
+@pytest.fixture(scope="module")
+def front(tmp_path_factory) -> Path:
+    """A 1-seed, 8 x 2 headrest10_pareto_comfort_support front."""
+    tmp = tmp_path_factory.mktemp("decisions-front")
+    assert _quiet(["pareto", "headrest10_pareto_comfort_support", "--seeds", "1", "--out",
+                   str(tmp / "runs"), *SMALL]) == 0
+    return _one_folder(tmp / "runs")
+
+
+def _copy(folder: Path, tmp: Path) -> Path:
+    return Path(shutil.copytree(folder, tmp / "copy"))
+
+
+TERMS = ["rms_sth_x", "torso_braking", "k1v"]
+
+
+def _front() -> pd.DataFrame:
+    return pd.DataFrame({"seed": [0, 0], "k1v": [1.0, 2.0], "rms_sth_x": [0.5, 0.4],
+                         "torso_braking": [0.01, 0.02]})
+
+
+# --------------------------------------------------------------------------- --pick
+
+
+def test_a_keyword_where_a_term_goes_is_one_line(front, tmp_path, capsys):
+    # before: KeyError: 'where' (a traceback)
+    rc = main(["export", str(front), "--pick", "min where", "--out", str(tmp_path / "p.yaml")])
+    assert_error_line(rc, capsys.readouterr().err, "--pick", "position 5", "a term")
+    assert not (tmp_path / "p.yaml").exists()
+
+
+@pytest.mark.parametrize("number", ["1e999", "-1e999", "9" * 400])
+def test_a_number_beyond_the_float_range_is_refused(number):
+    # before: read as inf, the condition held for every row
+    with pytest.raises(ConfigError, match="finite number"):
+        parse_pick(f"min rms_sth_x where torso_braking <= {number}", TERMS)
+
+
+@pytest.mark.parametrize("number", ["\u0661", "\uff10.5", "\u0660.\u0665"])
+def test_a_number_in_other_digits_than_ascii_is_refused(number):
+    # before: Python's float() read "\u0661" (Arabic-Indic one) as 1 and "\uff10.5" as 0.5
+    with pytest.raises(ConfigError, match="a number"):
+        parse_pick(f"min rms_sth_x where torso_braking <= {number}", TERMS)
+
+
+def test_a_unicode_term_is_named_whole():
+    # before: "unknown term 'rms_sth_'" for the term typed as rms_sth_é
+    with pytest.raises(ConfigError, match="unknown term 'rms_sth_\u00e9'"):
+        parse_pick("min rms_sth_\u00e9", TERMS)
+
+
+@pytest.mark.parametrize("expr", ["(" * 10_000 + "min rms_sth_x" + ")" * 10_000,
+                                  "min " + "a" * 100_000,
+                                  "min rms_sth_x where " + " and ".join(["torso_braking <= -1"] * 3000)])
+def test_a_huge_expression_gives_a_short_line(expr):
+    # before: the error quoted the whole expression (20,000 to 100,000 characters)
+    with pytest.raises(ConfigError) as e:
+        pick_row(_front(), expr, terms=TERMS)
+    text = str(e.value)
+    assert "\n" not in text and len(text) < 600, len(text)
+    assert "characters" in text
+
+
+def test_a_long_but_sound_expression_is_read_without_recursion():
+    expr = "min rms_sth_x where " + " and ".join(["torso_braking <= 1"] * 5000)
+    assert pick_row(_front(), expr, terms=TERMS).name == 1
+
+
+# --------------------------------------------------------------------------- damaged fronts
+
+
+@pytest.mark.parametrize(("command", "column"), [
+    ("export", "k1v"), ("report", "k1v"), ("report", "torso_braking"), ("report", "seed")])
+def test_a_front_without_a_column_is_one_line(command, column, front, tmp_path, capsys):
+    # before: KeyError: 'k1v' (export), KeyError: "['k1v'] not in index" (report)
+    folder = _copy(front, tmp_path)
+    table = pd.read_parquet(folder / "pareto.parquet").drop(columns=[column])
+    table.to_parquet(folder / "pareto.parquet")
+    out = tmp_path / ("r.html" if command == "report" else "r.yaml")
+    rc = main([command, str(folder), "--index", "0", "--out", str(out)])
+    assert_error_line(rc, capsys.readouterr().err, "no column", repr(column))
+    assert not out.exists()
+
+
+# --------------------------------------------------------------------------- run folders
+
+
+@pytest.mark.parametrize("command", ["report", "sensitivity"])
+def test_a_run_with_no_optima_rows_is_one_line(command, ga_run, tmp_path, capsys):
+    # before: IndexError: single positional indexer is out-of-bounds
+    folder = _copy(ga_run, tmp_path)
+    table = pd.read_parquet(folder / "optima.parquet")
+    table.iloc[:0].to_parquet(folder / "optima.parquet")
+    extra = ["--out", str(tmp_path / "r.html")] if command == "report" else \
+        ["--samples", "10", "--out", str(tmp_path / "s")]
+    rc = main([command, str(folder), *extra])
+    assert_error_line(rc, capsys.readouterr().err, "optima", "no rows")
+    assert not (tmp_path / "r.html").exists() and not (tmp_path / "s").exists()
+
+
+def test_sensitivity_of_a_tampered_optimum_names_the_table(ga_run, tmp_path, capsys):
+    # before: "k1v: parameter k1v of design 0 must be a finite number" (no file)
+    folder = _copy(ga_run, tmp_path)
+    table = pd.read_parquet(folder / "optima.parquet")
+    table["k1v"] = np.nan
+    table.to_parquet(folder / "optima.parquet")
+    rc = main(["sensitivity", str(folder), "--samples", "10", "--out", str(tmp_path / "s")])
+    assert_error_line(rc, capsys.readouterr().err, "optima.parquet", "k1v", "nan")
+
+
+@pytest.mark.parametrize("seed", ["-1", str(2**70)])
+def test_a_monte_carlo_seed_out_of_range_is_one_line(seed, ga_run, tmp_path, capsys):
+    # before: ValueError: expected non-negative integer; OverflowError: Python int too large
+    rc = main(["sensitivity", str(ga_run), "--samples", "10", "--seed", seed,
+               "--out", str(tmp_path / "s")])
+    assert_error_line(rc, capsys.readouterr().err, "--seed", "0 .. 2**63 - 1")
+    assert not (tmp_path / "s").exists()
+
+
+def test_the_sensitivity_api_refuses_a_negative_seed():
+    from seatopt.studies.sensitivity import check_options
+
+    with pytest.raises(ConfigError, match="seed"):
+        check_options(tolerance=0.1, samples=10, seed=-1)
+
+
+# --------------------------------------------------------------------------- report
+
+
+def test_a_report_out_that_is_a_dangling_symlink_is_refused(ga_run, tmp_path, capsys):
+    # before: the page replaced the symlink (written, exit 0)
+    out = tmp_path / "r.html"
+    out.symlink_to(tmp_path / "nowhere.html")
+    rc = main(["report", str(ga_run), "--out", str(out)])
+    assert_error_line(rc, capsys.readouterr().err, "r.html", "dangling")
+    assert out.is_symlink() and sorted(p.name for p in tmp_path.iterdir()) == ["r.html"]
+
+
+def test_the_report_escapes_hostile_text_in_a_tampered_run_json(ga_run, tmp_path):
+    # held before: docs/guide/decisions.md promises a page with "no scripts"; the strings a
+    # run.json carries into the page's provenance are escaped
+    import json
+
+    folder = _copy(ga_run, tmp_path)
+    info = json.loads((folder / "run.json").read_text())
+    info.update(run_id=HOSTILE, git_commit=HOSTILE)
+    (folder / "run.json").write_text(json.dumps(info))
+    out = tmp_path / "r.html"
+    assert _quiet(["report", str(folder), "--out", str(out)]) == 0
+    page = out.read_text(encoding="utf-8")
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page  # shown, as text
+    assert "<script" not in page.lower()
+    assert page.count("<img") == page.count("<figure>")  # the figures' images only
+    assert "onerror=\"" not in page  # no attribute: the text is escaped (&quot;)
