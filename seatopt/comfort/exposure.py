@@ -162,7 +162,8 @@ def vibration_total_value(a_w: Mapping[str, np.ndarray | float], *, location: st
     Raises
     ------
     ConfigError
-        An unknown axis, or a point and purpose without factors.
+        An unknown axis, a point and purpose without factors, or an ``a_w`` that is not
+        finite and >= 0.
     """
     unknown = sorted(set(a_w) - set(AXES))
     if unknown:
@@ -172,8 +173,21 @@ def vibration_total_value(a_w: Mapping[str, np.ndarray | float], *, location: st
     total: float | np.ndarray = 0.0
     for axis, value in a_w.items():
         k = multiplying_factor(location, axis, purpose).k
-        total = total + (k * np.asarray(value, float)) ** 2
+        total = total + (k * _checked(f"a_w[{axis!r}]", value)) ** 2
     return np.sqrt(total)
+
+
+def _checked(name: str, value: ArrayLike) -> np.ndarray:
+    """``value`` as floats, refused unless finite and >= 0 (an r.m.s. value, an A(8), a time).
+
+    A NaN would otherwise pass through a total value, or be placed "below the action
+    value" by :func:`exposure_zone`; a negative value would count as positive once squared.
+    """
+    v = np.asarray(value, float)
+    if not np.all(np.isfinite(v)) or np.any(v < 0):
+        bad = v[~np.isfinite(v) | (v < 0)].ravel()[0]
+        raise ConfigError(f"{name} must be finite and >= 0", field=name, found=str(bad))
+    return v
 
 
 # Which values the Annex C scale is a statement about: the (overall) vibration total value,
@@ -260,12 +274,13 @@ def daily_exposure(a_wx: ArrayLike, a_wy: ArrayLike, a_wz: ArrayLike,
     Raises
     ------
     ConfigError
-        A negative or non-finite acceleration or time.
+        A negative or non-finite acceleration or time, or a time above 24 h.
     """
-    ax, ay, az, t = (np.asarray(v, float) for v in (a_wx, a_wy, a_wz, exposure_hours))
-    for name, v in (("a_wx", ax), ("a_wy", ay), ("a_wz", az), ("exposure time", t)):
-        if not np.all(np.isfinite(v)) or np.any(v < 0):
-            raise ConfigError(f"{name} must be finite and >= 0", field=name, found=str(v))
+    ax, ay, az, t = (_checked(name, v) for name, v in (("a_wx", a_wx), ("a_wy", a_wy),
+                                                      ("a_wz", a_wz), ("exposure time", exposure_hours)))
+    if np.any(t > 24):
+        raise ConfigError("a daily exposure time is at most 24 h", field="exposure time",
+                          found=str(t[t > 24].ravel()[0]))
     dominant = np.maximum(np.maximum(A8_HORIZONTAL_FACTOR * ax, A8_HORIZONTAL_FACTOR * ay), az)
     return dominant * np.sqrt(t / T0_HOURS)
 
@@ -276,8 +291,12 @@ def combined_daily_exposure(partials: ArrayLike) -> np.ndarray:
     Control of Vibration at Work Regulations 2005, Schedule 2, Part I; over the last axis
     of ``partials`` [m/s^2].
     """
-    p = np.asarray(partials, float)
-    return np.sqrt(np.sum(p**2, axis=-1))
+    p = _checked("partial A(8)", partials)
+    if p.size == 0:
+        return np.sqrt(np.sum(p**2, axis=-1))
+    big = np.max(p, axis=-1, keepdims=True)  # scaled: partials of 1e200 do not overflow
+    scale = np.where(big > 0, big, 1.0)
+    return scale[..., 0] * np.sqrt(np.sum((p / scale) ** 2, axis=-1))
 
 
 def exposure_zone(a8: ArrayLike, limits: ExposureValues = WBV_LIMITS) -> np.ndarray:
@@ -286,7 +305,7 @@ def exposure_zone(a8: ArrayLike, limits: ExposureValues = WBV_LIMITS) -> np.ndar
     ``"below the action value"``, ``"above the action value"`` (it exceeds 0.5 m/s^2) or
     ``"above the limit value"`` (it exceeds 1.15 m/s^2).
     """
-    a = np.asarray(a8, float)
+    a = _checked("A(8)", a8)
     names = np.array(["below the action value", "above the action value", "above the limit value"],
                      dtype=object)
     return names[(a > limits.a8_action).astype(int) + (a > limits.a8_limit).astype(int)]

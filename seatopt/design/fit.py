@@ -46,6 +46,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, PrivateAttr
 
+from seatopt.config import limits
 from seatopt.config.base import Located
 from seatopt.config.registry import Aggregate, AggregateOptions
 from seatopt.config.targets import COLUMNS_TEXT, Target, file_problem, load_target, sidecar_path
@@ -111,6 +112,7 @@ def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
     ------
     Located
         At the option concerned: a missing file (with what it must hold and ``source``),
+        a target of more points than the limit ``grid_points`` (they are the term's grid),
         a quantity or unit that is not the output's, a phase weight without a target
         phase, ``scale: envelope`` without an envelope or with an empty one.
     ConfigError
@@ -123,6 +125,8 @@ def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
         raise Located(("target",), f"the target file {path} {problem}: it needs {COLUMNS_TEXT} "
                       f"({side.name}){where}")
     target = load_target(path)
+    if target.frequency.size > limits.get("grid_points"):  # the term's grid is the target's points
+        raise Located(("target",), limits.message("grid_points", target.frequency.size))
     kind, unit = model.output_kinds[output], model.output_unit(output)
     if target.kind != kind:
         raise Located(("target",), f"the target is a {target.quantity} curve (outputs of kind "

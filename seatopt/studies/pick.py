@@ -233,6 +233,9 @@ def pick_row(front: pd.DataFrame, expr: str | Pick, *, terms: Sequence[str] | No
         ok &= c.holds(front[c.term].to_numpy(float))
     y = front[p.term].to_numpy(float)
     ok &= np.isfinite(y)
+    if not ok.any() and not np.isfinite(y).any():
+        raise ConfigError(f"no design of the front has a finite {p.term} (pick {_shown(p.text)})",
+                          field="--pick", expected="a term with values on the front")
     if not ok.any():
         best = []
         for c in {(c.term, c.op in ("<=", "<")): c for c in p.conditions}.values():  # once each

@@ -160,3 +160,20 @@ def test_load_target_api_error_is_a_config_error(tmp_path):
     path.mkdir()
     with pytest.raises(ConfigError, match="not a regular file"):
         load_target(path)
+
+
+def test_a_fit_target_of_more_points_than_a_grid_may_hold_is_refused_before_any_work(
+        tmp_path, capsys, monkeypatch):
+    # before: MemoryError traceback, "Unable to allocate 33.5 GiB for an array with shape
+    # (500, 900000, 5)" (a 900,000-point target under the table_rows limit; the term's
+    # points are the target's, which the grid_points limit did not bound)
+    monkeypatch.setenv("SEATOPT_MAX_GRID_POINTS", "2000")
+    f = np.linspace(0.5, 20.0, 2001)
+    _target(tmp_path, "frequency,modulus\n" + "".join(f"{float(x)!r},1\n" for x in f))
+    e = tmp_path / "e.yaml"
+    e.write_text("extends: harsha9_fit_synthetic\nname: x\nobjective:\n  terms:\n"
+                 "    sth_fit: {output: sth, aggregate: fit, target: t.csv}\n")
+    rc = main(["validate", str(e), "--set", f"output={tmp_path / 'runs'}"])
+    assert_error_line(rc, capsys.readouterr().err, "e.yaml", "target", "2001",
+                      "SEATOPT_MAX_GRID_POINTS")
+    assert not (tmp_path / "runs").exists()

@@ -205,3 +205,60 @@ def test_the_report_escapes_hostile_text_in_a_tampered_run_json(ga_run, tmp_path
     assert "<script" not in page.lower()
     assert page.count("<img") == page.count("<figure>")  # the figures' images only
     assert "onerror=\"" not in page  # no attribute: the text is escaped (&quot;)
+
+
+def test_a_pick_on_a_front_without_a_finite_value_of_its_term_says_so():
+    # before: "no design of the front meets  (pick 'min rms_sth_x'); on the front: " (blank)
+    f = _front().assign(rms_sth_x=np.nan)
+    with pytest.raises(ConfigError, match="no design of the front has a finite rms_sth_x"):
+        pick_row(f, "min rms_sth_x", terms=TERMS)
+
+
+# --------------------------------------------------------------------------- exposure (API)
+
+
+@pytest.mark.parametrize("bad", [np.nan, -0.5, np.inf])
+def test_the_overall_value_refuses_a_weighted_acceleration_that_is_not_one(bad):
+    # before: NaN gave NaN, -0.5 counted as +0.5 (squared), inf gave inf
+    from seatopt.comfort.exposure import vibration_total_value
+
+    with pytest.raises(ConfigError, match="finite and >= 0"):
+        vibration_total_value({"x": bad, "z": 1.0})
+
+
+@pytest.mark.parametrize("bad", [np.nan, -0.5])
+def test_the_exposure_zone_of_nan_or_a_negative_a8_is_refused(bad):
+    # before: NaN and -0.5 m/s^2 were placed "below the action value"
+    from seatopt.comfort.exposure import exposure_zone
+
+    with pytest.raises(ConfigError, match="finite and >= 0"):
+        exposure_zone([0.6, bad])
+
+
+@pytest.mark.parametrize("bad", [[-1.0, 0.5], [np.nan, 0.5]])
+def test_combining_a_day_refuses_a_negative_or_nan_partial(bad):
+    # before: -1 counted as +1 (squared) and NaN gave NaN
+    from seatopt.comfort.exposure import combined_daily_exposure
+
+    with pytest.raises(ConfigError, match="finite and >= 0"):
+        combined_daily_exposure(bad)
+
+
+def test_combining_large_partials_does_not_overflow():
+    # before: RuntimeWarning: overflow encountered in square, and inf
+    from seatopt.comfort.exposure import combined_daily_exposure
+
+    with np.errstate(all="raise"):
+        a8 = combined_daily_exposure([3e200, 4e200])
+    assert a8 == pytest.approx(5e200, rel=1e-15)
+    assert combined_daily_exposure([0.3, 0.4]) == pytest.approx(0.5, rel=1e-15)
+    assert combined_daily_exposure([0.0, 0.0]) == 0.0
+
+
+def test_a_daily_exposure_longer_than_a_day_is_refused():
+    # before: daily_exposure(1, 0, 0, 1e300) = 4.9e149 m/s^2 (the command line bounds 24 h)
+    from seatopt.comfort.exposure import daily_exposure
+
+    with pytest.raises(ConfigError, match="24 h"):
+        daily_exposure(1.0, 0.0, 0.0, 25.0)
+    assert daily_exposure(0.0, 0.0, 1.0, 8.0) == 1.0 and daily_exposure(1.0, 0.0, 0.0, 2.0) == 0.7
