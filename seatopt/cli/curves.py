@@ -11,6 +11,7 @@ import argparse
 import numpy as np
 
 from seatopt.cli.options import PARAMETERS, add_command, frequency_grid, parse_parameters
+from seatopt.config.base import LocatedError
 from seatopt.config.targets import QUANTITIES, Target, load_target
 from seatopt.design.export import resolve_design
 from seatopt.design.fit import FitOptions, envelope_excursions, fit_error, prepare
@@ -52,7 +53,10 @@ def compare_target(model: Model, params: dict[str, float], label: str, target: T
     The lines are the fit (as the ``fit`` aggregate computes it) and, with an envelope,
     where the output leaves the range.
     """
-    opts = prepare(FitOptions(target=str(target.file)), model, output)  # the same checks as a term
+    try:  # the same checks as a term's; here about --output, not a config field
+        opts = prepare(FitOptions(target=str(target.file)), model, output)
+    except LocatedError as err:
+        raise ConfigError(str(err), file=target.file, field="--output", found=err.found) from None
     at = model.frequency_response(target.frequency, params or None, outputs=[output])
     H = at.response[0, 0]
     u = model.output_unit(output)

@@ -177,3 +177,11 @@ def test_a_fit_target_of_more_points_than_a_grid_may_hold_is_refused_before_any_
     assert_error_line(rc, capsys.readouterr().err, "e.yaml", "target", "2001",
                       "SEATOPT_MAX_GRID_POINTS")
     assert not (tmp_path / "runs").exists()
+
+
+def test_curves_target_against_an_output_of_another_kind_is_one_line(tmp_path, capsys):
+    # before: a traceback ending in seatopt.config.base.LocatedError: the target is a
+    # transmissibility curve ...; output 'apparent_mass' is of kind 'apparent_mass'
+    rc = main(["curves", "fairley_griffin1989_sdof", "--target", str(_target(tmp_path)),
+               "--output", "apparent_mass"])
+    assert_error_line(rc, capsys.readouterr().err, "t.csv", "--output", "apparent_mass")
