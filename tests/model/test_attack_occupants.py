@@ -114,3 +114,16 @@ def test_a_biodynamic_output_of_an_input_that_drives_nothing_is_one_located_line
     rc = main(["curves", str(_model(tmp_path, text)), "--out", str(tmp_path / "c.csv")])
     assert_error_line(rc, capsys.readouterr().err, "over.yaml", "outputs.x.input", "z9")
     assert not (tmp_path / "c.csv").exists()
+
+
+def test_describe_json_of_an_unstable_model_is_valid_and_says_unstable(tmp_path, capsys):
+    # held before; kept: the guide's schema (kind, null where nothing applies, no NaN). A
+    # negative stiffness (0 - k) pushes the held mass away: one real root s > 0 of
+    # m s^2 + c s - k = 0, a growth rate the JSON gives as a negative decay rate
+    model = _model(tmp_path, OVERDAMPED.replace("body: {k: k,", "body: {k: 0 - k,"))
+    assert main(["describe", str(model), "--json", "-"]) == 0
+    modes = _no_nan(capsys.readouterr().out)["damped_modes"]
+    unstable = [m for m in modes if m["kind"] == "unstable"]
+    m, k, c = 1.0, 1.0, 100.0
+    growth = (-c + math.sqrt(c * c + 4 * k * m)) / (2 * m)
+    assert len(unstable) == 1 and unstable[0]["decay_rate_1_s"] == pytest.approx(-growth, rel=1e-9)
