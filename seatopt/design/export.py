@@ -29,7 +29,7 @@ import yaml
 
 from seatopt.config import paths
 from seatopt.config.yamlio import Dumper, line_of, load_yaml
-from seatopt.errors import ConfigError
+from seatopt.errors import ConfigError, ModelError
 from seatopt.io import write_text
 from seatopt.model.core import Model, load_model
 
@@ -223,11 +223,20 @@ def load_design(path: str | Path) -> Design:
             raise err(f"unit {unit!r} for {name}: designs are in SI units", (*loc, "unit"),
                       expected=si, found=str(unit))
         values[name], units[name] = float(value), si
-    model.params(values)  # admissible values (kind-specific), or a located ModelError
+    _admissible(model, values, err)
     source = data.get("source") or {}
     if not isinstance(source, dict):
         raise err("source is a mapping", ("source",))
     return Design(model_name, values, units, source, path, str(data.get("description", "")))
+
+
+def _admissible(model: Model, values: dict[str, float], err: Any) -> None:
+    """Refuse a design value the model cannot hold (kind-specific), at its file and line."""
+    try:
+        model.params(values)
+    except ModelError as exc:
+        bad = exc.field if exc.field in values else next(iter(values))
+        raise err(exc.message, ("parameters", bad), expected=exc.expected, found=exc.found) from None
 
 
 def check_columns(columns: Any, needed: Any, file: str | Path | None) -> None:

@@ -127,3 +127,13 @@ def test_describe_json_of_an_unstable_model_is_valid_and_says_unstable(tmp_path,
     m, k, c = 1.0, 1.0, 100.0
     growth = (-c + math.sqrt(c * c + 4 * k * m)) / (2 * m)
     assert len(unstable) == 1 and unstable[0]["decay_rate_1_s"] == pytest.approx(-growth, rel=1e-9)
+
+
+def test_a_design_file_value_the_model_cannot_hold_is_located_in_the_file(tmp_path, capsys):
+    # before: "seatopt: error: k1v: parameter k1v must be 0 or of magnitude 1e-12 to 1e+12
+    # in SI units ..., found 1e+300" (no file, no line)
+    d = tmp_path / "d.yaml"
+    d.write_text("seatopt_design: 1\nmodel: harsha9\nparameters:\n  k2v: {value: 20000, unit: N/m}\n"
+                 "  k1v: {value: 1.0e+300, unit: N/m}\n")
+    rc = main(["describe", str(d)])
+    assert_error_line(rc, capsys.readouterr().err, "d.yaml:5", "parameters.k1v", "1e+300")
