@@ -422,6 +422,8 @@ def check_options(*, tolerance: float, samples: int, step: float = STEP, seed: i
         raise ConfigError("the tolerance is relative: 0 < t < 1 (0.1 is +-10%)", field="--tolerance",
                           found=str(tolerance))
     cap = limits.get("samples")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+        raise ConfigError("--samples must be a whole number", field="--samples", found=repr(samples))
     if not 1 <= samples <= cap:
         raise ConfigError(f"--samples must lie in 1 .. {cap}" + (
             f" (a resource limit; lift it with the environment variable {limits.env('samples')}=N)"
@@ -488,8 +490,22 @@ def study(exp: Any, x: Sequence[float] | np.ndarray, *, label: str = "", toleran
     With its :class:`~seatopt.design.problem.Problem` and the run's units.
     """
     check_options(tolerance=tolerance, samples=samples, step=step, seed=seed)
+    x = _design_vector(exp, x)
     return sensitivity(Problem(exp), x, exp.names, units=run_units(exp), label=label, step=step,
                        tolerance=tolerance, samples=samples, seed=seed)
+
+
+def _design_vector(exp: Any, x: Any) -> np.ndarray:
+    """``x`` as the experiment's design vector [SI units], refused unless the model can hold it."""
+    try:
+        v = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError("the design is not numbers", field="x", found=repr(x)[:60]) from None
+    if v.shape != (len(exp.names),):
+        raise ConfigError(f"the design has shape {v.shape}, the experiment {len(exp.names)} variables",
+                          field="x", expected=f"shape ({len(exp.names)},): {', '.join(exp.names)}")
+    exp.model.params({n: v[j] for j, n in enumerate(exp.names)})  # admissible, or a ModelError
+    return v
 
 
 def write_outputs(result: SensitivityResult, folder: str | Path,

@@ -262,3 +262,41 @@ def test_a_daily_exposure_longer_than_a_day_is_refused():
     with pytest.raises(ConfigError, match="24 h"):
         daily_exposure(1.0, 0.0, 0.0, 25.0)
     assert daily_exposure(0.0, 0.0, 1.0, 8.0) == 1.0 and daily_exposure(1.0, 0.0, 0.0, 2.0) == 0.7
+
+
+# --------------------------------------------------------------------------- sensitivity (API)
+
+
+@pytest.fixture(scope="module")
+def comfort_exp():
+    from seatopt.design.experiment import load_experiment
+
+    exp = load_experiment("harsha9_comfort_roadC")
+    return exp, np.array([exp.base[exp.model.param_index[n]] for n in exp.names])
+
+
+@pytest.mark.parametrize("case", ["short", "2-d", "negative damper", "nan"])
+def test_study_refuses_a_design_vector_it_cannot_evaluate(case, comfort_exp):
+    # before: ValueError "6 names for 2 variables" (short, 2-d; not a SeatoptError), a study
+    # of a negative damper that ran (negative damper), "design 0" without a name (nan)
+    from seatopt.errors import SeatoptError
+    from seatopt.studies.sensitivity import study
+
+    exp, x0 = comfort_exp
+    x = {"short": x0[:2], "2-d": np.vstack([x0, x0]), "negative damper": np.r_[-1.0, x0[1:]],
+         "nan": np.r_[np.nan, x0[1:]]}[case]
+    with pytest.raises(SeatoptError) as e:
+        study(exp, x, samples=10)
+    assert "\n" not in str(e.value)
+    if case in ("negative damper", "nan"):
+        assert exp.names[0] in str(e.value)
+
+
+@pytest.mark.parametrize("samples", [10.5, True, "10"])
+def test_study_refuses_a_sample_count_that_is_not_a_whole_number(samples, comfort_exp):
+    # before: TypeError: 'float' object cannot be interpreted as an integer (and for True)
+    from seatopt.studies.sensitivity import study
+
+    exp, x0 = comfort_exp
+    with pytest.raises(ConfigError, match="samples"):
+        study(exp, x0, samples=samples)
