@@ -259,9 +259,13 @@ def pick_index(front: pd.DataFrame, index: int) -> pd.Series:
     Raises
     ------
     ConfigError
-        Out of range.
+        Not a whole number, or out of range.
     """
     n = len(front)
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+        raise ConfigError("a row of the front is chosen by a whole number", field="--index",
+                          expected="0 to the front's size - 1, or negative from the end",
+                          found=repr(index))
     if not -n <= index < n:
         raise ConfigError(f"no design {index} on the front", field="--index",
                           expected=f"0 to {n - 1}" if n else "a front with designs", found=str(index))

@@ -300,3 +300,12 @@ def test_study_refuses_a_sample_count_that_is_not_a_whole_number(samples, comfor
     exp, x0 = comfort_exp
     with pytest.raises(ConfigError, match="samples"):
         study(exp, x0, samples=samples)
+
+
+@pytest.mark.parametrize("index", [1.5, True, "1"])
+def test_pick_index_refuses_a_position_that_is_not_a_whole_number(index):
+    # before: TypeError from iloc (1.5, "1"), and True taken as row 1
+    from seatopt.studies.pick import pick_index
+
+    with pytest.raises(ConfigError, match="--index"):
+        pick_index(_front(), index)
