@@ -378,7 +378,16 @@ def write_target(path: str | Path, frequency: Any, modulus: Any, *, quantity: st
                           file=path, field="--out")
     cols = {"frequency": frequency, "modulus": modulus, "phase": phase_deg, "lower": lower,
             "upper": upper}
-    df = pd.DataFrame({k: np.asarray(v, float) for k, v in cols.items() if v is not None})
+    arrays = {k: np.asarray(v, float).ravel() for k, v in cols.items() if v is not None}
+    sizes = {k: a.size for k, a in arrays.items()}
+    if len(set(sizes.values())) != 1:
+        raise ConfigError("the columns of a target have one length", file=path, field="--out",
+                          found=", ".join(f"{k} {n}" for k, n in sizes.items()))
+    for k, a in arrays.items():  # the checks of load_target, before anything is written
+        _numbers(pd.Series(a), path, k, 0)
+    _check_columns(pd.DataFrame(arrays), path)
+    _check_curve(arrays, path, 0, unit)
+    df = pd.DataFrame(arrays)
     meta = {"seatopt_target": FORMAT, "quantity": quantity, "unit": unit, "source": source}
     if description:
         meta["description"] = description

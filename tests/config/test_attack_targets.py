@@ -185,3 +185,16 @@ def test_curves_target_against_an_output_of_another_kind_is_one_line(tmp_path, c
     rc = main(["curves", "fairley_griffin1989_sdof", "--target", str(_target(tmp_path)),
                "--output", "apparent_mass"])
     assert_error_line(rc, capsys.readouterr().err, "t.csv", "--output", "apparent_mass")
+
+
+@pytest.mark.parametrize("case", ["nan", "unsorted", "lengths"])
+def test_write_target_checks_the_curve_before_writing_anything(case, tmp_path):
+    # before: a NaN or unsorted curve was written, then refused on the read-back (both files
+    # left on disk); columns of unequal length were a pandas ValueError
+    from seatopt.config.targets import write_target
+
+    f, m = {"nan": ([1.0, 2.0], [1.0, np.nan]), "unsorted": ([2.0, 1.0], [1.0, 1.5]),
+            "lengths": ([1.0, 2.0], [1.0])}[case]
+    with pytest.raises(ConfigError):
+        write_target(tmp_path / "t.csv", f, m, quantity="sth", unit="1", source="s")
+    assert list(tmp_path.iterdir()) == []
