@@ -29,7 +29,7 @@ import yaml
 
 from seatopt.config import paths
 from seatopt.config.yamlio import Dumper, line_of, load_yaml
-from seatopt.errors import ConfigError
+from seatopt.errors import ConfigError, ModelError
 from seatopt.io import write_text
 from seatopt.model.core import Model, load_model
 
@@ -223,11 +223,45 @@ def load_design(path: str | Path) -> Design:
             raise err(f"unit {unit!r} for {name}: designs are in SI units", (*loc, "unit"),
                       expected=si, found=str(unit))
         values[name], units[name] = float(value), si
-    model.params(values)  # admissible values (kind-specific), or a located ModelError
+    _admissible(model, values, err)
     source = data.get("source") or {}
     if not isinstance(source, dict):
         raise err("source is a mapping", ("source",))
     return Design(model_name, values, units, source, path, str(data.get("description", "")))
+
+
+def _admissible(model: Model, values: dict[str, float], err: Any) -> None:
+    """Refuse a design value the model cannot hold (kind-specific), at its file and line."""
+    try:
+        model.params(values)
+    except ModelError as exc:
+        bad = exc.field if exc.field in values else next(iter(values))
+        raise err(exc.message, ("parameters", bad), expected=exc.expected, found=exc.found) from None
+
+
+def check_columns(columns: Any, needed: Any, file: str | Path | None) -> None:
+    """Refuse a stored table (``optima.parquet``, ``pareto.parquet``) that lacks a column.
+
+    Parameters
+    ----------
+    columns : iterable of str
+        The table's columns (or a row's index).
+    needed : iterable of str
+        The columns the caller reads: ``seed``, the variables, the terms.
+    file : str or Path, optional
+        The table or its run folder, named in the error.
+
+    Raises
+    ------
+    ConfigError
+        The first missing column, with the table's columns.
+    """
+    have = set(columns)
+    missing = [c for c in needed if c not in have]
+    if missing:
+        raise ConfigError(f"the stored table has no column {missing[0]!r} (tampered?)", file=file,
+                          field=missing[0], expected="the table seatopt wrote, with columns "
+                          + ", ".join(map(str, needed)))
 
 
 def design_from_row(exp: Resolved, row: pd.Series, *, run_dir: Path | None = None,
@@ -245,6 +279,7 @@ def design_from_row(exp: Resolved, row: pd.Series, *, run_dir: Path | None = Non
     name = exp.config.model.name
     if paths.looks_like_path(name):
         name = str(m.source)
+    check_columns(row.index, ["seed", *exp.names], run_dir)
     params = {**exp.config.model.parameters, **{n: float(row[n]) for n in exp.names}}
     bad = [n for n in exp.names if not np.isfinite(params[n])]
     if bad:  # a design seatopt would refuse to read back
