@@ -563,6 +563,21 @@ class ChebyshevPlan:
     direct: np.ndarray  # grid indices solved by LAPACK (not finite)
 
 
+def _edges(lo: float, hi: float, width: float, points: int) -> np.ndarray | None:
+    """Return the sub-band edges from ``lo`` to ``hi`` [rad/s]; None if more than ``points``.
+
+    A sparse grid over a wide range (10 points up to 1e300 Hz) would need more sub-bands
+    than it has points, most of them empty: its points are then solved one by one.
+    """
+    edge_list = [lo]
+    while edge_list[-1] < hi:
+        if len(edge_list) > points + 2:
+            return None
+        e = edge_list[-1]
+        edge_list.append(min(hi, max(e * _RATIO, e + _MIN_WIDTH), e + width))
+    return np.array(edge_list if len(edge_list) > 1 else [lo, hi])
+
+
 def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> ChebyshevPlan:
     """Plan the sub-bands and Chebyshev nodes (``n + 1`` per sub-band, in ``y = w^2``) for ``omega``.
 
@@ -580,6 +595,7 @@ def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> Ch
     direct = np.flatnonzero(~finite)
     fin = np.flatnonzero(finite)
     elim, segs = [], []
+    edges: np.ndarray | None = None
     if fin.size and interpolate:
         wabs = np.abs(omega[fin])
         lo, hi = float(wabs.min()), float(wabs.max())
@@ -587,11 +603,8 @@ def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> Ch
         width = _WIDTH
         if steps.size:
             width = min(_WIDTH, max(_MIN_WIDTH, _POINTS * float(np.median(steps))))
-        edge_list = [lo]
-        while edge_list[-1] < hi:
-            e = edge_list[-1]
-            edge_list.append(min(hi, max(e * _RATIO, e + _MIN_WIDTH), e + width))
-        edges = np.array(edge_list if len(edge_list) > 1 else [lo, hi])
+        edges = _edges(lo, hi, width, fin.size)
+    if fin.size and interpolate and edges is not None:
         which = np.clip(np.searchsorted(edges[1:-1], wabs, side="right"), 0, len(edges) - 2)
         # a last sub-band too short for its nodes joins the one before
         if len(edges) > 2 and np.count_nonzero(which == len(edges) - 2) <= J:
@@ -603,7 +616,7 @@ def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> Ch
             else:
                 segs.append(idx)
     elif fin.size:
-        elim.append(fin)
+        elim.append(fin)  # no interpolation, or a grid too sparse for sub-bands
     from seatopt.model.kernels import chebyshev_points  # deferred: numba's start-up
 
     xq, _ = chebyshev_points(J)  # the kernel's coefficients are generated for these points

@@ -207,3 +207,22 @@ def test_the_optimiser_path_penalises_instead_of_raising():
     mags = band_magnitudes(model, {"sth": np.linspace(4, 8, 9)}, P)["sth"]
     assert mags.shape == (2, 9)
     assert np.isfinite(mags[0]).all()
+
+
+def test_a_sparse_grid_over_a_huge_range_is_solved_not_looped():
+    """Ten points up to 1e12 Hz: the fast path's sub-bands (at most 4 Hz wide) would number
+    about 2.5e11, most of them empty, and the planning loop never ended. Its points are now
+    solved one by one, and equal the direct solve. Run in a child with a timeout, so that the
+    old code fails instead of hanging the suite."""
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from seatopt import load_model; m = load_model('harsha9');"
+            "f = np.array([1.0, 2.0, 5.0, 10.0, 1e3, 1e6, 1e9, 1e10, 1e11, 1e12]);"
+            "a = m.frequency_response(f).response; b = m.frequency_response(f, method='direct').response;"
+            "np.testing.assert_allclose(np.abs(a), np.abs(b), rtol=1e-9, atol=0); print('ok')")
+    try:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    except subprocess.TimeoutExpired:
+        pytest.fail("the fast path's planning did not end within 120 s")
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
