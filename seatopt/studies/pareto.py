@@ -113,7 +113,8 @@ class ParetoResult:
                               file=folder, expected="runs/<experiment>/<run-id>/ as written by "
                               "`seatopt pareto`")
         exp = resolve_run(folder, "pareto.json")
-        front = read_table(folder / "pareto.parquet", min_rows=0, limit=False)  # units in attrs
+        front = read_table(folder / "pareto.parquet", ["seed", *exp.names, *exp.terms], min_rows=0,
+                           limit=False)  # units in attrs; a tampered table is one line
         return cls(exp, folder, front, read_record(folder / "pareto.json", keys=()))
 
     def row(self, *, pick: str | None = None, index: int | None = None) -> tuple[int, pd.Series]:

@@ -123,7 +123,8 @@ def test_a_long_but_sound_expression_is_read_without_recursion():
 
 
 @pytest.mark.parametrize(("command", "column"), [
-    ("export", "k1v"), ("report", "k1v"), ("report", "torso_braking"), ("report", "seed")])
+    ("export", "k1v"), ("export", "seed"), ("export", "rms_sth_x"), ("report", "k1v"),
+    ("report", "torso_braking"), ("report", "seed")])
 def test_a_front_without_a_column_is_one_line(command, column, front, tmp_path, capsys):
     # before: KeyError: 'k1v' (export), KeyError: "['k1v'] not in index" (report)
     folder = _copy(front, tmp_path)
@@ -131,7 +132,7 @@ def test_a_front_without_a_column_is_one_line(command, column, front, tmp_path, 
     table.to_parquet(folder / "pareto.parquet")
     out = tmp_path / ("r.html" if command == "report" else "r.yaml")
     rc = main([command, str(folder), "--index", "0", "--out", str(out)])
-    assert_error_line(rc, capsys.readouterr().err, "no column", repr(column))
+    assert_error_line(rc, capsys.readouterr().err, "no column", column, "pareto.parquet")
     assert not out.exists()
 
 
