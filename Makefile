@@ -21,8 +21,8 @@ lint: $(STAMP)  ## ruff, and the import contract of docs/architecture.md (pyproj
 typecheck: $(STAMP)  ## mypy over seatopt/ and benchmarks/ ([tool.mypy] in pyproject.toml)
 	$(VENV)/bin/mypy
 
-test: lint typecheck  ## lint, types, then the fast default test suite (slow tests excluded)
-	$(PY) -m pytest -q
+test: lint typecheck  ## lint, types, then the fast default test suite on two cores (slow tests excluded)
+	$(PY) -m pytest -q -n 2 --dist loadgroup
 
 test-all: lint typecheck  ## every test, including the slow ones
 	$(PY) -m pytest -q -m ""

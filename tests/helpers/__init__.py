@@ -7,6 +7,9 @@ two-mass seat. Fixtures are in ``tests/conftest.py``."""
 
 from __future__ import annotations
 
+import functools
+import importlib
+import pkgutil
 import shutil
 import signal
 import sys
@@ -107,10 +110,27 @@ class _Alarm(Exception):  # noqa: N818 - a timer signal, not an error
     pass
 
 
+@functools.cache
+def import_seatopt() -> None:
+    """Import every module of seatopt once in this process (its ``__main__`` modules aside).
+
+    The commands import most of the package on first use (about 2 s under load); a test
+    that bounds a command's time measures the command, not the first import, whichever
+    test a pytest-xdist worker happens to run first."""
+    import seatopt
+
+    for info in pkgutil.walk_packages(seatopt.__path__, "seatopt."):
+        if not info.name.endswith(".__main__"):
+            importlib.import_module(info.name)
+
+
 def run_quickly(argv: list[str], seconds: float = 2.0) -> int:
     """``seatopt.cli.main(argv)`` in this process, failing the test if it takes longer than
-    ``seconds`` (a hang on a FIFO or device is a failure, not a stuck suite)."""
+    ``seconds`` (a hang on a FIFO or device is a failure, not a stuck suite); the package
+    is imported before the clock starts (:func:`import_seatopt`)."""
     from seatopt.cli import main
+
+    import_seatopt()
 
     def on_alarm(signum, frame):
         raise _Alarm
