@@ -35,6 +35,14 @@ ONE_WORKER = {
     "run/test_attack_env.py": "timing",
     "run/test_attack_dask.py": "timing",
     "studies/test_sweep.py": "timing",
+    "cli/test_outputs.py": "outputs",  # runs: two cells, each run in full
+    "cli/test_cli_decisions.py": "decisions",  # comfort_run, front: a run and a Pareto front
+    "cli/test_attack_paths.py": "attack_paths",  # stored_run
+    "run/test_pipeline.py": "pipeline",  # run: the cell end to end
+    "run/test_attack_heal.py": "attack_heal",  # finished
+    "studies/test_replay.py": "replay",  # small_run
+    "studies/test_report.py": "report",  # comfort_report
+    "studies/test_reference.py": "reference",  # recomputed: the reference cells evaluated again
 }
 
 

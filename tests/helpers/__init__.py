@@ -124,10 +124,17 @@ def import_seatopt() -> None:
             importlib.import_module(info.name)
 
 
-def run_quickly(argv: list[str], seconds: float = 2.0) -> int:
-    """``seatopt.cli.main(argv)`` in this process, failing the test if it takes longer than
-    ``seconds`` (a hang on a FIFO or device is a failure, not a stuck suite); the package
-    is imported before the clock starts (:func:`import_seatopt`)."""
+def run_quickly(argv: list[str], seconds: float = 2.0, hang: float = 10.0) -> int:
+    """``seatopt.cli.main(argv)`` in this process, failing the test if it uses more than
+    ``seconds`` of CPU time, or blocks for more than ``hang`` x ``seconds`` of wall time
+    (a hang on a FIFO or device is a failure, not a stuck suite).
+
+    The bound is on this process's CPU time (``ITIMER_PROF``), not on the wall clock: on a
+    machine shared with other work (two pytest-xdist workers, other jobs) a command's wall
+    time is several times its CPU time, and a wall bound of 2 s failed at random; a command
+    blocked on a read uses no CPU, so the wall bound catches it. The package is imported
+    before the clocks start (:func:`import_seatopt`).
+    """
     from seatopt.cli import main
 
     import_seatopt()
@@ -135,15 +142,20 @@ def run_quickly(argv: list[str], seconds: float = 2.0) -> int:
     def on_alarm(signum, frame):
         raise _Alarm
 
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    old = {sig: signal.signal(sig, on_alarm) for sig in (signal.SIGPROF, signal.SIGALRM)}
+    signal.setitimer(signal.ITIMER_PROF, seconds)
+    signal.setitimer(signal.ITIMER_REAL, hang * seconds)
     try:
         return main(argv)
     except _Alarm:
-        pytest.fail(f"seatopt {' '.join(argv)[:100]} took more than {seconds} s")
+        pass  # failed below, outside this handler: pytest cannot format the interrupted frames
     finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+    pytest.fail(f"seatopt {' '.join(argv)[:100]} used more than {seconds} s of CPU time "
+                f"or blocked for {hang * seconds:g} s")
 
 
 def ga_config(base=None, **fields):
