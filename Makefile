@@ -21,8 +21,13 @@ lint: $(STAMP)  ## ruff, and the import contract of docs/architecture.md (pyproj
 typecheck: $(STAMP)  ## mypy over seatopt/ and benchmarks/ ([tool.mypy] in pyproject.toml)
 	$(VENV)/bin/mypy
 
-test: lint typecheck  ## lint, types, then the fast default test suite on two cores (slow tests excluded)
-	$(PY) -m pytest -q -n 2 --dist loadgroup
+# `make test`: mypy runs beside pytest (its output printed after pytest's); either failing
+# fails the target. pytest runs on two cores (pytest-xdist, tests/README.md).
+test: lint  ## lint, then types and the fast default test suite on two cores (slow tests excluded)
+	@$(VENV)/bin/mypy > $(VENV)/mypy.log 2>&1 & types=$$!; \
+	$(PY) -m pytest -q -n 2 --dist loadgroup; tests=$$?; \
+	wait $$types; typed=$$?; cat $(VENV)/mypy.log; \
+	if [ $$typed -ne 0 ]; then echo "make test: mypy failed (above)"; exit 1; fi; exit $$tests
 
 test-all: lint typecheck  ## every test, including the slow ones
 	$(PY) -m pytest -q -m ""
