@@ -363,7 +363,7 @@ def _correct(x, g, y, p1_t, S, n2, m2, E, xp, yp, gn, gd):
         g[e] = gn[e]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _step(x, g, y, wa, wb, phi_t, p0_t, p1_t, cy, dy, S, par, scale, n2, m2, E, xp, yp, gn, gd):
     """Take one step from ``x, g`` (state and forces at its start, inputs ``wa``), in place.
 
