@@ -20,6 +20,7 @@ from seatopt.comfort.exposure import (
 )
 from seatopt.comfort.metrics import ComfortEvaluator, ComfortSpec, comfort_categories, load_comfort
 from seatopt.config.base import folder_name
+from seatopt.design.diagnostics import best_position
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
 from seatopt.io import (
@@ -60,9 +61,7 @@ def design_from(target: str, sets: dict[str, float], run_seed: int | None = None
         model = load_model(model_file if model_file.is_file() else cfg["model"].get("name", ""))
         optima = read_table(optima_file, ["seed", "objective", *cfg["variables"]], limit=False)
         if run_seed is None:  # a feasible seed first (constrained runs), then the lowest objective
-            key = optima.assign(_infeasible=~optima["feasible"].astype(bool)) if "feasible" in optima \
-                else optima.assign(_infeasible=False)
-            best = key.sort_values(["_infeasible", "objective", "seed"]).iloc[0]
+            best = optima.iloc[best_position(optima)]
         else:
             if run_seed not in set(optima["seed"]):
                 raise ConfigError(f"the run has no seed {run_seed}", field="--run-seed",
