@@ -16,7 +16,7 @@ import numpy as np
 from seatopt.comfort import spectra as sp
 from seatopt.errors import ConfigError
 
-__all__ = ["InputHistory", "band_top", "check_rate", "synthesise"]
+__all__ = ["InputHistory", "check_band", "check_rate", "synthesise"]
 
 # The top of the frequency range a weighted acceleration covers, ISO 2631-1:1997 clause 1
 # (scope): 0.5 Hz to 80 Hz for health, comfort and perception, 0.1 Hz to 0.5 Hz for motion
@@ -69,16 +69,29 @@ class InputHistory:
     fs: float | None = None
 
 
-def band_top(spectrum: object) -> float | None:
-    """Return the top [Hz] of a spectrum's stated band, or None.
+def check_band(spectrum: sp.Spectrum | None, fs: float, field: str, what: str = "") -> None:
+    """Refuse a spectrum whose stated band (its ``band_top``) reaches above ``fs / 2``.
 
-    A white band's ``fmax``, a table's last frequency (once read); None for a road, whose
-    content above its vehicle's band is negligible rather than stated.
+    Parameters
+    ----------
+    spectrum : WhiteSpectrum, RoadSpectrum or TableSpectrum, optional
+        The input's spectrum (None, or a road: no check).
+    fs : float
+        Sampling rate [Hz].
+    field, what : str
+        Name the option and the history in the error.
+
+    Raises
+    ------
+    ConfigError
+        The band's top above the Nyquist frequency: its content there would be dropped.
     """
-    if isinstance(spectrum, sp.WhiteSpectrum):
-        return float(spectrum.fmax)
-    f = getattr(spectrum, "_f", None) if isinstance(spectrum, sp.TableSpectrum) else None
-    return None if f is None else float(f[-1])
+    top = None if spectrum is None else spectrum.band_top
+    if top is not None and not top <= fs / 2:
+        raise ConfigError(f"{what + ': ' if what else ''}the input's band reaches {top:g} Hz, above "
+                          f"the Nyquist frequency {fs / 2:g} Hz of a {fs:g} Hz rate: its content "
+                          "there would be dropped", field=field,
+                          expected=f"a rate of at least {2 * top:g} Hz")
 
 
 def synthesise(spectrum: sp.Spectrum, duration: float, fs: float,
@@ -104,11 +117,7 @@ def synthesise(spectrum: sp.Spectrum, duration: float, fs: float,
         the profile [m] and the motion is the quarter car's (if it has one).
     """
     n = int(round(duration * fs))
-    top = band_top(spectrum)
-    if top is not None and not top <= fs / 2:
-        raise ConfigError(f"the input's band reaches {top:g} Hz, above the Nyquist frequency "
-                          f"{fs / 2:g} Hz of a {fs:g} Hz rate: its content there would be "
-                          "dropped", field=field, expected=f"a rate of at least {2 * top:g} Hz")
+    check_band(spectrum, fs, field)
     if n < 4:
         raise ConfigError(f"the history is too short: {duration:g} s at {fs:g} Hz make {n} "
                           "samples", field="duration", expected="at least 4 samples")

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from seatopt.comfort.history import InputHistory, band_top, check_rate, synthesise
+from seatopt.comfort import spectra as sp
+from seatopt.comfort.history import InputHistory, check_band, check_rate, synthesise
 from seatopt.comfort.records import load_record, with_warmup
 from seatopt.config import limits
 from seatopt.errors import ConfigError
@@ -75,7 +76,7 @@ def check_steps(steps: float, what: str, field: str | None = None) -> None:
 
 
 def check_span(settings: TimeSettings, what: str, weightings: Sequence[str] = (),
-               prefix: str = "", spectrum: object = None) -> tuple[float, float]:
+               prefix: str = "", spectrum: sp.Spectrum | None = None) -> tuple[float, float]:
     """Check a synthesised input's time settings before anything is made; its duration and rate.
 
     The rate must cover the weighting's range (:func:`seatopt.comfort.history.check_rate`),
@@ -83,7 +84,7 @@ def check_span(settings: TimeSettings, what: str, weightings: Sequence[str] = ()
     the field responsible: ``fs`` when the spans would fit at the default rate, else the
     larger of ``duration`` and ``warmup`` (each after ``prefix``: ``--`` for the options of
     ``seatopt ride``). With ``spectrum``, its stated band must lie below the Nyquist
-    frequency (:func:`seatopt.comfort.history.band_top`).
+    frequency (:func:`seatopt.comfort.history.check_band`).
 
     Returns
     -------
@@ -97,11 +98,7 @@ def check_span(settings: TimeSettings, what: str, weightings: Sequence[str] = ()
                           field=f"{prefix}duration", found=repr(duration))
     for w in weightings:
         check_rate(fs, w, what, f"{prefix}fs")
-    top = band_top(spectrum)
-    if top is not None and not top <= fs / 2:
-        raise ConfigError(f"{what}: the input's band reaches {top:g} Hz, above the Nyquist "
-                          f"frequency {fs / 2:g} Hz of a {fs:g} Hz rate", field=f"{prefix}fs",
-                          expected=f"a rate of at least {2 * top:g} Hz")
+    check_band(spectrum, fs, f"{prefix}fs", what)
     spans = (duration + s.warmup) * s.substeps
     check_steps(spans * fs, what, prefix + ("fs" if s.fs is not None and
                 spans * DEFAULT_FS <= limits.get("time_samples") else

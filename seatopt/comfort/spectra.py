@@ -89,6 +89,11 @@ class WhiteSpectrum(Strict):
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(f > 0, self.acceleration_psd(f) / _two_pi_f_4(f), 0.0)
 
+    @property
+    def band_top(self) -> float | None:
+        """The top [Hz] of the band the spectrum states: ``fmax``."""
+        return float(self.fmax)
+
     def describe(self) -> str:
         """Describe the spectrum in one line."""
         return f"white acceleration {self.level:.4g} (m/s^2)^2/Hz on {self.fmin:g}-{self.fmax:g} Hz"
@@ -165,6 +170,11 @@ class RoadSpectrum(Strict):
     def band(self) -> tuple[float, float]:
         """Time-frequency range [Hz] of the road content, ``v * n_min .. v * n_max``."""
         return self.speed * self.n_min, self.speed * self.n_max
+
+    @property
+    def band_top(self) -> float | None:
+        """None: a road states no top; its content above its vehicle's band is negligible."""
+        return None
 
     def road_displacement_psd(self, freq_hz: ArrayLike) -> np.ndarray:
         """PSD of the road profile under the wheel [m^2/Hz] (before any vehicle)."""
@@ -287,6 +297,11 @@ class TableSpectrum(Strict):
             return g
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(f > 0, g / _two_pi_f_4(f), 0.0)
+
+    @property
+    def band_top(self) -> float | None:
+        """The table's last frequency [Hz] once it is read (:meth:`load`), else None."""
+        return None if self._f is None else float(self._f[-1])
 
     def describe(self) -> str:
         """Describe the table in one line."""
