@@ -10,9 +10,8 @@ import argparse
 import json
 
 from seatopt.cli.options import add_command
-from seatopt.cli.report import check_output_file
 from seatopt.design.export import resolve_design
-from seatopt.io import write_json
+from seatopt.io import check_output_file, write_json
 
 
 def cmd_describe(args: argparse.Namespace) -> int:

@@ -24,7 +24,7 @@ from seatopt.cli.options import (
 from seatopt.design.experiment import load_experiment, objective_text
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
-from seatopt.io import check_output_path, provenance
+from seatopt.io import check_output_file, provenance
 from seatopt.run.executors import make_executor
 from seatopt.run.result import RunResult
 
@@ -122,7 +122,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     """Run ``seatopt export``: write a run's optimum or a front's row as a design file; the exit status."""
     from seatopt.studies.pareto import ParetoResult, is_pareto_folder  # deferred: matplotlib, pymoo
 
-    check_output_path(args.out)  # refused before anything is read
+    check_output_file(args.out)  # refused before anything is read
     folder = Path(args.run)
     if not folder.is_dir():
 

@@ -14,23 +14,8 @@ from pathlib import Path
 
 from seatopt.cli.options import add_command
 from seatopt.design.experiment import load_experiment
-from seatopt.errors import ConfigError, OutputError
-from seatopt.io import check_output_folder, check_output_path
-
-
-def check_output_file(path: str | Path) -> None:
-    """Refuse an output file name before any work.
-
-    Refused are a folder that cannot be written, a device, FIFO or folder in its place, a
-    symlink loop, or a symlink to nothing (the atomic rename would replace the link by a
-    file instead of writing where it points).
-    """
-    path = Path(path)
-    if path.is_symlink() and not path.exists():
-        raise OutputError("the output is a symlink to nothing (a dangling symlink)", file=path,
-                          expected="a file name, or a symlink to an existing file")
-    check_output_folder(path.parent)
-    check_output_path(path)
+from seatopt.errors import ConfigError
+from seatopt.io import check_output_file
 
 
 def cmd_report(args: argparse.Namespace) -> int:

@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 
 from seatopt.cli.options import PARAMETERS, add_command, frequency_grid, parse_parameters
-from seatopt.cli.report import check_output_file
 from seatopt.config.targets import write_target
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
+from seatopt.io import check_output_file
 
 
 def cmd_target(args: argparse.Namespace) -> int:

@@ -173,6 +173,26 @@ def check_output_folder(folder: str | Path, files: tuple[str, ...] = ()) -> None
         check_output_path(folder / name)
 
 
+def check_output_file(path: str | Path) -> None:
+    """Refuse an output file name before any work.
+
+    Refused are a folder that cannot be written, a device, FIFO or folder in its place, a
+    symlink loop, or a symlink to nothing (the atomic rename would replace the link by a
+    file instead of writing where it points).
+
+    Raises
+    ------
+    OutputError
+        One of those, naming the path.
+    """
+    path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise OutputError("the output is a symlink to nothing (a dangling symlink)", file=path,
+                          expected="a file name, or a symlink to an existing file")
+    check_output_folder(path.parent)
+    check_output_path(path)
+
+
 def write_parquet(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | None = None,
                   metadata: dict[str, Any] | None = None) -> Path:
     """Write ``df`` atomically, with column units and ``metadata`` in the schema.
@@ -284,11 +304,11 @@ def check_table_path(path: str | Path, field: str = "--out") -> str:
     Raises
     ------
     ConfigError
-        Another suffix, or a path :func:`check_output_path` refuses (a device, a FIFO, a
-        folder).
+        Another suffix, or a path :func:`check_output_file` refuses (a device, a FIFO, a
+        folder, a dangling symlink).
     """
     path = Path(path)
-    check_output_path(path)  # a device, FIFO or folder is refused before anything else
+    check_output_file(path)  # a device, FIFO, folder or dangling link: before anything else
     fmt = TABLE_FORMATS.get(path.suffix.lower())
     if fmt is None:
         raise ConfigError(f"cannot tell the output format from the suffix {path.suffix!r}",

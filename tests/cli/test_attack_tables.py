@@ -43,3 +43,20 @@ def test_an_unknown_table_suffix_is_refused_before_any_work(argv, tmp_path, caps
     assert_error_line(rc, capsys.readouterr().err, "cannot tell the output format", ".txt",
                       ".parquet or .csv")
     assert list(tmp_path.iterdir()) == []  # nothing written, not even compare's figure
+
+
+@pytest.mark.parametrize("argv", [
+    ["collect", str(REFERENCE_RUNS), "--out", "{link}"],
+    ["comfort", "harsha9", "--out", "{link}"],
+    ["compare", "harsha9", "--out", "{tmp}/c.png", "--table", "{link}"],
+    ["export", str(next((REFERENCE_RUNS / "harsha9_rms_w0.5").iterdir())), "--out", "{link}"],
+])
+def test_an_output_that_is_a_dangling_symlink_is_refused(argv, tmp_path, capsys):
+    """A dangling symlink as the output file: the atomic rename would replace the link by a
+    file instead of writing where it points; refused in one line before any work, as
+    ``report``, ``describe --json`` and ``target`` refuse it."""
+    link = tmp_path / ("t.csv" if argv[0] != "export" else "d.yaml")
+    link.symlink_to(tmp_path / "nowhere" / "x")
+    rc = main([a.format(tmp=tmp_path, link=link) for a in argv])
+    assert_error_line(rc, capsys.readouterr().err, "dangling symlink", link.name)
+    assert link.is_symlink() and sorted(tmp_path.iterdir()) == [link]
