@@ -71,7 +71,7 @@ from seatopt.comfort.history import InputHistory, check_rate
 from seatopt.config import limits
 from seatopt.config.base import Strict
 from seatopt.errors import ConfigError
-from seatopt.io import count_rows, file_digest
+from seatopt.io import count_rows, file_digest, file_problem
 
 TIME_TOLERANCE = 0.01  # largest deviation of a time stamp from the uniform grid [sample intervals]
 MIN_EVALUATED = 1.0  # shortest record after the warm-up [s] (ISO 2631-1 MTVV needs 1 s)
@@ -129,20 +129,11 @@ class RecordInput(Strict):
         return load_record(self, base, fs=fs, warmup=warmup)
 
 
-
 def _check_file(path: Path) -> None:
     """Refuse a record path that is not a regular file, saying what it is (never opened)."""
-    if path.is_file():
-        return
-    what = ("a directory" if path.is_dir() else "a FIFO" if path.is_fifo() else
-            "a device" if path.is_char_device() or path.is_block_device() else
-            "a socket" if path.is_socket() else
-            "a symbolic link that leads nowhere (dangling or a loop)" if path.is_symlink()
-            else None)
-    if what is None:
-        raise ConfigError("record file not found", file=path, field="file")
-    raise ConfigError(f"the record is {what}, not a regular file", file=path, field="file",
-                      expected="a CSV or Parquet file")
+    if problem := file_problem(path):
+        raise ConfigError(f"the record file {problem}", file=path, field="file",
+                          expected="a CSV or Parquet file")
 
 
 def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:

@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 from seatopt.errors import ConfigError
+from seatopt.io import file_problem
 
 PACKAGE = Path(__file__).resolve().parent.parent  # the seatopt package folder
 
@@ -26,25 +27,8 @@ def config_dirs(kind: str) -> list[Path]:
     return seen
 
 
-def not_a_file(p: Path) -> str | None:
-    """Say why ``p`` cannot be read as a config file, or None for a regular file.
-
-    The reasons: missing, a directory, a FIFO, device or socket, a symlink loop. Never
-    opens ``p``.
-    """
-    import stat
-
-    try:
-        mode = os.stat(p).st_mode
-    except FileNotFoundError:
-        return "does not exist"
-    except (OSError, ValueError) as exc:  # ELOOP, ENAMETOOLONG, NUL in the path
-        return f"cannot be opened ({getattr(exc, 'strerror', None) or exc})"
-    if stat.S_ISDIR(mode):
-        return "is a directory"
-    if not stat.S_ISREG(mode):
-        return "is not a regular file (a FIFO, device or socket)"
-    return None
+# Why a path cannot be read as a config file, or None: the one file-kind classifier
+not_a_file = file_problem
 
 
 def looks_like_path(name: str) -> bool:
@@ -81,7 +65,7 @@ def resolve(name_or_path: str | Path, kind: str) -> Path:
         for ext in (".yaml", ".yml"):
             if (d / f"{text}{ext}").is_file():
                 return d / f"{text}{ext}"
-    known = sorted({p.stem for d in dirs for p in d.glob("*.y*ml")})
+    known = available(kind)
     raise ConfigError(
         f"unknown {kind[:-1]} name {text!r}",
         expected=f"one of {', '.join(known)} or a path to a .yaml file" if known else "a path",

@@ -39,8 +39,6 @@ of a missing file).
 from __future__ import annotations
 
 import hashlib
-import os
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -55,7 +53,7 @@ from seatopt.config import limits
 from seatopt.config.base import Located, Strict, validate
 from seatopt.config.yamlio import Dumper, load_yaml
 from seatopt.errors import ConfigError
-from seatopt.io import check_output_path, count_rows, write_table, write_text
+from seatopt.io import check_output_path, count_rows, file_problem, write_table, write_text
 
 FORMAT = 1
 SUFFIXES = (".csv", ".parquet")
@@ -177,25 +175,6 @@ class Target:
 def sidecar_path(table: str | Path) -> Path:
     """Return the sidecar of a target table: the same name with the suffix ``.yaml``."""
     return Path(table).with_suffix(".yaml")
-
-
-def file_problem(path: str | Path) -> str | None:
-    """Say why ``path`` cannot be read as a table or sidecar, or None; opens nothing.
-
-    A FIFO, device, socket or folder is never opened (a FIFO would block the read), and a
-    symlink loop is named as one.
-    """
-    try:
-        mode = os.stat(path).st_mode
-    except FileNotFoundError:
-        return "does not exist"
-    except (OSError, ValueError) as exc:  # a symlink loop, a NUL in the name ...
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        return f"is not a regular file ({reason})"
-    if stat.S_ISREG(mode):
-        return None
-    what = "a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
-    return f"is not a regular file ({what})"
 
 
 def _read_table(path: Path) -> tuple[pd.DataFrame, int]:

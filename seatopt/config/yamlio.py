@@ -15,7 +15,6 @@ from __future__ import annotations
 import copy
 import os
 import re
-import stat
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -24,6 +23,7 @@ import yaml
 
 from seatopt.config import limits
 from seatopt.errors import ConfigError
+from seatopt.io import file_problem
 
 MAX_DEPTH = 32  # the schema needs 5 levels; a deeper document is an error, not a recursion
 _CORE = "tag:yaml.org,2002:"
@@ -188,18 +188,9 @@ def read_text(p: Path, what: str) -> str:
     Refused without opening: a missing path, a symlink loop, a directory, a FIFO, a
     device or a socket (opening a FIFO would block; a device can be endless).
     """
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise ConfigError("no such file", file=p) from None
-    except OSError as exc:  # ELOOP (a symlink loop), ENAMETOOLONG, EACCES on a parent ...
-        raise ConfigError(f"cannot open the file ({exc.strerror})", file=p) from None
-    except ValueError:  # a NUL byte in the path
-        raise ConfigError("cannot open the file (the path holds a NUL byte)", file=repr(str(p))) from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ConfigError("is a directory", file=p, expected=what)
-    if not stat.S_ISREG(st.st_mode):
-        raise ConfigError("is not a regular file (a FIFO, device or socket)", file=p, expected=what)
+    if problem := file_problem(p):
+        raise ConfigError(f"the file {problem}", file=p, expected=what)
+    st = os.stat(p)
     cap = limits.get("yaml_bytes")
     if st.st_size > cap:
         raise ConfigError(f"the file is too large ({st.st_size} bytes; the limit is {cap}, "

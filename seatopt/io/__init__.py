@@ -6,19 +6,23 @@ so an interrupted run never leaves a half-written file under the final name
 :func:`write_table`). Parquet columns carry their units in the field metadata
 (:func:`read_metadata` reads the block back), and every page a CRC-32 checksum, which
 :func:`read_parquet` verifies: bytes changed inside a page are an error, not other
-numbers. :func:`config_hash` and :func:`digest` are the hashes of a config and of a
-frame's numbers. What every output records beside its numbers (versions, commit, code
-identity) is :mod:`seatopt.io.provenance`.
+numbers. :func:`file_problem` says what a path is without opening it (missing, a dangling
+symlink, a symlink loop, a directory, a FIFO, a device or socket, not readable), in one
+phrase per kind (:data:`FILE_KINDS`) that every reader and writer of files uses.
+:func:`config_hash` and :func:`digest` are the hashes of a config and of a frame's numbers.
+What every output records beside its numbers (versions, commit, code identity) is
+:mod:`seatopt.io.provenance`.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -106,29 +110,69 @@ def count_rows(path: str | Path) -> int:
     return max(lines - 1, 0)
 
 
-def check_output_path(path: str | Path) -> None:
+# What a path is when it is not a readable regular file: one phrase, after the file's name
+# ("the target table is a FIFO, not a regular file"), keyed by kind.
+FILE_KINDS = {"missing": "does not exist", "unreadable": "is not readable",
+              **{k: f"is a {k}, not a regular file" for k in (
+                  "dangling symlink", "symlink loop", "symlink", "directory", "FIFO", "socket", "device")}}
+_MODE_KINDS = ((stat.S_ISREG, "file"), (stat.S_ISDIR, "directory"), (stat.S_ISLNK, "symlink"),
+               (stat.S_ISFIFO, "FIFO"), (stat.S_ISSOCK, "socket"))
+
+
+def file_problem(path: str | Path | int, *, follow: bool = True,
+                 allow: Collection[str] = ()) -> str | None:
+    """Say what ``path`` is when it is not a readable regular file, or None; opens nothing.
+
+    A FIFO is never opened (a read would block), nor a device (it can be endless).
+
+    Parameters
+    ----------
+    path : str, Path or int
+        The path, or an open file descriptor (then ``follow`` must be true).
+    follow : bool
+        Follow a symlink (False: a symlink is itself refused, as ``"symlink"``).
+    allow : collection of str
+        Kinds of :data:`FILE_KINDS` that are no problem here (an output may be missing).
+
+    Returns
+    -------
+    str or None
+        The phrase of :data:`FILE_KINDS` for its kind, or ``"cannot be examined
+        (<reason>)"`` (a name too long, a NUL character); None for a readable regular
+        file or a kind in ``allow``.
+    """
+    try:
+        mode = os.stat(path, follow_symlinks=follow).st_mode
+    except (FileNotFoundError, NotADirectoryError):  # missing, or a file on its path
+        kind = "dangling symlink" if os.path.islink(path) else "missing"
+    except OSError as exc:  # ELOOP, EACCES (a folder on its path not searchable), ENAMETOOLONG
+        kind = {errno.ELOOP: "symlink loop", errno.EACCES: "unreadable"}.get(
+            exc.errno or 0, f"cannot be examined ({_reason(exc)})")
+    except ValueError:  # os.stat refuses a NUL character: no file name may hold one
+        kind = "cannot be examined (the name holds a NUL character)"
+    else:
+        kind = next((k for is_kind, k in _MODE_KINDS if is_kind(mode)), "device")
+        if kind == "file" and not isinstance(path, int) and not os.access(path, os.R_OK):
+            kind = "unreadable"
+    return None if kind == "file" or kind in allow else FILE_KINDS.get(kind, kind)
+
+
+def check_output_path(path: str | Path, *, dangling: bool = True) -> None:
     """Refuse an output path that exists and is not a regular file.
 
-    Such a path is a device such as ``/dev/full`` or ``/dev/null``, a FIFO, a socket or a
-    directory: the atomic rename would replace it by a regular file.
+    Such a path is a device such as ``/dev/full`` or ``/dev/null``, a FIFO, a socket, a
+    directory or a symlink loop (:func:`file_problem`): the atomic rename would replace it
+    by a regular file. A symlink to nothing is refused too unless ``dangling``.
 
     Raises
     ------
     OutputError
         The path is not a regular file, or cannot be examined.
     """
-    path = Path(path)
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        return
-    except OSError as exc:  # a symlink loop, a parent that is a file ...
-        raise OutputError(f"cannot write output ({_reason(exc)})", file=path) from None
-    if stat.S_ISDIR(st.st_mode):
-        raise OutputError("the output is a directory", file=path, expected="a file name")
-    if not stat.S_ISREG(st.st_mode):
-        raise OutputError("the output is not a regular file (a device, FIFO or socket); refusing "
-                          "to replace it", file=path, expected="a regular file name")
+    allow = {"missing", "unreadable"} | ({"dangling symlink"} if dangling else set())
+    if problem := file_problem(path, allow=allow):
+        raise OutputError(f"the output {problem}; refusing to replace it", file=path,
+                          expected="a regular file name")
 
 
 def folder_problem(folder: str | Path) -> str | None:
@@ -185,12 +229,8 @@ def check_output_file(path: str | Path) -> None:
     OutputError
         One of those, naming the path.
     """
-    path = Path(path)
-    if path.is_symlink() and not path.exists():
-        raise OutputError("the output is a symlink to nothing (a dangling symlink)", file=path,
-                          expected="a file name, or a symlink to an existing file")
-    check_output_folder(path.parent)
-    check_output_path(path)
+    check_output_path(path, dangling=False)
+    check_output_folder(Path(path).parent)
 
 
 def write_parquet(df: pd.DataFrame, path: str | Path, *, units: dict[str, str] | None = None,

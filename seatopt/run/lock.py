@@ -20,11 +20,11 @@ import contextlib
 import fcntl
 import os
 import shutil
-import stat
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from seatopt.errors import OutputError, SeatoptError
+from seatopt.io import file_problem
 
 
 class RunFolderBusyError(SeatoptError):
@@ -37,22 +37,19 @@ def _open_lock(path: Path) -> int:
     A ``.lock`` planted as a link to a file elsewhere would otherwise be truncated and get
     a pid written into it; a FIFO or device is refused before it is opened.
     """
-    def refuse(what: str) -> OutputError:
-        return OutputError(f"the run folder's .lock is not a regular file ({what}); nothing was "
-                           "done. Remove it if no seatopt process is running here", file=path)
+    def refuse(problem: str) -> OutputError:
+        return OutputError(f"the run folder's .lock {problem}; nothing was done. Remove it if no "
+                           "seatopt process is running here", file=path)
 
-    with contextlib.suppress(FileNotFoundError):
-        kind = _kind(os.lstat(path).st_mode)
-        if kind:
-            raise refuse(kind)  # refused without opening (a FIFO or device is never opened)
+    if problem := file_problem(path, follow=False, allow=("missing",)):
+        raise refuse(problem)  # refused without opening (a FIFO or device is never opened)
     try:
         fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
     except OSError as exc:  # ELOOP: a symlink put there since; EISDIR, ENXIO ...
-        raise refuse(exc.strerror or type(exc).__name__) from None
-    kind = _kind(os.fstat(fd).st_mode)
-    if kind:
+        raise refuse(f"cannot be opened ({exc.strerror or type(exc).__name__})") from None
+    if problem := file_problem(fd):  # a FIFO or device put there since
         os.close(fd)
-        raise refuse(kind)
+        raise refuse(problem)
     return fd
 
 
@@ -85,14 +82,6 @@ def _clear(folder: Path, keep: str) -> None:
             shutil.rmtree(entry)
         else:
             entry.unlink()
-
-
-def _kind(mode: int) -> str | None:
-    """None for a regular file, else what the mode says it is."""
-    if stat.S_ISREG(mode):
-        return None
-    return ("a symlink" if stat.S_ISLNK(mode) else "a folder" if stat.S_ISDIR(mode)
-            else "a FIFO" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode) else "a device")
 
 
 @contextlib.contextmanager

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import os
-import stat
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,7 @@ import pandas as pd
 from seatopt.config import limits
 from seatopt.config.yamlio import read_text
 from seatopt.errors import ConfigError
-from seatopt.io import read_metadata, read_parquet
+from seatopt.io import file_problem, read_metadata, read_parquet
 
 __all__ = ["find_folders", "read_record", "read_table"]
 
@@ -100,15 +99,8 @@ def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int =
     import pyarrow.parquet as pq
 
     path = Path(path)
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise ConfigError("missing", file=path, expected="the table seatopt wrote") from None
-    except (OSError, ValueError) as exc:
-        raise ConfigError(f"cannot open the file ({getattr(exc, 'strerror', None) or exc})",
-                          file=path) from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ConfigError("is not a regular file", file=path, expected="a Parquet table")
+    if problem := file_problem(path):
+        raise ConfigError(f"the table {problem}", file=path, expected="the Parquet table seatopt wrote")
     try:
         meta = pq.ParquetFile(path).metadata
         rows, names = int(meta.num_rows), set(meta.schema.names)

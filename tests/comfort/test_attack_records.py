@@ -105,8 +105,8 @@ def test_a_repeated_column_name_is_ambiguous(tmp_path):
 
 @pytest.mark.parametrize("kind", ["directory", "fifo", "device", "loop", "dangling"])
 def test_a_record_that_is_no_regular_file_is_named_for_what_it_is(tmp_path, kind):
-    """A directory, a FIFO, /dev/zero, a symlink loop: "record file not found" (untrue: the
-    name exists); never opened (a FIFO would hang)."""
+    """A directory, a FIFO, /dev/zero, a symlink loop, a dangling symlink: named (before:
+    "record file not found", untrue: the name exists); never opened (a FIFO would hang)."""
     path = tmp_path / "rec.csv"
     if kind == "directory":
         path.mkdir()
@@ -119,7 +119,7 @@ def test_a_record_that_is_no_regular_file_is_named_for_what_it_is(tmp_path, kind
     else:
         path.symlink_to(tmp_path / "nothing.csv")
     words = {"directory": "a directory", "fifo": "a FIFO", "device": "a device",
-             "loop": "leads nowhere", "dangling": "leads nowhere"}[kind]
+             "loop": "a symlink loop", "dangling": "a dangling symlink"}[kind]
     refused(tmp_path, "rec.csv", words, "not a regular file", field="file")
     with pytest.raises(ConfigError, match="not a regular file"):
         spec("rec.csv").prepare(tmp_path)

@@ -112,7 +112,7 @@ def test_parquet_records_scale_and_relative_paths(tmp_path):
     h = load_record(spec("data/floor.parquet", scale=9.80665), tmp_path)  # resolved on base
     want = sines(h.t, 0, highpass_gain(F, 0.1))
     assert np.abs(h.disp - want)[away(h.t) >= 30].max() < 1e-5 * np.abs(want).max()
-    with pytest.raises(ConfigError, match="not found"):
+    with pytest.raises(ConfigError, match="does not exist"):
         load_record(spec("data/floor.parquet"), sub)  # relative to the naming file's folder
 
 
@@ -186,7 +186,7 @@ def test_missing_column_unknown_quantity_missing_file_and_too_large(tmp_path, mo
     one_line(e.value, "quantity", "acceleration")
     with pytest.raises(ConfigError) as e:
         load_record(spec("nope.csv"), tmp_path)
-    one_line(e.value, "record file not found", "nope.csv")
+    one_line(e.value, "record file does not exist", "nope.csv")
     monkeypatch.setenv("SEATOPT_MAX_RECORD_SAMPLES", "1000")
     with pytest.raises(ConfigError) as e:
         load_record(spec(name), tmp_path)

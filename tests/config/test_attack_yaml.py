@@ -181,7 +181,7 @@ PATHS = {
     "dev-urandom": (lambda t: Path("/dev/urandom"), "not a regular file"),
     "dev-full": (lambda t: Path("/dev/full"), "not a regular file"),
     "proc-self-mem": (lambda t: Path("/proc/self/mem"), ""),
-    "symlink-loop": (_loop, "symbolic links"), "self-symlink": (_self_loop, "symbolic links"),
+    "symlink-loop": (_loop, "symlink loop"), "self-symlink": (_self_loop, "symlink loop"),
     "dangling-symlink": (_dangling, ""), "directory": (_directory, "directory"),
     "huge-file": (_huge, "too large"), "name-too-long": (_long_name, ""),
     "parent-is-a-file": (_not_a_dir_parent, ""),

@@ -65,7 +65,7 @@ CASES = [
     Case("not-a-mapping", "- a\n- b\n", None, None, ("mapping", "found list"), head=False),
     Case("directory-as-config", "", None, None, ("is a directory", "expected a YAML file"),
          config="adir", target="adir"),
-    Case("missing-config", "", None, None, ("no such file",), config="missing.yaml", target="missing.yaml"),
+    Case("missing-config", "", None, None, ("does not exist",), config="missing.yaml", target="missing.yaml"),
     Case("duplicate-top-key", "name: again\n", "name", 4, ("duplicate key", "first written on line 2")),
     # ------------------------------------------------------------------ keys and types
     Case("unknown-key", "nmae: x\n", "nmae", 4, ("unknown key", "allowed here", "name")),
