@@ -141,15 +141,13 @@ def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
     import pandas as pd
 
     _check_file(path)
+    parquet = path.suffix.lower() == ".parquet"
+    wanted = (("time", spec.time), ("column", spec.column))
     try:
-        rows = count_rows(path)
-    except Exception as exc:  # unreadable file or Parquet footer
-        raise ConfigError(f"cannot read the record ({exc.__class__.__name__}: {exc})",
-                          file=path) from None
-    if rows > limits.get("record_samples"):
-        raise ConfigError(limits.message("record_samples", rows), file=path)
-    try:
-        if path.suffix.lower() == ".parquet":
+        rows = count_rows(path)  # unreadable file or Parquet footer: the except below
+        if rows > limits.get("record_samples"):
+            raise ConfigError(limits.message("record_samples", rows), file=path)
+        if parquet:
             import pyarrow.parquet as pq
 
             names = pq.read_schema(path).names
@@ -157,37 +155,32 @@ def _read(spec: RecordInput, path: Path) -> tuple[np.ndarray, np.ndarray]:
             # the header as written (read_csv renames a repeated name "x" to "x.1")
             names = [str(c) for c in pd.read_csv(path, nrows=1, header=None,
                                                  dtype=str).iloc[0].tolist()]
-    except Exception as exc:
-        raise ConfigError(f"cannot read the record ({exc.__class__.__name__}: {exc})",
-                          file=path) from None
-    for field, col in (("time", spec.time), ("column", spec.column)):
-        if names.count(col) > 1:
-            raise ConfigError(f"column {col!r} appears {names.count(col)} times: which one is "
-                              "meant is ambiguous", file=path, field=field,
-                              expected="each column name once")
-    for field, col in (("time", spec.time), ("column", spec.column)):
-        if col not in names:
-            raise ConfigError(f"column {col!r} is missing", file=path, field=field,
-                              expected=f"a column named {col!r}",
-                              found="columns " + ", ".join(map(str, names[:20])))
-    try:
-        if path.suffix.lower() == ".parquet":
-            df = pd.read_parquet(path, columns=list(dict.fromkeys([spec.time, spec.column])))
-        else:
-            df = pd.read_csv(path, usecols=list(dict.fromkeys([spec.time, spec.column])))
+        for field, col in wanted:
+            if names.count(col) > 1:
+                raise ConfigError(f"column {col!r} appears {names.count(col)} times: which one is "
+                                  "meant is ambiguous", file=path, field=field,
+                                  expected="each column name once")
+        for field, col in wanted:
+            if col not in names:
+                raise ConfigError(f"column {col!r} is missing", file=path, field=field,
+                                  expected=f"a column named {col!r}",
+                                  found="columns " + ", ".join(map(str, names[:20])))
+        usecols = list(dict.fromkeys([spec.time, spec.column]))
+        df = pd.read_parquet(path, columns=usecols) if parquet else pd.read_csv(path, usecols=usecols)
+    except ConfigError:
+        raise
     except Exception as exc:
         raise ConfigError(f"cannot read the record ({exc.__class__.__name__}: {exc})",
                           file=path) from None
     out = []
-    for field, col in (("time", spec.time), ("column", spec.column)):
+    for field, col in wanted:
         values = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
         bad = ~np.isfinite(values)
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raw = df[col].iloc[i]
             raw = float(raw) if isinstance(raw, (float, np.floating)) else raw
-            where = f"data row {i + 1}" + (f" (line {i + 2})" if path.suffix.lower() != ".parquet"
-                                            else "")
+            where = f"data row {i + 1}" + ("" if parquet else f" (line {i + 2})")
             raise ConfigError(f"column {col!r} must hold finite numbers; {where} holds "
                               f"{raw!r}", file=path, field=field)
         out.append(values)

@@ -62,11 +62,7 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
     if len(body) > 40:  # also keeps clear of Python's 4300-digit conversion limit
         raise yaml.constructor.ConstructorError(None, None, f"integer with {len(body)} digits is too "
                                                 "large", node.start_mark)
-    if body.startswith("0o"):
-        return sign * int(body[2:], 8)
-    if body.startswith("0x"):
-        return sign * int(body[2:], 16)
-    return sign * int(body, 10)
+    return sign * int(body, {"0o": 8, "0x": 16}.get(body[:2], 10))  # int() takes the prefix
 
 
 def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
@@ -126,8 +122,7 @@ def _index_lines(node: yaml.Node, path: tuple, lines: FileLines, file: str,
         # An alias: refusing it keeps reading linear (no "billion laughs" expansion);
         # seatopt's own reuse mechanism is `extends`.
         raise ConfigError("YAML anchors and aliases (&name / *name) are not supported; use 'extends'",
-                          file=file, field=".".join(map(str, path)) or None,
-                          line=node.start_mark.line + 1)
+                          file=file, field=field, line=node.start_mark.line + 1)
     if isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
         visited.add(id(node))
     lines.setdefault(path, node.start_mark.line + 1)

@@ -17,15 +17,14 @@ from tqdm import tqdm
 
 BAR = ("{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} seed-generations "
        "[{elapsed}<{remaining}]{postfix}")
-PLAIN = ("{desc}: {percentage:3.0f}% of {total_fmt} seed-generations, {elapsed} elapsed, "
-         "{remaining} left{postfix}")
+_COUNTS = "{desc}: {percentage:3.0f}% of {total_fmt} seed-generations, {elapsed} elapsed, "
+PLAIN = _COUNTS + "{remaining} left{postfix}"
 STATUS_EVERY_S = 30.0  # seconds between plain status lines, by default [s]
 # Before this share is done the time left is not extrapolated: the first generations of a
 # new model include compiling its kernels (tens of seconds), which a linear estimate would
 # spread over the whole run (an estimate of hours for a run of a minute).
 EARLY_SHARE = 0.05
-EARLY = ("{desc}: {percentage:3.0f}% of {total_fmt} seed-generations, {elapsed} elapsed, "
-         "time left not yet known{postfix}")
+EARLY = _COUNTS + "time left not yet known{postfix}"
 
 
 class Progress:

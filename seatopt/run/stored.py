@@ -101,21 +101,17 @@ def read_table(path: str | Path, columns: Iterable[str] = (), *, min_rows: int =
     path = Path(path)
     if problem := file_problem(path):
         raise ConfigError(f"the table {problem}", file=path, expected="the Parquet table seatopt wrote")
-    try:
-        meta = pq.ParquetFile(path).metadata
+    try:  # the ConfigErrors raised inside are neither OSError nor ArrowException
+        meta = pq.ParquetFile(path).metadata  # the footer alone: checked before reading
         rows, names = int(meta.num_rows), set(meta.schema.names)
-    except (OSError, pa.ArrowException) as exc:
-        raise ConfigError(f"not a readable Parquet file ({' '.join(str(exc).split())[:120]})",
-                          file=path, expected="the table seatopt wrote") from None
-    if limit and rows > limits.get("table_rows"):
-        raise ConfigError(limits.message("table_rows", rows), file=path)
-    if rows < min_rows:
-        raise ConfigError(f"holds {rows} row(s)", file=path, expected=f"at least {min_rows}")
-    missing = [c for c in columns if c not in names]
-    if missing:
-        raise ConfigError(f"has no column {', '.join(missing)}", file=path,
-                          expected="the table seatopt wrote")
-    try:
+        if limit and rows > limits.get("table_rows"):
+            raise ConfigError(limits.message("table_rows", rows), file=path)
+        if rows < min_rows:
+            raise ConfigError(f"holds {rows} row(s)", file=path, expected=f"at least {min_rows}")
+        missing = [c for c in columns if c not in names]
+        if missing:
+            raise ConfigError(f"has no column {', '.join(missing)}", file=path,
+                              expected="the table seatopt wrote")
         df = read_parquet(path)  # a stored table, its pages' checksums verified
         df.attrs["units"] = read_metadata(path).get("units", {})
     except (OSError, pa.ArrowException) as exc:
