@@ -98,8 +98,6 @@ def count_rows(path: str | Path) -> int:
     """
     path = Path(path)
     if path.suffix.lower() == ".parquet":
-        import pyarrow.parquet as pq
-
         return int(pq.ParquetFile(path).metadata.num_rows)
     lines, last = 0, b"\n"
     with open(path, "rb") as fh:
@@ -210,8 +208,7 @@ def check_output_folder(folder: str | Path, files: tuple[str, ...] = ()) -> None
     inside it that :func:`check_output_path` refuses. Creates nothing.
     """
     folder = Path(folder)
-    problem = folder_problem(folder)
-    if problem:
+    if problem := folder_problem(folder):
         raise OutputError(f"the output folder cannot be written: {problem}", file=folder)
     for name in files:
         check_output_path(folder / name)

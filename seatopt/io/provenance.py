@@ -57,11 +57,10 @@ def source_hash() -> str:
 
     Each file enters by its path relative to the package and its content.
     """
-    root = PACKAGE
     h = hashlib.sha256()
     for sub in NUMERIC_SUBPACKAGES:
-        for f in sorted((root / sub).rglob("*.py")):
-            h.update(f.relative_to(root).as_posix().encode() + b"\0")
+        for f in sorted((PACKAGE / sub).rglob("*.py")):
+            h.update(f.relative_to(PACKAGE).as_posix().encode() + b"\0")
             h.update(f.read_bytes() + b"\0")
     return h.hexdigest()[:16]
 

@@ -158,17 +158,14 @@ def _stop(procs: list) -> None:
             proc.kill()
 
 
-class _PoolReport:
-    """``report`` inside a pool worker: events go to the parent through a queue.
+def _pool_report(event: Event) -> None:
+    """``report`` inside a pool worker: send ``event`` to the parent through the queue.
 
     A worker whose parent died (killed, out of memory) stops here instead of running on.
     """
-
-    def __call__(self, event: Event) -> None:
-        """Send ``event`` to the parent, or exit if the parent is gone."""
-        if os.getppid() != _PARENT:
-            os._exit(1)
-        _QUEUE.put(event)
+    if os.getppid() != _PARENT:
+        os._exit(1)
+    _QUEUE.put(event)
 
 
 def _drain(q: Any, on_event: Callable[[Event], None], wait_s: float = 0.0) -> None:
@@ -185,8 +182,7 @@ class ProcessExecutor:
     """A local pool of processes (all cores by default); nothing to start beforehand."""
 
     def __init__(self, workers: int | None = None) -> None:
-        if workers is None:
-            workers = default_workers()
+        workers = default_workers() if workers is None else workers
         if workers < 1:
             raise ConfigError("the number of workers must be >= 1", field="--workers", found=str(workers))
         self.workers = workers
@@ -207,7 +203,7 @@ class ProcessExecutor:
         pool = ProcessPoolExecutor(max_workers=min(self.workers, len(tasks)), mp_context=ctx,
                                    initializer=_pool_init, initargs=(events, os.getpid()))
         try:
-            index = {pool.submit(_pool_task, fn, *args, report=_PoolReport()): i
+            index = {pool.submit(_pool_task, fn, *args, report=_pool_report): i
                      for i, (fn, args) in enumerate(tasks)}
             pending = set(index)
             while pending:
@@ -431,6 +427,5 @@ def make_executor(workers: int | None = None, scheduler: str | None = None) -> E
     if scheduler:
         return EXECUTORS["dask"](scheduler)
     workers = default_workers() if workers is None else workers
-    if workers < 1:
-        raise ConfigError("the number of workers must be >= 1", field="--workers", found=str(workers))
+    # workers < 1: refused by the process executor
     return EXECUTORS["serial"]() if workers == 1 else EXECUTORS["process"](workers)
