@@ -222,9 +222,7 @@ def load_target(path: str | Path) -> Target:
     meta = _read_sidecar(path)
     df, first = _read_table(path)
     _check_columns(df, path)
-    cols: dict[str, np.ndarray] = {}
-    for c in df.columns:
-        cols[c] = _numbers(df[c], path, c, first)
+    cols = {c: _numbers(df[c], path, c, first) for c in df.columns}
     _check_curve(cols, path, first, meta.unit)
     return Target(path, meta.quantity, meta.unit, meta.source, meta.description,
                   cols["frequency"], cols["modulus"], cols.get("phase"), cols.get("lower"),
@@ -364,14 +362,11 @@ def write_target(path: str | Path, frequency: Any, modulus: Any, *, quantity: st
                           found=", ".join(f"{k} {n}" for k, n in sizes.items()))
     for k, a in arrays.items():  # the checks of load_target, before anything is written
         _numbers(pd.Series(a), path, k, 0)
-    _check_columns(pd.DataFrame(arrays), path)
-    _check_curve(arrays, path, 0, unit)
     df = pd.DataFrame(arrays)
-    meta = {"seatopt_target": FORMAT, "quantity": quantity, "unit": unit, "source": source}
-    if description:
-        meta["description"] = description
-    if output:
-        meta["output"] = output
+    _check_columns(df, path)
+    _check_curve(arrays, path, 0, unit)
+    meta = {"seatopt_target": FORMAT, "quantity": quantity, "unit": unit, "source": source,
+            **{k: v for k, v in (("description", description), ("output", output)) if v}}
     validate(Sidecar, meta, file=sidecar_path(path))  # refuse a bad sidecar before writing
     for out in (path, sidecar_path(path)):  # both writable before either is written
         check_output_path(out)

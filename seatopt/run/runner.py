@@ -29,6 +29,7 @@ import json
 import os
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -398,12 +399,10 @@ def curves(exp: Resolved, optima: pd.DataFrame) -> pd.DataFrame:
     labels = ["nominal"] + ["optimum"] * len(optima)
     seed = [-1] + optima["seed"].tolist()
     best = [False] + (optima["objective"] == optima["objective"].min()).tolist()
-    frames = []
-    for i in range(X.shape[0]):
-        frames.append(pd.DataFrame({
-            "design": labels[i], "seed": seed[i], "is_best": best[i], "freq_hz": f,
-            **{o: H[i, j] for j, o in enumerate(fr.outputs)}}))
-    out = pd.concat(frames, ignore_index=True)
+    # one block of rows per design, the grid within it
+    out = pd.DataFrame({"design": np.repeat(labels, f.size), "seed": np.repeat(seed, f.size),
+                        "is_best": np.repeat(best, f.size), "freq_hz": np.tile(f, len(labels)),
+                        **{o: H[:, j].ravel() for j, o in enumerate(fr.outputs)}})
     out.attrs["units"] = dict(fr.units)
     return out
 
@@ -413,8 +412,7 @@ def check_writable(exp: Resolved) -> None:
 
     This runs before any work and creates nothing.
     """
-    problem = folder_problem(exp.run_dir)  # a file, a read-only parent, a dangling symlink, a loop
-    if problem:
+    if problem := folder_problem(exp.run_dir):  # a file, a read-only parent, a dangling symlink, a loop
         raise exp.error(("output",), f"the output folder cannot be written: {problem}",
                         found=str(exp.config.output))
     check_not_linked(exp.run_dir)  # a run folder planted as a symlink to elsewhere
@@ -674,9 +672,7 @@ def _run(exps: list[Resolved], executor: Executor, progress: Callable[[str], Non
         live = progress is print and sys.stderr.isatty()
     bar = Progress(sum(total.values()), emit=progress if n_seeds else None, live=bool(live),
                    desc=f"{len(work)} {label}(s)")
-    units_left: dict[int, int] = {}
-    for i, _ in units_:
-        units_left[i] = units_left.get(i, 0) + 1
+    units_left = Counter(i for i, _ in units_)  # per experiment, its units not yet finished
     seeds_done = [0]
     runs = {i: SeedRuns() for i, _ in work}
     results: dict[int, RunResult] = {}
