@@ -322,7 +322,7 @@ def test_input_files_are_relative_to_the_experiment_and_in_the_run_id(tmp_path):
     ("{output: sth, aggregate: vdv, weighting: Wk, duration: 10, spectrum: {kind: record, file: f.csv, "
      "column: a, quantity: acceleration}}", "duration", "own length"),
     ("{output: sth, aggregate: vdv, weighting: Wk, spectrum: {kind: record, file: nope.csv, "
-     "column: a, quantity: acceleration}}", "file", "not found"),
+     "column: a, quantity: acceleration}}", "file", "does not exist"),
 ])
 def test_bad_time_domain_options_are_one_located_line(tmp_path, capsys, bad, field, says):
     pd.DataFrame({"t": np.arange(2000) / 100, "a": np.zeros(2000)}).to_csv(tmp_path / "f.csv", index=False)
