@@ -15,50 +15,38 @@ from seatopt.errors import OutputError
 from seatopt.io import FILE_KINDS, check_output_file, check_output_path, file_problem
 
 
-def _fifo(tmp: Path) -> Path:
-    os.mkfifo(tmp / "p")
-    return tmp / "p"
+def _bind(p: Path) -> None:
+    with socket.socket(socket.AF_UNIX) as s:
+        s.bind(str(p))
 
 
-def _socket(tmp: Path) -> Path:
-    s = socket.socket(socket.AF_UNIX)
-    s.bind(str(tmp / "s"))
-    s.close()
-    return tmp / "s"
+def _file_on_the_path(p: Path) -> None:
+    p.parent.rmdir()
+    p.parent.write_text("x")
 
 
-def _loop(tmp: Path) -> Path:
-    (tmp / "a").symlink_to(tmp / "b")
-    (tmp / "b").symlink_to(tmp / "a")
-    return tmp / "a"
-
-
-def _dangling(tmp: Path) -> Path:
-    (tmp / "l").symlink_to(tmp / "nowhere")
-    return tmp / "l"
-
-
-def _file_on_the_path(tmp: Path) -> Path:
-    (tmp / "f").write_text("x")
-    return tmp / "f" / "g"
-
-
-KINDS = {  # kind -> (how to make it, the words its phrase must hold)
-    "missing": (lambda t: t / "none.csv", "does not exist"),
+KINDS = {  # kind -> (how to make it at the path <tmp>/d/x, the words its phrase must hold)
+    "missing": (lambda p: None, "does not exist"),
     "file on the path": (_file_on_the_path, "does not exist"),
-    "dangling symlink": (_dangling, "dangling symlink"),
-    "symlink loop": (_loop, "symlink loop"),
-    "directory": (lambda t: t, "directory"),
-    "FIFO": (_fifo, "FIFO"),
-    "socket": (_socket, "socket"),
-    "device": (lambda t: Path("/dev/null"), "device"),
+    "dangling symlink": (lambda p: p.symlink_to(p.parent / "nowhere"), "dangling symlink"),
+    "symlink loop": (lambda p: p.symlink_to(p), "symlink loop"),
+    "directory": (lambda p: p.mkdir(), "directory"),
+    "FIFO": (os.mkfifo, "FIFO"),
+    "socket": (_bind, "socket"),
+    "device": (lambda p: p.symlink_to("/dev/null"), "device"),
 }
+
+
+def _made(kind: str, tmp: Path) -> Path:
+    (tmp / "d").mkdir()
+    KINDS[kind][0](tmp / "d" / "x")
+    return tmp / "d" / "x"
 
 
 @pytest.mark.parametrize("kind", list(KINDS))
 def test_each_kind_is_named_by_its_phrase(kind, tmp_path):
-    make, words = KINDS[kind]
-    problem = file_problem(make(tmp_path))
+    problem = file_problem(_made(kind, tmp_path))
+    words = KINDS[kind][1]
     assert problem is not None and words in problem, problem
     assert problem in FILE_KINDS.values()
     if kind not in ("missing", "file on the path"):
@@ -75,7 +63,7 @@ def test_a_readable_regular_file_is_no_problem_and_a_symlink_is_one_only_unfollo
 
 
 def test_an_open_descriptor_is_classified_by_what_it_is(tmp_path):
-    fd = os.open(_fifo(tmp_path), os.O_RDWR | os.O_NONBLOCK)
+    fd = os.open(_made("FIFO", tmp_path), os.O_RDWR | os.O_NONBLOCK)
     try:
         assert file_problem(fd) == "is a FIFO, not a regular file"
     finally:
@@ -98,9 +86,11 @@ def test_an_unreadable_file_is_named_so(tmp_path):
 
 def test_an_output_may_replace_a_file_or_a_dangling_link_but_not_a_fifo(tmp_path):
     check_output_path(tmp_path / "new.csv")
-    check_output_path(_dangling(tmp_path))  # the atomic rename replaces the link
+    link = tmp_path / "l"
+    link.symlink_to(tmp_path / "nowhere")
+    check_output_path(link)  # the atomic rename replaces the link
     with pytest.raises(OutputError, match="the output is a dangling symlink") as e:
-        check_output_file(tmp_path / "l")  # an output file named by a user: refused
-    assert e.value.file == str(tmp_path / "l")
+        check_output_file(link)  # an output file named by a user: refused
+    assert e.value.file == str(link)
     with pytest.raises(OutputError, match="the output is a FIFO, not a regular file"):
-        check_output_path(_fifo(tmp_path))
+        check_output_path(_made("FIFO", tmp_path))
