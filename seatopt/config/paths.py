@@ -60,11 +60,9 @@ def resolve(name_or_path: str | Path, kind: str) -> Path:
     text = str(name_or_path)
     if isinstance(name_or_path, Path) or looks_like_path(text):
         return Path(text)
-    dirs = config_dirs(kind)
-    for d in dirs:
-        for ext in (".yaml", ".yml"):
-            if (d / f"{text}{ext}").is_file():
-                return d / f"{text}{ext}"
+    for found in (d / f"{text}{ext}" for d in config_dirs(kind) for ext in (".yaml", ".yml")):
+        if found.is_file():
+            return found
     known = available(kind)
     raise ConfigError(
         f"unknown {kind[:-1]} name {text!r}",

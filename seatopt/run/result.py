@@ -217,9 +217,7 @@ class RunResult:
         X += [r[exp.names].to_numpy(float) for r in rows]
         y0, u = "", unit_suffix(exp.objective_unit)
         if nominal:
-
-            obj = Problem(exp)
-            y0 = f", y = {float(obj.evaluate(np.asarray(X[0], float)[None, :])[0][0, 0]):.4g}{u}"
+            y0 = f", y = {float(Problem(exp).evaluate(np.asarray(X[0], float)[None, :])[0][0, 0]):.4g}{u}"
         labels = ([f"nominal{y0}"] if nominal else []) + [
             f"seed {s}, y = {float(r['objective']):.4g}{u}" for s, r in zip(chosen, rows, strict=True)]
         params = pd.DataFrame(np.vstack(X), columns=exp.names)
