@@ -39,8 +39,6 @@ of a missing file).
 from __future__ import annotations
 
 import hashlib
-import os
-import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -55,7 +53,7 @@ from seatopt.config import limits
 from seatopt.config.base import Located, Strict, validate
 from seatopt.config.yamlio import Dumper, load_yaml
 from seatopt.errors import ConfigError
-from seatopt.io import check_output_path, count_rows, write_table, write_text
+from seatopt.io import check_output_path, count_rows, file_problem, write_table, write_text
 
 FORMAT = 1
 SUFFIXES = (".csv", ".parquet")
@@ -179,25 +177,6 @@ def sidecar_path(table: str | Path) -> Path:
     return Path(table).with_suffix(".yaml")
 
 
-def file_problem(path: str | Path) -> str | None:
-    """Say why ``path`` cannot be read as a table or sidecar, or None; opens nothing.
-
-    A FIFO, device, socket or folder is never opened (a FIFO would block the read), and a
-    symlink loop is named as one.
-    """
-    try:
-        mode = os.stat(path).st_mode
-    except FileNotFoundError:
-        return "does not exist"
-    except (OSError, ValueError) as exc:  # a symlink loop, a NUL in the name ...
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        return f"is not a regular file ({reason})"
-    if stat.S_ISREG(mode):
-        return None
-    what = "a folder" if stat.S_ISDIR(mode) else "a FIFO" if stat.S_ISFIFO(mode) else "a device or socket"
-    return f"is not a regular file ({what})"
-
-
 def _read_table(path: Path) -> tuple[pd.DataFrame, int]:
     """Read the table, and the line offset of its first data row.
 
@@ -243,9 +222,7 @@ def load_target(path: str | Path) -> Target:
     meta = _read_sidecar(path)
     df, first = _read_table(path)
     _check_columns(df, path)
-    cols: dict[str, np.ndarray] = {}
-    for c in df.columns:
-        cols[c] = _numbers(df[c], path, c, first)
+    cols = {c: _numbers(df[c], path, c, first) for c in df.columns}
     _check_curve(cols, path, first, meta.unit)
     return Target(path, meta.quantity, meta.unit, meta.source, meta.description,
                   cols["frequency"], cols["modulus"], cols.get("phase"), cols.get("lower"),
@@ -385,14 +362,11 @@ def write_target(path: str | Path, frequency: Any, modulus: Any, *, quantity: st
                           found=", ".join(f"{k} {n}" for k, n in sizes.items()))
     for k, a in arrays.items():  # the checks of load_target, before anything is written
         _numbers(pd.Series(a), path, k, 0)
-    _check_columns(pd.DataFrame(arrays), path)
-    _check_curve(arrays, path, 0, unit)
     df = pd.DataFrame(arrays)
-    meta = {"seatopt_target": FORMAT, "quantity": quantity, "unit": unit, "source": source}
-    if description:
-        meta["description"] = description
-    if output:
-        meta["output"] = output
+    _check_columns(df, path)
+    _check_curve(arrays, path, 0, unit)
+    meta = {"seatopt_target": FORMAT, "quantity": quantity, "unit": unit, "source": source,
+            **{k: v for k, v in (("description", description), ("output", output)) if v}}
     validate(Sidecar, meta, file=sidecar_path(path))  # refuse a bad sidecar before writing
     for out in (path, sidecar_path(path)):  # both writable before either is written
         check_output_path(out)
