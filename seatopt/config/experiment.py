@@ -7,7 +7,7 @@ optimizer (:mod:`seatopt.config.optimizer`).
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 import pydantic
 from pydantic import Field, field_validator, model_validator
@@ -104,16 +104,10 @@ class Occupants(Strict):
     members: Annotated[dict[str, Occupant], pydantic.AfterValidator(check_term_names)] = Field(
         min_length=1)
     source: str = Field(default="", description="where the figures come from")
-    masses: list[str] | None = Field(
-        default=None, description="the mass parameters body_mass scales (default: every "
-        "parameter of kind mass; name the body's segments when the model also has a seat mass)")
-
-    @pydantic.model_serializer(mode="wrap")
-    def _dump(self, handler: Any) -> dict:
-        out = handler(self)
-        if out.get("masses") is None:  # not given: dumps (and hashes) as before it existed
-            out.pop("masses", None)
-        return out
+    masses: list[str] | None = Field(  # not given: not dumped (it hashes as before it existed)
+        default=None, exclude_if=lambda v: v is None, description="the mass parameters body_mass "
+        "scales (default: every parameter of kind mass; name the body's segments when the model "
+        "also has a seat mass)")
 
     @model_validator(mode="after")
     def _reference(self) -> Occupants:
@@ -135,12 +129,14 @@ class Experiment(Strict):
     model: ModelRef
     variables: dict[str, Variable] = Field(min_length=1)
     objective: Objective
-    outputs: dict[str, Output] = Field(
-        default_factory=dict, description="outputs added to the model's (DOFs and inputs)")
-    load_cases: dict[str, LoadCase] = Field(default_factory=dict)
+    # Sections not used are not dumped: an experiment without them dumps (and hashes)
+    # exactly as before they existed.
+    outputs: dict[str, Output] = Field(default_factory=dict, exclude_if=lambda v: not v,
+                                       description="outputs added to the model's (DOFs and inputs)")
+    load_cases: dict[str, LoadCase] = Field(default_factory=dict, exclude_if=lambda v: not v)
     constraints: Annotated[dict[str, Term], pydantic.AfterValidator(check_term_names)] = Field(
-        default_factory=dict)
-    occupants: Occupants | None = None
+        default_factory=dict, exclude_if=lambda v: not v)
+    occupants: Occupants | None = Field(default=None, exclude_if=lambda v: not v)
     optimizer: Optimizer = Field(default_factory=GA)
     output: str = Field(default="runs", description="folder under which runs/<name>/<run-id>/ go")
 
@@ -168,16 +164,6 @@ class Experiment(Strict):
             raise Located(("constraints", clash[0]), "a constraint and an objective term or report "
                                                      "entry share this name")
         return self
-
-    @pydantic.model_serializer(mode="wrap")
-    def _dump(self, handler: Any) -> dict:
-        # Sections not used are not written: an experiment without them dumps (and hashes)
-        # exactly as before they existed.
-        out = handler(self)
-        for k in ("outputs", "load_cases", "constraints", "occupants"):
-            if not out.get(k):
-                out.pop(k, None)
-        return out
 
     def batch_values(self) -> int:
         """Count the values one generation evaluates in one call.

@@ -203,8 +203,10 @@ class Element(Strict):
     k: Coef | None = None
     c: Coef | None = None
     delta: Combination = Field(min_length=1)
-    stops: Stops | None = None
-    friction: Friction | None = None
+    # An element without stops or friction dumps (and hashes) exactly as before they
+    # existed: every run id and stored result of a linear model stays valid.
+    stops: Stops | None = Field(default=None, exclude_if=lambda v: v is None)
+    friction: Friction | None = Field(default=None, exclude_if=lambda v: v is None)
     description: str = ""
 
     @model_validator(mode="after")
@@ -218,16 +220,6 @@ class Element(Strict):
     def nonlinear(self) -> bool:
         """True if the element has end stops or friction."""
         return self.stops is not None or self.friction is not None
-
-    @pydantic.model_serializer(mode="wrap")
-    def _dump(self, handler: Any) -> dict:
-        # An element without stops or friction dumps (and hashes) exactly as before they
-        # existed: every run id and stored result of a linear model stays valid.
-        out = handler(self)
-        for key in ("stops", "friction"):
-            if out.get(key) is None:
-                out.pop(key, None)
-        return out
 
 
 OutputKind = Literal["response", "apparent_mass", "impedance", "interface_force"]
@@ -249,10 +241,13 @@ class Output(Strict):
     force carried by ``element`` over the input's acceleration [N/(m/s^2)].
     """
 
-    response: Annotated[Combination, Field(min_length=1)] | None = None
+    # Only what is used is dumped: a response output dumps (and hashes) exactly as it did
+    # before output kinds existed, so model hashes and run ids stay valid.
+    response: Annotated[Combination, Field(min_length=1)] | None = Field(
+        default=None, exclude_if=lambda v: v is None)
     input: str
-    kind: OutputKind = "response"
-    element: str | None = None
+    kind: OutputKind = Field(default="response", exclude_if=lambda v: v == "response")
+    element: str | None = Field(default=None, exclude_if=lambda v: v is None)
     description: str = ""
 
     @model_validator(mode="after")
@@ -272,18 +267,6 @@ class Output(Strict):
                              "it reports)" if self.kind == "interface_force" else
                              f"'element' belongs to kind 'interface_force', not {self.kind!r}")
         return self
-
-    @pydantic.model_serializer(mode="wrap")
-    def _dump(self, handler: Any) -> dict:
-        # Only what is used is written: a response output dumps (and hashes) exactly as it
-        # did before output kinds existed, so model hashes and run ids stay valid.
-        out = handler(self)
-        if self.kind == "response":
-            out.pop("kind", None)
-        for k in ("element", "response"):
-            if out.get(k) is None:
-                out.pop(k, None)
-        return out
 
 
 class ModelSpec(Strict):

@@ -284,8 +284,10 @@ class Objective(Strict):
     ALSO_ACCEPTED: ClassVar[tuple[str, ...]] = SHORTHAND  # translated before validation
 
     terms: Annotated[dict[str, Term], pydantic.AfterValidator(check_term_names)] = Field(min_length=1)
+    # An objective without a report dumps (and hashes) exactly as before reports existed.
     report: Annotated[dict[str, Term], pydantic.AfterValidator(check_term_names)] = Field(
-        default_factory=dict, description="terms stored with every optimum, not optimised")
+        default_factory=dict, exclude_if=lambda v: not v,
+        description="terms stored with every optimum, not optimised")
     combine: Literal["sum", "vector"] = "sum"
     grid: Grid = Field(default_factory=Grid)
 
@@ -330,13 +332,7 @@ class Objective(Strict):
             raise Located(("report", clash[0]), "a report entry and an objective term share this name")
         return self
 
-    @pydantic.model_serializer(mode="wrap")
-    def _dump(self, handler: Any) -> dict:
-        # An objective without a report dumps (and hashes) exactly as before reports
-        # existed; a report entry has no weight.
-        out = handler(self)
-        if not out.get("report"):
-            out.pop("report", None)
-        for entry in out.get("report", {}).values():
-            entry.pop("weight", None)
-        return out
+    @pydantic.field_serializer("report", mode="wrap")
+    def _no_weight(self, report: dict[str, Term], handler: Any) -> dict:
+        # a report entry has no weight
+        return {n: {k: v for k, v in e.items() if k != "weight"} for n, e in handler(report).items()}
