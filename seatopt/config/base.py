@@ -52,10 +52,6 @@ class LocatedError(ValueError):
         self.found = found
 
 
-# LINT-2: remove after the feature merge (config/experiment.py, terms.py, modelspec.py, registry.py)
-Located = LocatedError
-
-
 def _check_name(name: str, what: str) -> str:
     if not NAME_RE.match(name):
         raise ValueError(f"{what} name {name!r} must be a letter or _ followed by letters, digits or _")

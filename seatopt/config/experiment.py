@@ -13,7 +13,7 @@ import pydantic
 from pydantic import Field, field_validator, model_validator
 
 from seatopt.config import limits
-from seatopt.config.base import Located, Strict, folder_name
+from seatopt.config.base import LocatedError, Strict, folder_name
 from seatopt.config.modelspec import MAGNITUDE, Output
 from seatopt.config.optimizer import GA, Optimizer
 from seatopt.config.terms import Objective, Term, check_term_names
@@ -113,8 +113,8 @@ class Occupants(Strict):
     def _reference(self) -> Occupants:
         for name, o in self.members.items():
             if o.body_mass is not None and self.reference_body_mass is None:
-                raise Located(("members", name, "body_mass"), "body_mass needs "
-                              "occupants.reference_body_mass (the mass of the nominal model's body)")
+                raise LocatedError(("members", name, "body_mass"), "body_mass needs "
+                                   "occupants.reference_body_mass (the mass of the nominal model's body)")
         return self
 
 
@@ -150,19 +150,19 @@ class Experiment(Strict):
         terms.update({("constraints", k): t for k, t in self.constraints.items()})
         for loc, t in terms.items():
             if t.load is not None and t.load not in self.load_cases:
-                raise Located(loc + ("load",), f"no load case {t.load!r}; defined in load_cases: "
-                                               f"{', '.join(self.load_cases) or '(none)'}")
+                raise LocatedError(loc + ("load",), f"no load case {t.load!r}; defined in load_cases: "
+                                                    f"{', '.join(self.load_cases) or '(none)'}")
             if loc[0] == "constraints":
                 if (t.max is None) == (t.min is None):
-                    raise Located(loc, "a constraint needs exactly one of max: or min:")
+                    raise LocatedError(loc, "a constraint needs exactly one of max: or min:")
                 g = self.objective.grid
                 if t.band is not None and (t.band[0] < g.fmin - 1e-12 or t.band[1] > g.fmax + 1e-12):
-                    raise Located(loc + ("band",), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
-                                                   f"outside the grid [{g.fmin}, {g.fmax}] Hz")
+                    raise LocatedError(loc + ("band",), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
+                                                        f"outside the grid [{g.fmin}, {g.fmax}] Hz")
         clash = sorted((set(self.objective.terms) | set(self.objective.report)) & set(self.constraints))
         if clash:
-            raise Located(("constraints", clash[0]), "a constraint and an objective term or report "
-                                                     "entry share this name")
+            raise LocatedError(("constraints", clash[0]), "a constraint and an objective term or report "
+                                                          "entry share this name")
         return self
 
     def batch_values(self) -> int:
@@ -183,5 +183,5 @@ class Experiment(Strict):
         """Refuse a generation's call too large, before any array is made."""
         values = self.batch_values()
         if values > limits.get("batch_values"):
-            raise Located(("optimizer", "population"), limits.message("batch_values", values))
+            raise LocatedError(("optimizer", "population"), limits.message("batch_values", values))
         return self

@@ -14,7 +14,7 @@ import numpy as np
 import pydantic
 from pydantic import Field, field_validator, model_validator
 
-from seatopt.config.base import Located, Strict, _check_name
+from seatopt.config.base import LocatedError, Strict, _check_name
 from seatopt.config.expr import Expression, parse_coefficient
 
 
@@ -296,7 +296,7 @@ class ModelSpec(Strict):
         for a, b in (("dofs", "inputs"), ("dofs", "parameters"), ("inputs", "parameters")):
             clash = sorted(set(getattr(self, a)) & set(getattr(self, b)))
             if clash:
-                raise Located((b, clash[0]), f"name {clash[0]!r} is used in both {a} and {b}")
+                raise LocatedError((b, clash[0]), f"name {clash[0]!r} is used in both {a} and {b}")
         refs = _References(self)
         for section in ("inertia", "stiffness"):
             for name, term in getattr(self, section).items():
@@ -312,7 +312,7 @@ class ModelSpec(Strict):
 class _References:
     """The cross-reference checks of a model file (:meth:`ModelSpec._references`).
 
-    Each raises :class:`~seatopt.config.base.Located` at the first name used that the
+    Each raises :class:`~seatopt.config.base.LocatedError` at the first name used that the
     file does not define in the right namespace, or a coefficient that is not finite at
     the nominal parameters.
     """
@@ -329,21 +329,21 @@ class _References:
         coef = parse_coefficient(value)
         unknown = coef.names() - self.params
         if unknown:
-            raise Located(loc, f"uses undefined parameter(s) {sorted(unknown)}; "
-                               f"defined: {sorted(self.params)}")
+            raise LocatedError(loc, f"uses undefined parameter(s) {sorted(unknown)}; "
+                                    f"defined: {sorted(self.params)}")
         if isinstance(coef, Expression):
             v = coef.value(self.nominal)
             if not math.isfinite(v):
-                raise Located(loc, f"coefficient {coef.text!r} is not finite at the nominal "
-                                   f"parameters (it evaluates to {v}); check the domain of "
-                                   "sqrt and the divisions")
+                raise LocatedError(loc, f"coefficient {coef.text!r} is not finite at the nominal "
+                                        f"parameters (it evaluates to {v}); check the domain of "
+                                        "sqrt and the divisions")
 
     def combination(self, loc: tuple, comb: dict, allowed: set[str], what: str) -> None:
         """Check that a linear combination names only ``allowed`` coordinates, with valid coefficients."""
         for name, coef in comb.items():
             if name not in allowed:
-                raise Located(loc + (name,), f"{name!r} is not a defined {what} "
-                                             f"(defined: {sorted(allowed)})")
+                raise LocatedError(loc + (name,), f"{name!r} is not a defined {what} "
+                                                  f"(defined: {sorted(allowed)})")
             self.coefficient(loc + (name,), coef)
 
     def element(self, name: str, el: Element) -> None:
@@ -353,7 +353,7 @@ class _References:
                 self.coefficient(("elements", name, attr), getattr(el, attr))
         self.combination(("elements", name, "delta"), el.delta, self.coords, "DOF or input")
         if not set(el.delta) & self.dofs:
-            raise Located(("elements", name, "delta"), "the element moves no DOF")
+            raise LocatedError(("elements", name, "delta"), "the element moves no DOF")
         for section in ("stops", "friction"):
             part = getattr(el, section)
             if part is None:
@@ -366,25 +366,25 @@ class _References:
                 values[f] = parse_coefficient(getattr(part, f)).value(self.nominal)
                 problem = nonlinear_problem(section, f, values[f], values.get("lower"))
                 if problem:
-                    raise Located(loc, problem + " (at the nominal parameters)")
+                    raise LocatedError(loc, problem + " (at the nominal parameters)")
 
     def output(self, name: str, out: Output) -> None:
         """Check an output's input, and its response combination or element by kind."""
         spec = self.spec
         if out.input not in spec.inputs:
-            raise Located(("outputs", name, "input"), f"{out.input!r} is not a defined input "
-                                                      f"(defined: {sorted(spec.inputs)})")
+            raise LocatedError(("outputs", name, "input"), f"{out.input!r} is not a defined input "
+                                                           f"(defined: {sorted(spec.inputs)})")
         if out.kind == "response":
             assert out.response is not None  # Output requires it of kind 'response'
             self.combination(("outputs", name, "response"), out.response, self.coords, "DOF or input")
             if not set(out.response) & self.dofs:
-                raise Located(("outputs", name, "response"), "the output moves no DOF")
+                raise LocatedError(("outputs", name, "response"), "the output moves no DOF")
         elif out.kind == "interface_force":
             if out.element not in spec.elements:
-                raise Located(("outputs", name, "element"),
-                              f"{out.element!r} is not a defined element (defined: "
-                              f"{sorted(spec.elements)})")
+                raise LocatedError(("outputs", name, "element"),
+                                   f"{out.element!r} is not a defined element (defined: "
+                                   f"{sorted(spec.elements)})")
         elif not any(out.input in el.delta for el in spec.elements.values()):
-            raise Located(("outputs", name, "input"),
-                          f"no element acts on input {out.input!r}: its driving-point force "
-                          "is zero")
+            raise LocatedError(("outputs", name, "input"),
+                               f"no element acts on input {out.input!r}: its driving-point force "
+                               "is zero")

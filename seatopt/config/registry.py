@@ -40,7 +40,7 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict
 
-from seatopt.config.base import Located, first_error
+from seatopt.config.base import LocatedError, first_error
 
 
 class Registry(UserDict[str, Any]):
@@ -75,13 +75,13 @@ class Registry(UserDict[str, Any]):
 
         Raises
         ------
-        Located
+        LocatedError
             At ``loc``, listing the registered names, when ``name`` is not one of them.
         """
         if not isinstance(name, str) or name not in self.data:
             names = [repr(n) for n in self]
             listed = ", ".join(names[:-1]) + f" or {names[-1]}" if len(names) > 1 else "".join(names)
-            raise Located(loc, f"unknown {self.kind} {name!r}; registered: {listed}", repr(name))
+            raise LocatedError(loc, f"unknown {self.kind} {name!r}; registered: {listed}", repr(name))
         return self[name]
 
 
@@ -191,7 +191,7 @@ class Aggregate:
     prepare : callable, optional
         ``(options, model, output) -> options``: reads what the options name (a target
         file) and checks it against the term's output, once, when the experiment is
-        resolved; it raises :class:`~seatopt.config.base.Located` (an option's field) or
+        resolved; it raises :class:`~seatopt.config.base.LocatedError` (an option's field) or
         a :class:`~seatopt.errors.ConfigError` (a file's own error). Prepared options may
         define ``identity() -> dict``: the option values the run id hashes in place of
         the written ones (a file's content digest instead of its path).
@@ -303,13 +303,13 @@ def _input_kind(value: Any) -> Any:
     if not isinstance(value, dict):
         raise ValueError("an input is a mapping with a kind (" + ", ".join(INPUTS) + ")")
     if "kind" not in value:
-        raise Located(("kind",), "required key is missing (one of " + ", ".join(INPUTS) + ")")
+        raise LocatedError(("kind",), "required key is missing (one of " + ", ".join(INPUTS) + ")")
     cls = INPUTS.check(value["kind"], ("kind",))
     try:
         return cls.model_validate_json(json.dumps(value, allow_nan=True), strict=True)
     except pydantic.ValidationError as exc:
         loc, msg, found = first_error(exc, cls)
-        raise Located(loc, msg, found) from None
+        raise LocatedError(loc, msg, found) from None
 
 
 InputSpec = Annotated[Any, pydantic.PlainValidator(_input_kind, json_schema_input_type=dict),

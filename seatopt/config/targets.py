@@ -52,7 +52,8 @@ import yaml
 from pydantic import Field
 
 from seatopt.config import limits
-from seatopt.config.base import Located, Strict, validate
+from seatopt.config.base import LocatedError as Located
+from seatopt.config.base import Strict, validate
 from seatopt.config.yamlio import Dumper, load_yaml
 from seatopt.errors import ConfigError
 from seatopt.io import check_output_path, count_rows, write_table, write_text

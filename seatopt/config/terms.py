@@ -16,7 +16,7 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from seatopt.config import limits
-from seatopt.config.base import Located, Strict, _check_name, first_error
+from seatopt.config.base import LocatedError, Strict, _check_name, first_error
 from seatopt.config.registry import AGGREGATES
 
 
@@ -48,7 +48,7 @@ class Grid(Strict):
         # Before any array is made: df = 1e-8 would ask for 2e9 points.
         n = (self.fmax - self.fmin) / self.df + 1
         if not n <= limits.get("grid_points"):
-            raise Located(("df",), limits.message("grid_points", int(min(n, 1e300))))
+            raise LocatedError(("df",), limits.message("grid_points", int(min(n, 1e300))))
         return self
 
     def points(self) -> np.ndarray:
@@ -105,32 +105,32 @@ class Term(BaseModel):
             loc = tuple(first["loc"])
             if first["type"] == "extra_forbidden":
                 allowed = sorted(set(TERM_FIELDS) | set(agg.options.model_fields))
-                raise Located(loc, f"unknown key (misspelled?); allowed for aggregate "
-                                   f"{self.aggregate!r}: {', '.join(allowed)}") from None
+                raise LocatedError(loc, f"unknown key (misspelled?); allowed for aggregate "
+                                        f"{self.aggregate!r}: {', '.join(allowed)}") from None
             if first["type"] == "missing":
-                raise Located(loc, f"required key is missing (aggregate {self.aggregate!r})") from None
+                raise LocatedError(loc, f"required key is missing (aggregate {self.aggregate!r})") from None
             inner = first.get("ctx", {}).get("error")
-            if isinstance(inner, Located):  # e.g. a field of the input inside the options
-                raise Located(loc + inner.loc, str(inner), inner.found) from None
-            raise Located(loc, first["msg"].removeprefix("Value error, ")) from None
+            if isinstance(inner, LocatedError):  # e.g. a field of the input inside the options
+                raise LocatedError(loc + inner.loc, str(inner), inner.found) from None
+            raise LocatedError(loc, first["msg"].removeprefix("Value error, ")) from None
         if self.band is not None and not 0 <= self.band[0] < self.band[1]:
-            raise Located(("band",), f"band [{self.band[0]}, {self.band[1]}] Hz: need 0 <= fmin < fmax")
+            raise LocatedError(("band",), f"band [{self.band[0]}, {self.band[1]}] Hz: need 0 <= fmin < fmax")
         if agg.domain == "time":
             for key in ("band", "load"):
                 if getattr(self, key) is not None:
-                    raise Located((key,), f"aggregate {self.aggregate!r} is computed from a "
-                                          f"time-domain simulation: no {key}")
+                    raise LocatedError((key,), f"aggregate {self.aggregate!r} is computed from a "
+                                               f"time-domain simulation: no {key}")
         elif agg.domain == "frequency":
             if self.load is not None:
-                raise Located(("load",), f"aggregate {self.aggregate!r} is a frequency aggregate; "
-                                         "'load' is for static ones (abs, value)")
+                raise LocatedError(("load",), f"aggregate {self.aggregate!r} is a frequency aggregate; "
+                                              "'load' is for static ones (abs, value)")
             if self.band is None and agg.points is None:
-                raise Located(("band",), f"aggregate {self.aggregate!r} needs band: [fmin, fmax] (Hz)")
+                raise LocatedError(("band",), f"aggregate {self.aggregate!r} needs band: [fmin, fmax] (Hz)")
         else:
             if self.load is None:
-                raise Located(("load",), f"aggregate {self.aggregate!r} is static: name a load case")
+                raise LocatedError(("load",), f"aggregate {self.aggregate!r} is static: name a load case")
             if self.band is not None:
-                raise Located(("band",), f"aggregate {self.aggregate!r} is static: no band")
+                raise LocatedError(("band",), f"aggregate {self.aggregate!r} is static: no band")
         return self
 
     @property
@@ -164,7 +164,7 @@ def check_term_names(value: dict) -> dict:
         try:
             _check_name(name, "term")
         except ValueError as exc:
-            raise Located((name,), str(exc)) from None
+            raise LocatedError((name,), str(exc)) from None
     return value
 
 
@@ -204,31 +204,31 @@ def shorthand_terms(data: dict) -> tuple[dict, dict, dict[str, tuple]]:
 
     Raises
     ------
-    Located
+    LocatedError
         A shorthand key that is missing or invalid, or a band outside the grid.
     """
     given = {k: data[k] for k in SHORTHAND if k in data}
     for name in ("w1", "w2"):
         if name not in given:
-            raise Located((name,), "required key is missing (or give terms)")
+            raise LocatedError((name,), "required key is missing (or give terms)")
     try:
         sh = _Shorthand.model_validate_json(json.dumps(given, allow_nan=True), strict=True)
     except pydantic.ValidationError as exc:
         loc, msg, found = first_error(exc, _Shorthand)
-        raise Located(loc, msg, found) from None
+        raise LocatedError(loc, msg, found) from None
     if abs(sh.w1 + sh.w2 - 1) > 1e-9:
-        raise Located((), f"w1 + w2 must be 1, found {sh.w1} + {sh.w2} = {sh.w1 + sh.w2:g}")
+        raise LocatedError((), f"w1 + w2 must be 1, found {sh.w1} + {sh.w2} = {sh.w1 + sh.w2:g}")
     for d in ("horizontal", "vertical"):
         if d not in sh.bands:
-            raise Located(("bands",), f"bands.{d} is missing")
+            raise LocatedError(("bands",), f"bands.{d} is missing")
     try:  # the grid's own errors are reported by the grid
         g = Grid.model_validate_json(json.dumps(data.get("grid") or {}, allow_nan=True), strict=True)
     except pydantic.ValidationError:
         g = None
     for d, b in sh.bands.items():
         if g is not None and (b.fmin < g.fmin - 1e-12 or b.fmax > g.fmax + 1e-12):
-            raise Located((), f"bands.{d} [{b.fmin}, {b.fmax}] Hz lies outside the grid "
-                              f"[{g.fmin}, {g.fmax}] Hz")
+            raise LocatedError((), f"bands.{d} [{b.fmin}, {b.fmax}] Hz lies outside the grid "
+                                   f"[{g.fmin}, {g.fmax}] Hz")
     one_output = sh.bands["horizontal"].output == sh.bands["vertical"].output
     other = "max" if sh.aggregate == "rms" else "rms"
     terms, report, origins = {}, {}, {}
@@ -300,14 +300,14 @@ class Objective(Strict):
             unknown = sorted(set(data) - set(cls.model_fields))
             allowed = ", ".join(sorted({*cls.model_fields, *SHORTHAND}))
             if unknown:
-                raise Located((unknown[0],), f"unknown key (misspelled?); allowed here: {allowed}")
-            raise Located(("terms",), "required key is missing (terms, or the w1/w2/bands form)")
+                raise LocatedError((unknown[0],), f"unknown key (misspelled?); allowed here: {allowed}")
+            raise LocatedError(("terms",), "required key is missing (terms, or the w1/w2/bands form)")
         given = [k for k in SHORTHAND if k in data]
         if "terms" in data:
-            raise Located((given[0],), "give either terms or the w1/w2/bands/aggregate form, "
-                                       "not both")
+            raise LocatedError((given[0],), "give either terms or the w1/w2/bands/aggregate form, "
+                                            "not both")
         if "combine" in data:
-            raise Located(("combine",), "combine needs terms")
+            raise LocatedError(("combine",), "combine needs terms")
         terms, report, _ = shorthand_terms(data)
         written = data.get("report", {})  # beside the translation's (not a mapping: its error)
         report = {**report, **written} if isinstance(written, dict) else written
@@ -319,17 +319,17 @@ class Objective(Strict):
         for section, terms in (("terms", self.terms), ("report", self.report)):
             for name, t in terms.items():
                 if t.limit is not None:
-                    raise Located((section, name, t.limit[0]), f"an objective {section[:-1]} has no "
-                                                               "limit; put limits under 'constraints'")
+                    raise LocatedError((section, name, t.limit[0]), f"an objective {section[:-1]} has no "
+                                                                    "limit; put limits under 'constraints'")
                 if section == "report" and "weight" in t.model_fields_set:
-                    raise Located((section, name, "weight"), "a report entry has no weight: it is "
-                                                             "stored, not optimised")
+                    raise LocatedError((section, name, "weight"), "a report entry has no weight: it is "
+                                                                  "stored, not optimised")
                 if t.band is not None and (t.band[0] < g.fmin - 1e-12 or t.band[1] > g.fmax + 1e-12):
-                    raise Located((section, name, "band"), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
-                                                           f"outside the grid [{g.fmin}, {g.fmax}] Hz")
+                    raise LocatedError((section, name, "band"), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
+                                                                f"outside the grid [{g.fmin}, {g.fmax}] Hz")
         clash = sorted(set(self.terms) & set(self.report))
         if clash:
-            raise Located(("report", clash[0]), "a report entry and an objective term share this name")
+            raise LocatedError(("report", clash[0]), "a report entry and an objective term share this name")
         return self
 
     @pydantic.field_serializer("report", mode="wrap")

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from seatopt.config import extends, limits, paths
-from seatopt.config.base import Located, validate
+from seatopt.config.base import LocatedError, validate
 from seatopt.config.experiment import Experiment
 from seatopt.config.modelspec import ParameterKind, check_parameter_value
 from seatopt.config.optimizer import optimizer_fields, without_inert
@@ -405,7 +405,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
     Raises
     ------
     ConfigError, ModelError
-        Located errors (file, field, line).
+        LocatedError errors (file, field, line).
     """
     lines: Lines
     file: Path | None
@@ -618,7 +618,7 @@ def _prepared(t: Term, model: Model, loc: tuple, file: Path | None, lines: Lines
         return t
     try:
         options = agg.prepare(t.options, model, t.output)
-    except Located as exc:
+    except LocatedError as exc:
         raise _err(file, lines, loc + exc.loc, str(exc), found=exc.found) from None
     out = t.model_copy()
     out._options = options

@@ -47,7 +47,7 @@ import numpy as np
 from pydantic import Field, PrivateAttr
 
 from seatopt.config import limits
-from seatopt.config.base import Located
+from seatopt.config.base import LocatedError
 from seatopt.config.registry import Aggregate, AggregateOptions
 from seatopt.config.targets import COLUMNS_TEXT, Target, file_problem, load_target, sidecar_path
 from seatopt.model.core import Model
@@ -110,7 +110,7 @@ def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
 
     Raises
     ------
-    Located
+    LocatedError
         At the option concerned: a missing file (with what it must hold and ``source``),
         a target of more points than the limit ``grid_points`` (they are the term's grid),
         a quantity or unit that is not the output's, a phase weight without a target
@@ -122,30 +122,30 @@ def prepare(opts: FitOptions, model: Model, output: str) -> FitOptions:
     if problem := file_problem(path):
         side = sidecar_path(path) if path.name else path
         where = f"; its values come from {opts.source}" if opts.source else ""
-        raise Located(("target",), f"the target file {path} {problem}: it needs {COLUMNS_TEXT} "
-                      f"({side.name}){where}")
+        raise LocatedError(("target",), f"the target file {path} {problem}: it needs {COLUMNS_TEXT} "
+                           f"({side.name}){where}")
     target = load_target(path)
     if target.frequency.size > limits.get("grid_points"):  # the term's grid is the target's points
-        raise Located(("target",), limits.message("grid_points", target.frequency.size))
+        raise LocatedError(("target",), limits.message("grid_points", target.frequency.size))
     kind, unit = model.output_kinds[output], model.output_unit(output)
     if target.kind != kind:
-        raise Located(("target",), f"the target is a {target.quantity} curve (outputs of kind "
-                      f"{target.kind!r}); output {output!r} is of kind {kind!r}")
+        raise LocatedError(("target",), f"the target is a {target.quantity} curve (outputs of kind "
+                           f"{target.kind!r}); output {output!r} is of kind {kind!r}")
     if target.unit != unit:
-        raise Located(("target",), f"the target's unit is {target.unit!r} ({sidecar_path(path).name}); "
-                      f"output {output!r} is in {unit!r}")
+        raise LocatedError(("target",), f"the target's unit is {target.unit!r} ({sidecar_path(path).name}); "
+                           f"output {output!r} is in {unit!r}")
     if opts.phase_weight and target.phase_deg is None:
-        raise Located(("phase_weight",), "the target has no phase column: a phase weight needs one",
-                      f"{opts.phase_weight:g}")
+        raise LocatedError(("phase_weight",), "the target has no phase column: a phase weight needs one",
+                           f"{opts.phase_weight:g}")
     if opts.scale == "envelope":
         if not target.has_envelope:
-            raise Located(("scale",), "scale 'envelope' needs the target's lower and upper columns")
+            raise LocatedError(("scale",), "scale 'envelope' needs the target's lower and upper columns")
         lower, upper = target.lower, target.upper
         assert lower is not None and upper is not None  # load_target: both or neither
         if (upper <= lower).any():
             i = int(np.flatnonzero(upper <= lower)[0])
-            raise Located(("scale",), f"scale 'envelope': the target's range is empty at "
-                          f"{target.frequency[i]:g} Hz (upper = lower)")
+            raise LocatedError(("scale",), f"scale 'envelope': the target's range is empty at "
+                               f"{target.frequency[i]:g} Hz (upper = lower)")
     out = opts.model_copy()
     out._target = target
     return out
