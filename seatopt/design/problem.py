@@ -24,8 +24,7 @@ optimisers penalise.
 
 A run stores, per design, every term, report entry and constraint (:meth:`Problem.metrics`);
 the report entries are evaluated like terms but enter no objective. What the fast
-evaluator's tiers solved is counted in :attr:`Problem.counts`; the designs simulated in
-:attr:`Problem.simulated`.
+evaluator's tiers solved is counted in :attr:`Problem.counts`.
 """
 
 from __future__ import annotations
@@ -74,7 +73,6 @@ class Problem:
         self.term_names = list(self.terms)
         self.constraint_names = list(self.constraints)
         self.counts = EvaluatorCounts()
-        self.simulated = 0  # parameter rows simulated in the time domain
         self._histories: dict[tuple, Any] = {}  # input histories by simulation key
         self.domains = {n: exp.domain(n) for n in {**self.terms, **self.report, **self.constraints}}
         # names that evaluate the same values (output, frequencies, modulus or complex),
@@ -198,7 +196,6 @@ class Problem:
                 v = np.array(AGGREGATES[t.aggregate].time.reduce(res, n, t.options), float)
                 v[failed] = np.nan  # penalised and counted by the optimiser
                 out[n] = v
-            self.simulated += P.shape[0]
         return out
 
     def static(self, P: np.ndarray, case: str, outputs: list[str]) -> np.ndarray:
