@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -382,27 +382,20 @@ class _Parser:
         return node
 
     def expr(self) -> _Node:
-        node = self.term()
-        while True:
-            for op in "+-":
-                if self.take(op):
-                    node = _fold(_Bin(op, node, self.term()), self.text)
-                    break
-            else:
-                return node
+        return self.chain("+-", self.term)
 
     def term(self) -> _Node:
-        node = self.unary()
-        while True:
-            for op in "*/":
-                if self.take(op):
-                    right = self.unary()
-                    if op == "/" and isinstance(right, _Num) and right.value == 0:
-                        raise ValueError(f"coefficient {self.text!r} divides by zero")
-                    node = _fold(_Bin(op, node, right), self.text)
-                    break
-            else:
-                return node
+        return self.chain("*/", self.unary)
+
+    def chain(self, ops: str, operand: Callable[[], _Node]) -> _Node:
+        """Parse ``operand (op operand)*`` for ``op`` in ``ops``, left-associative."""
+        node = operand()
+        while op := next((o for o in ops if self.take(o)), None):
+            right = operand()
+            if op == "/" and isinstance(right, _Num) and right.value == 0:
+                raise ValueError(f"coefficient {self.text!r} divides by zero")
+            node = _fold(_Bin(op, node, right), self.text)
+        return node
 
     def unary(self) -> _Node:
         if self.take("+"):
@@ -449,24 +442,23 @@ class _Parser:
                     self.i -= 1
                     raise self.fail(f"unknown function; the functions are {', '.join(FUNCTIONS)}")
                 self.i += 1
-                self.nest()
-                arg = self.expr()
-                if not self.take(")"):
-                    raise self.fail("expected ')'")
-                self.depth -= 1
-                return _fold(_Call(tok, arg), self.text)
+                return _fold(_Call(tok, self.group()), self.text)
             if tok in FUNCTIONS:
                 self.i -= 1
                 raise self.fail(f"{tok} needs an argument in parentheses, {tok}(...)")
             return _Name(tok)
         if self.take("("):
-            self.nest()
-            node = self.expr()
-            if not self.take(")"):
-                raise self.fail("expected ')'")
-            self.depth -= 1
-            return node
+            return self.group()
         raise self.fail("expected a number, a parameter name, a function or '('")
+
+    def group(self) -> _Node:
+        """Parse ``expr ")"``, after a ``(``."""
+        self.nest()
+        node = self.expr()
+        if not self.take(")"):
+            raise self.fail("expected ')'")
+        self.depth -= 1
+        return node
 
 
 def _fold(node: _Neg | _Bin | _Pow | _Call, text: str) -> _Node:
