@@ -294,16 +294,10 @@ def envelope_excursions(target: Target, values: np.ndarray) -> Excursions:
         raise ValueError(f"values must have shape {target.frequency.shape}, not {v.shape}")
     above, below = v > upper, v < lower
     side = np.where(above, 1, np.where(below, -1, 0))
-    intervals: list[tuple[float, float, str]] = []
-    start = None
-    for i in range(v.size + 1):
-        cur = side[i] if i < v.size else 0
-        if start is not None and (cur != side[start]):
-            intervals.append((float(target.frequency[start]), float(target.frequency[i - 1]),
-                              "above" if side[start] > 0 else "below"))
-            start = None
-        if start is None and cur != 0:
-            start = i
+    edges = np.flatnonzero(np.diff(np.r_[0, side, 0]))  # where a run of one side starts or ends
+    intervals = [(float(target.frequency[a]), float(target.frequency[b - 1]),
+                  "above" if side[a] > 0 else "below")
+                 for a, b in zip(edges[:-1], edges[1:], strict=True) if side[a] != 0]
     largest = None
     if intervals:
         bound = np.where(above, upper, lower)
