@@ -9,10 +9,12 @@ of it (other seeds, a finer grid) is derived from it without reading any file ag
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import os
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -378,6 +380,21 @@ def _err(resolved_file: Path | None, lines: Lines, loc: tuple, message: str, **k
                        field=".".join(map(str, loc)), line=where[1] if where else None, **kw)
 
 
+@contextlib.contextmanager
+def _at_field(file: Path | None, lines: Lines, loc: tuple, *, own_file: bool = True) -> Iterator[None]:
+    """Report a :class:`SeatoptError` raised inside as an error of the experiment's field ``loc``.
+
+    With ``own_file``, an error that names a file of its own (a line of a model or input
+    file) is raised as it is.
+    """
+    try:
+        yield
+    except SeatoptError as exc:
+        if own_file and exc.file is not None:
+            raise
+        raise _err(file, lines, loc, exc.message, expected=exc.expected) from None
+
+
 def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | None = None,
                     model_file: str | Path | None = None) -> Resolved:
     """Read, validate and resolve an experiment.
@@ -438,10 +455,8 @@ def _resolve(data: dict, lines: Lines, file: Path | None, model_file: str | Path
     model = _model(cfg, lines, file, model_file)
     if cfg.outputs:
         model = _with_outputs(model, cfg, file, lines)
-    try:
+    with _at_field(file, lines, ("model", "parameters"), own_file=False):
         base = np.asarray(model.params(cfg.model.parameters))[0]  # plain floats for numerics
-    except SeatoptError as exc:
-        raise _err(file, lines, ("model", "parameters"), exc.message, expected=exc.expected) from None
     names, lower, upper, integer = _variables(cfg, model, base, file, lines)
     fixed = model.fixed_nonlinear_problem(base, names, lower, upper)
     if fixed:  # e.g. --set model.parameters.stroke=0: every design inadmissible
@@ -498,13 +513,8 @@ def _model(cfg: Experiment, lines: Lines, file: Path | None, model_file: str | P
             raise _err(file, lines, ("model", "name"), f"the model file {problem}: {p}",
                        expected="a model name or a path relative to this file")
         model_name = str(p)
-    try:
-        model = load_model(model_name)
-    except SeatoptError as exc:
-        if exc.file is None:
-            raise _err(file, lines, ("model", "name"), exc.message, expected=exc.expected) from None
-        raise
-    return model
+    with _at_field(file, lines, ("model", "name")):
+        return load_model(model_name)
 
 
 def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | None, lines: Lines
@@ -514,10 +524,7 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
     A bound given as a scale multiplies the nominal value of ``base``; an integer
     variable's bounds are rounded inwards.
     """
-    names: list[str] = []
-    lower: list[float] = []
-    upper: list[float] = []
-    integer: list[bool] = []
+    rows: list[tuple[str, float, float, bool]] = []  # (name, lower, upper, integer)
     outside: list[str] = []  # NominalOutsideBounds notices
     # Variables in name order: the GA's numbers then depend on the config's content, not
     # on the order its keys were written in (the config hash ignores key order too).
@@ -543,12 +550,10 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
         if cfg.optimizer.encoding == "log" and lo <= 0:
             raise _err(file, lines, ("variables", name), "log encoding needs a lower bound > 0",
                        found=f"{lo:g}")
-        names.append(name)
-        lower.append(lo)
-        upper.append(hi)
-        integer.append(var.integer)
+        rows.append((name, lo, hi, var.integer))
     for text in outside:  # once every variable is valid: no notice before an error line
         warnings.warn(text, NominalOutsideBounds, stacklevel=4)
+    names, lower, upper, integer = (list(column) for column in zip(*rows, strict=True))
     return names, lower, upper, integer
 
 
@@ -569,12 +574,8 @@ def _domains(cfg: Experiment, model: Model, where: dict[str, tuple], file: Path 
         loc = where[name]
         agg = AGGREGATES[t.aggregate]
         origin = _origin(lines, loc + ("spectrum", "file"), file)
-        try:
+        with _at_field(file, lines, loc):
             digests = t.options.prepare(None if origin is None else origin.parent)
-        except SeatoptError as exc:
-            if exc.file is None:
-                raise _err(file, lines, loc, exc.message, expected=exc.expected) from None
-            raise
         if digests:
             files[".".join(map(str, loc)) + ".spectrum"] = " ".join(digests.values())
         domain = agg.domain_for(t.options, model.is_nonlinear)
@@ -588,10 +589,8 @@ def _domains(cfg: Experiment, model: Model, where: dict[str, tuple], file: Path 
                            f"{other} domain, but this term is evaluated in the {domain} domain "
                            f"({why})")
         if domain == "frequency":
-            try:
+            with _at_field(file, lines, loc + ("aggregate",), own_file=False):
                 model.require_linear(f"{'.'.join(map(str, loc))} ({t.aggregate})")
-            except SeatoptError as exc:
-                raise _err(file, lines, loc + ("aggregate",), exc.message) from None
         if domain == "time":
             check = getattr(t.options, "check_history", None)
             if check is not None:
