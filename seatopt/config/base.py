@@ -126,6 +126,19 @@ def validate(
         ) from None
 
 
+def validate_located(cls: type[BaseModel], data: Any) -> Any:
+    """Validate ``data`` strictly in its JSON form, inside a schema that locates the error.
+
+    For a part validated on its own (an input kind, the objective's shorthand): the first
+    error is raised as a :class:`LocatedError` at its field, relative to ``data``
+    (:func:`first_error`), for the enclosing :func:`validate` to place in the file.
+    """
+    try:
+        return cls.model_validate_json(json.dumps(data, allow_nan=True), strict=True)
+    except pydantic.ValidationError as exc:
+        raise LocatedError(*first_error(exc, cls)) from None
+
+
 def first_error(exc: pydantic.ValidationError, cls: type[BaseModel]) -> tuple[tuple, str, str | None]:
     """Word a validation error's first error as a YAML file's reader would.
 

@@ -155,10 +155,7 @@ class Experiment(Strict):
             if loc[0] == "constraints":
                 if (t.max is None) == (t.min is None):
                     raise LocatedError(loc, "a constraint needs exactly one of max: or min:")
-                g = self.objective.grid
-                if t.band is not None and (t.band[0] < g.fmin - 1e-12 or t.band[1] > g.fmax + 1e-12):
-                    raise LocatedError(loc + ("band",), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
-                                                        f"outside the grid [{g.fmin}, {g.fmax}] Hz")
+                self.objective.grid.check_band(t.band, loc + ("band",))
         clash = sorted((set(self.objective.terms) | set(self.objective.report)) & set(self.constraints))
         if clash:
             raise LocatedError(("constraints", clash[0]), "a constraint and an objective term or report "

@@ -98,7 +98,7 @@ def resolve(path: str | Path, kind: str, error: type[SeatoptError], what: str,
 
 # --------------------------------------------------------------------------- removing entries
 
-def _at(mapping: dict, path: tuple[str, ...]) -> Any:
+def at_path(mapping: dict, path: tuple[str, ...]) -> Any:
     """Return the value at ``path`` in nested mappings, None where a step is missing."""
     node: Any = mapping
     for key in path:
@@ -159,9 +159,9 @@ def remove_entries(base: dict, remove: Any, sections: dict[str, tuple[str, ...]]
             raise error("not a list of entry names", **where,
                         expected=f"e.g. {section}: [name, ...]", found=repr(names))
         path = sections[section]
-        entries = _at(out, path)
+        entries = at_path(out, path)
         have = list(entries) if isinstance(entries, dict) else []
-        mine = _at(written or {}, path)
+        mine = at_path(written or {}, path)
         for i, name in enumerate(names):
             at: dict[str, Any] = {"file": file, "field": f"remove.{section}.{i}",
                                   "line": lines.get(("remove", section, i)) or where["line"]}
@@ -209,7 +209,7 @@ def refuse_empty(base: dict, patch: dict, file: Path, lines: FileLines, error: t
         removable = next((s for s, p in sections.items() if p[:len(here)] == here), None)
         if value != {} and (value is not None or removable is None):
             continue
-        entries = _at(inherited, sections[removable][len(here):]) if removable else None
+        entries = at_path(inherited, sections[removable][len(here):]) if removable else None
         names = list(entries) if isinstance(entries, dict) and entries else []
         parent = next((s for s, p in sections.items() if p == here[:-1]), None)
         if names:

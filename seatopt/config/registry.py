@@ -29,7 +29,6 @@ in :mod:`seatopt.design.terms` (and :mod:`seatopt.comfort.terms`), polishers in
 from __future__ import annotations
 
 import importlib
-import json
 from collections import UserDict
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -40,7 +39,7 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict
 
-from seatopt.config.base import LocatedError, first_error
+from seatopt.config.base import LocatedError, validate_located
 
 
 class Registry(UserDict[str, Any]):
@@ -304,12 +303,7 @@ def _input_kind(value: Any) -> Any:
         raise ValueError("an input is a mapping with a kind (" + ", ".join(INPUTS) + ")")
     if "kind" not in value:
         raise LocatedError(("kind",), "required key is missing (one of " + ", ".join(INPUTS) + ")")
-    cls = INPUTS.check(value["kind"], ("kind",))
-    try:
-        return cls.model_validate_json(json.dumps(value, allow_nan=True), strict=True)
-    except pydantic.ValidationError as exc:
-        loc, msg, found = first_error(exc, cls)
-        raise LocatedError(loc, msg, found) from None
+    return validate_located(INPUTS.check(value["kind"], ("kind",)), value)
 
 
 InputSpec = Annotated[Any, pydantic.PlainValidator(_input_kind, json_schema_input_type=dict),

@@ -16,7 +16,7 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from seatopt.config import limits
-from seatopt.config.base import LocatedError, Strict, _check_name, first_error
+from seatopt.config.base import LocatedError, Strict, _check_name, validate_located
 from seatopt.config.registry import AGGREGATES
 
 
@@ -55,6 +55,12 @@ class Grid(Strict):
         """Return the grid's frequencies [Hz], ``fmin + k * df`` up to ``fmax`` inclusive."""
         n = int(np.floor((self.fmax - self.fmin) / self.df + 1e-9)) + 1
         return self.fmin + self.df * np.arange(n)
+
+    def check_band(self, band: tuple[float, float] | None, loc: tuple, what: str = "band") -> None:
+        """Refuse, at the field ``loc``, a band [Hz] that lies outside the grid."""
+        if band is not None and (band[0] < self.fmin - 1e-12 or band[1] > self.fmax + 1e-12):
+            raise LocatedError(loc, f"{what} [{band[0]}, {band[1]}] Hz lies outside the grid "
+                                    f"[{self.fmin}, {self.fmax}] Hz")
 
 
 TERM_FIELDS = ("output", "aggregate", "band", "load", "weight", "occupants", "max", "min")
@@ -211,11 +217,7 @@ def shorthand_terms(data: dict) -> tuple[dict, dict, dict[str, tuple]]:
     for name in ("w1", "w2"):
         if name not in given:
             raise LocatedError((name,), "required key is missing (or give terms)")
-    try:
-        sh = _Shorthand.model_validate_json(json.dumps(given, allow_nan=True), strict=True)
-    except pydantic.ValidationError as exc:
-        loc, msg, found = first_error(exc, _Shorthand)
-        raise LocatedError(loc, msg, found) from None
+    sh = validate_located(_Shorthand, given)
     if abs(sh.w1 + sh.w2 - 1) > 1e-9:
         raise LocatedError((), f"w1 + w2 must be 1, found {sh.w1} + {sh.w2} = {sh.w1 + sh.w2:g}")
     for d in ("horizontal", "vertical"):
@@ -223,12 +225,10 @@ def shorthand_terms(data: dict) -> tuple[dict, dict, dict[str, tuple]]:
             raise LocatedError(("bands",), f"bands.{d} is missing")
     try:  # the grid's own errors are reported by the grid
         g = Grid.model_validate_json(json.dumps(data.get("grid") or {}, allow_nan=True), strict=True)
+        for d, b in sh.bands.items():
+            g.check_band((b.fmin, b.fmax), (), f"bands.{d}")
     except pydantic.ValidationError:
-        g = None
-    for d, b in sh.bands.items():
-        if g is not None and (b.fmin < g.fmin - 1e-12 or b.fmax > g.fmax + 1e-12):
-            raise LocatedError((), f"bands.{d} [{b.fmin}, {b.fmax}] Hz lies outside the grid "
-                                   f"[{g.fmin}, {g.fmax}] Hz")
+        pass
     one_output = sh.bands["horizontal"].output == sh.bands["vertical"].output
     other = "max" if sh.aggregate == "rms" else "rms"
     terms, report, origins = {}, {}, {}
@@ -315,7 +315,6 @@ class Objective(Strict):
 
     @model_validator(mode="after")
     def _weights(self) -> Objective:
-        g = self.grid
         for section, terms in (("terms", self.terms), ("report", self.report)):
             for name, t in terms.items():
                 if t.limit is not None:
@@ -324,9 +323,7 @@ class Objective(Strict):
                 if section == "report" and "weight" in t.model_fields_set:
                     raise LocatedError((section, name, "weight"), "a report entry has no weight: it is "
                                                                   "stored, not optimised")
-                if t.band is not None and (t.band[0] < g.fmin - 1e-12 or t.band[1] > g.fmax + 1e-12):
-                    raise LocatedError((section, name, "band"), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
-                                                                f"outside the grid [{g.fmin}, {g.fmax}] Hz")
+                self.grid.check_band(t.band, (section, name, "band"))
         clash = sorted(set(self.terms) & set(self.report))
         if clash:
             raise LocatedError(("report", clash[0]), "a report entry and an objective term share this name")

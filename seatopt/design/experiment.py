@@ -631,12 +631,8 @@ def _absolute_files(data: dict, lines: Lines, file: Path | None) -> None:
     wrote them (the working directory for a mapping): the config then holds absolute
     paths, as a run's record needs.
     """
-    sections: list[tuple[tuple[str, ...], Any]] = []
-    objective = data.get("objective")
-    if isinstance(objective, dict):
-        sections += [(("objective", k), objective.get(k)) for k in ("terms", "report")]
-    sections.append((("constraints",), data.get("constraints")))
-    for loc, terms in sections:
+    for loc in (("objective", "terms"), ("objective", "report"), ("constraints",)):
+        terms = extends.at_path(data, loc)
         if not isinstance(terms, dict):
             continue
         for name, term in terms.items():
