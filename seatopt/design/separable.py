@@ -67,9 +67,8 @@ def output_parameters(model: Model, domain: str = "frequency") -> dict[str, np.n
         the frequency domain (biodynamic kinds included), the response outputs of the
         static one.
     """
-    n_par, n_dof = len(model.param_names), len(model.dofs)
+    n_par = len(model.param_names)
     terms = model._terms  # compiled monomials: factors index the extended parameter row
-    dof_keys, out_keys = _MATRICES[domain]
 
     def params_per_row(key: str) -> np.ndarray:
         t = terms[key]
@@ -83,12 +82,7 @@ def output_parameters(model: Model, domain: str = "frequency") -> dict[str, np.n
             out[r] |= depends[factors].any(axis=0)
         return out
 
-    dof_rows = np.zeros((n_dof, n_par), bool)
-    for key in dof_keys:
-        dof_rows |= params_per_row(key)
-    out_rows = np.zeros((len(model.outputs), n_par), bool)
-    for key in out_keys:
-        out_rows |= params_per_row(key)
+    dof_rows, out_rows = (np.any([params_per_row(key) for key in keys], axis=0) for keys in _MATRICES[domain])
     r_pattern = model.structure["R"]
     result = {}
     for o, name in enumerate(model.outputs):
