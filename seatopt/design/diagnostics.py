@@ -149,12 +149,10 @@ def best_position(optima: pd.DataFrame, objective: str = "objective") -> int:
     if optima.empty:
         raise ConfigError("the table of optima has no rows: there is no optimum to choose",
                           field="optima.parquet", expected="one row per seed, as seatopt wrote it")
-    key = pd.DataFrame({"_inf": ~optima["feasible"].astype(bool).to_numpy() if "feasible" in optima
-                        else np.zeros(len(optima), bool),
-                        "_y": optima[objective].to_numpy(float),
-                        "_s": optima["seed"].to_numpy() if "seed" in optima else np.arange(len(optima)),
-                        "_i": np.arange(len(optima))})
-    return int(key.sort_values(["_inf", "_y", "_s", "_i"]).iloc[0]["_i"])
+    i = np.arange(len(optima))  # row positions
+    feasible = optima["feasible"].astype(bool).to_numpy() if "feasible" in optima else np.ones(i.size, bool)
+    seed = optima["seed"].to_numpy() if "seed" in optima else i
+    return int(np.lexsort((i, seed, optima[objective].to_numpy(float), ~feasible))[0])  # last key first
 
 
 @dataclass(frozen=True)
@@ -362,14 +360,10 @@ class Diagnostics:
             unit = self.units.get(name, "")
             return f" {unit}" if unit and unit != "1" else ""
 
-        out = []
-        if self.active_bounds:
-            parts = [f"{n} at its {side} bound {self.bounds[n][0 if side == 'lower' else 1]:.6g}{u(n)} "
-                     f"({self.bound_counts[n]} of {self.n_seeds} {population})"
-                     for n, side in self.active_bounds.items()]
-            out.append(f"active bounds ({design}): " + "; ".join(parts))
-        else:
-            out.append(f"active bounds ({design}): none")
+        parts = [f"{n} at its {side} bound {self.bounds[n][0 if side == 'lower' else 1]:.6g}{u(n)} "
+                 f"({self.bound_counts[n]} of {self.n_seeds} {population})"
+                 for n, side in self.active_bounds.items()]
+        out = [f"active bounds ({design}): " + ("; ".join(parts) or "none")]
         if self.constraints:
             act = self.active_constraints
             if act:
