@@ -344,12 +344,8 @@ def objective_text(objective: Any) -> str:
     A vector objective as ``minimise (RMS(sth_x, 1-2 Hz), RMS(sth, 4-8 Hz))``.
     """
     vector = objective.combine == "vector"
-    terms = []
-    for t in objective.terms.values():
-        if t.weight == 0 and not vector:
-            continue
-        text = term_text(t)
-        terms.append(text if t.weight == 1 or vector else f"{t.weight:g}*{text}")
+    terms = [term_text(t) if t.weight == 1 or vector else f"{t.weight:g}*{term_text(t)}"
+             for t in objective.terms.values() if t.weight != 0 or vector]
     return ("minimise (" + ", ".join(terms) + ")") if vector else "y = " + " + ".join(terms)
 
 
