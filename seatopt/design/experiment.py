@@ -418,7 +418,7 @@ def load_experiment(source: str | Path | dict, *, overrides: dict[str, Any] | No
     Raises
     ------
     ConfigError, ModelError
-        LocatedError errors (file, field, line).
+        Located errors (file, field, line).
     """
     lines: Lines
     file: Path | None
