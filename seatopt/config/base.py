@@ -52,10 +52,6 @@ class LocatedError(ValueError):
         self.found = found
 
 
-# LINT-2: remove after the feature merge (config/experiment.py, terms.py, modelspec.py, registry.py)
-Located = LocatedError
-
-
 def _check_name(name: str, what: str) -> str:
     if not NAME_RE.match(name):
         raise ValueError(f"{what} name {name!r} must be a letter or _ followed by letters, digits or _")
@@ -128,6 +124,19 @@ def validate(
             line=where[1] if where else None,
             found=found,
         ) from None
+
+
+def validate_located(cls: type[BaseModel], data: Any) -> Any:
+    """Validate ``data`` strictly in its JSON form, inside a schema that locates the error.
+
+    For a part validated on its own (an input kind, the objective's shorthand): the first
+    error is raised as a :class:`LocatedError` at its field, relative to ``data``
+    (:func:`first_error`), for the enclosing :func:`validate` to place in the file.
+    """
+    try:
+        return cls.model_validate_json(json.dumps(data, allow_nan=True), strict=True)
+    except pydantic.ValidationError as exc:
+        raise LocatedError(*first_error(exc, cls)) from None
 
 
 def first_error(exc: pydantic.ValidationError, cls: type[BaseModel]) -> tuple[tuple, str, str | None]:

@@ -7,13 +7,13 @@ optimizer (:mod:`seatopt.config.optimizer`).
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 import pydantic
 from pydantic import Field, field_validator, model_validator
 
 from seatopt.config import limits
-from seatopt.config.base import Located, Strict, folder_name
+from seatopt.config.base import LocatedError, Strict, folder_name
 from seatopt.config.modelspec import MAGNITUDE, Output
 from seatopt.config.optimizer import GA, Optimizer
 from seatopt.config.terms import Objective, Term, check_term_names
@@ -104,23 +104,17 @@ class Occupants(Strict):
     members: Annotated[dict[str, Occupant], pydantic.AfterValidator(check_term_names)] = Field(
         min_length=1)
     source: str = Field(default="", description="where the figures come from")
-    masses: list[str] | None = Field(
-        default=None, description="the mass parameters body_mass scales (default: every "
-        "parameter of kind mass; name the body's segments when the model also has a seat mass)")
-
-    @pydantic.model_serializer(mode="wrap")
-    def _dump(self, handler: Any) -> dict:
-        out = handler(self)
-        if out.get("masses") is None:  # not given: dumps (and hashes) as before it existed
-            out.pop("masses", None)
-        return out
+    masses: list[str] | None = Field(  # not given: not dumped (it hashes as before it existed)
+        default=None, exclude_if=lambda v: v is None, description="the mass parameters body_mass "
+        "scales (default: every parameter of kind mass; name the body's segments when the model "
+        "also has a seat mass)")
 
     @model_validator(mode="after")
     def _reference(self) -> Occupants:
         for name, o in self.members.items():
             if o.body_mass is not None and self.reference_body_mass is None:
-                raise Located(("members", name, "body_mass"), "body_mass needs "
-                              "occupants.reference_body_mass (the mass of the nominal model's body)")
+                raise LocatedError(("members", name, "body_mass"), "body_mass needs "
+                                   "occupants.reference_body_mass (the mass of the nominal model's body)")
         return self
 
 
@@ -135,12 +129,14 @@ class Experiment(Strict):
     model: ModelRef
     variables: dict[str, Variable] = Field(min_length=1)
     objective: Objective
-    outputs: dict[str, Output] = Field(
-        default_factory=dict, description="outputs added to the model's (DOFs and inputs)")
-    load_cases: dict[str, LoadCase] = Field(default_factory=dict)
+    # Sections not used are not dumped: an experiment without them dumps (and hashes)
+    # exactly as before they existed.
+    outputs: dict[str, Output] = Field(default_factory=dict, exclude_if=lambda v: not v,
+                                       description="outputs added to the model's (DOFs and inputs)")
+    load_cases: dict[str, LoadCase] = Field(default_factory=dict, exclude_if=lambda v: not v)
     constraints: Annotated[dict[str, Term], pydantic.AfterValidator(check_term_names)] = Field(
-        default_factory=dict)
-    occupants: Occupants | None = None
+        default_factory=dict, exclude_if=lambda v: not v)
+    occupants: Occupants | None = Field(default=None, exclude_if=lambda v: not v)
     optimizer: Optimizer = Field(default_factory=GA)
     output: str = Field(default="runs", description="folder under which runs/<name>/<run-id>/ go")
 
@@ -154,30 +150,17 @@ class Experiment(Strict):
         terms.update({("constraints", k): t for k, t in self.constraints.items()})
         for loc, t in terms.items():
             if t.load is not None and t.load not in self.load_cases:
-                raise Located(loc + ("load",), f"no load case {t.load!r}; defined in load_cases: "
-                                               f"{', '.join(self.load_cases) or '(none)'}")
+                raise LocatedError(loc + ("load",), f"no load case {t.load!r}; defined in load_cases: "
+                                                    f"{', '.join(self.load_cases) or '(none)'}")
             if loc[0] == "constraints":
                 if (t.max is None) == (t.min is None):
-                    raise Located(loc, "a constraint needs exactly one of max: or min:")
-                g = self.objective.grid
-                if t.band is not None and (t.band[0] < g.fmin - 1e-12 or t.band[1] > g.fmax + 1e-12):
-                    raise Located(loc + ("band",), f"band [{t.band[0]}, {t.band[1]}] Hz lies "
-                                                   f"outside the grid [{g.fmin}, {g.fmax}] Hz")
+                    raise LocatedError(loc, "a constraint needs exactly one of max: or min:")
+                self.objective.grid.check_band(t.band, loc + ("band",))
         clash = sorted((set(self.objective.terms) | set(self.objective.report)) & set(self.constraints))
         if clash:
-            raise Located(("constraints", clash[0]), "a constraint and an objective term or report "
-                                                     "entry share this name")
+            raise LocatedError(("constraints", clash[0]), "a constraint and an objective term or report "
+                                                          "entry share this name")
         return self
-
-    @pydantic.model_serializer(mode="wrap")
-    def _dump(self, handler: Any) -> dict:
-        # Sections not used are not written: an experiment without them dumps (and hashes)
-        # exactly as before they existed.
-        out = handler(self)
-        for k in ("outputs", "load_cases", "constraints", "occupants"):
-            if not out.get(k):
-                out.pop(k, None)
-        return out
 
     def batch_values(self) -> int:
         """Count the values one generation evaluates in one call.
@@ -197,5 +180,5 @@ class Experiment(Strict):
         """Refuse a generation's call too large, before any array is made."""
         values = self.batch_values()
         if values > limits.get("batch_values"):
-            raise Located(("optimizer", "population"), limits.message("batch_values", values))
+            raise LocatedError(("optimizer", "population"), limits.message("batch_values", values))
         return self
