@@ -55,7 +55,6 @@ from seatopt.errors import ConfigError
 
 Axis = Literal["x", "y", "z"]
 Location = Literal["seat_surface", "backrest", "feet", "head", "floor", "other"]
-Purpose = Literal["comfort", "health"]
 AXES: tuple[Axis, ...] = ("x", "y", "z")
 
 

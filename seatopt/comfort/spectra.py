@@ -319,8 +319,3 @@ def prepare(spec: S, base: Path | None = None) -> S:
     if hasattr(spec, "prepare"):
         spec.prepare(base)
     return spec
-
-
-def rms(values: np.ndarray, freq_hz: np.ndarray) -> float:
-    """``sqrt(trapezoid(values, freq_hz))``: the RMS of a PSD sampled on a grid."""
-    return math.sqrt(float(np.trapezoid(values, freq_hz)))

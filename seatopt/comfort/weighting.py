@@ -49,14 +49,6 @@ class Weighting:
     q6: float = 1.0
     k: float = 1.0
 
-    def polynomials(self) -> tuple[np.ndarray, np.ndarray]:
-        """Numerator and denominator of ``H(s)``, ``s`` in rad/s, highest power first."""
-        num, den = self._factors()
-        n, d = np.array([self.k]), np.array([1.0])
-        for a, b in zip(num, den, strict=True):
-            n, d = np.polymul(n, a), np.polymul(d, b)
-        return n, d
-
     def _factors(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
         w = {i: 2 * np.pi * getattr(self, f"f{i}") for i in range(1, 7)}
         num = [np.array([1.0, 0.0, 0.0]), np.array([w[2] ** 2])]

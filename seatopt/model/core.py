@@ -1097,63 +1097,37 @@ class Model:
             out.append(np.abs(self._add_input_part(H, mats, [o])[:, 0]) if rel else H[:, 0])
         return out
 
-    def static(self, P: np.ndarray | None, load: np.ndarray, outputs: list[str] | None = None
-               ) -> np.ndarray:
-        """Solve the static response to loads on the DOFs: ``K q = f``, relative to the frame.
+    def static_response(self, P: np.ndarray | None, acceleration: dict[str, float],
+                        outputs: list[str] | None = None) -> np.ndarray:
+        """Solve the static response to a steady frame acceleration: ``K q = -M r``.
+
+        ``r`` is the acceleration along each translational DOF (z up, x forward); gravity
+        ``g`` downward is the frame accelerating upward at ``g``. The solution is relative
+        to the frame, the outputs' inputs zero.
 
         Parameters
         ----------
         P : ndarray, shape (B, P), optional
             Parameter rows (:meth:`params`); nominal if omitted.
-        load : ndarray, shape (B, n) or (n,)
-            Generalised forces on the DOFs [N, N*m] (see :meth:`inertial_load`).
+        acceleration : dict
+            Frame acceleration [m/s^2] per direction (``vertical``, ``horizontal``).
         outputs : list of str, optional
-            Output names (default: all); their inputs are zero (the frame is the reference).
+            Output names (default: all).
 
         Returns
         -------
         ndarray, shape (B, len(outputs))
             Static outputs [m, rad]; NaN where K is singular.
         """
-        return self._static(self.assemble(P), load, outputs)
-
-    def _static(self, mats: Matrices, load: np.ndarray, outputs: list[str] | None) -> np.ndarray:
+        mats = self.assemble(P)
+        vec = {d: np.array([float(c.kind == "translation" and c.direction == d)
+                            for c in self.spec.dofs.values()]) for d in ("vertical", "horizontal")}
+        r = sum(a * vec[d] for d, a in acceleration.items()) + np.zeros(len(self.dofs))
+        load = -np.einsum("bij,j->bi", mats.M, r)
         names = self.outputs if outputs is None else list(outputs)
         want = np.array([self.outputs.index(o) for o in names], int)
-        f = np.broadcast_to(np.asarray(load, float), mats.K.shape[:2])
-        q = response.solve_or_nan(mats.K, f[..., None])[..., 0]
+        q = response.solve_or_nan(mats.K, load[..., None])[..., 0]
         return np.einsum("bon,bn->bo", mats.R[:, want], q)
-
-    def static_response(self, P: np.ndarray | None, acceleration: dict[str, float],
-                        outputs: list[str] | None = None) -> np.ndarray:
-        """Solve :meth:`static` under the loads of :meth:`inertial_load`, assembling once.
-
-        The static outputs [m, rad] of a steady frame acceleration [m/s^2] per direction
-        (gravity as the frame accelerating upward), shape (B, len(outputs)).
-        """
-        mats = self.assemble(P)
-        return self._static(mats, self._inertial_load(mats, acceleration), outputs)
-
-    def direction_vectors(self) -> dict[str, np.ndarray]:
-        """Per direction (vertical, horizontal), 1 on the translational DOFs along it."""
-        out = {}
-        for d in ("vertical", "horizontal"):
-            out[d] = np.array([float(c.kind == "translation" and c.direction == d)
-                               for c in self.spec.dofs.values()])
-        return out
-
-    def inertial_load(self, P: np.ndarray | None, acceleration: dict[str, float]) -> np.ndarray:
-        """``f = -M r``: the DOF loads of a steady frame acceleration [m/s^2] per direction.
-
-        ``r`` is the acceleration along each translational DOF (z up, x forward); gravity
-        ``g`` downward is the frame accelerating upward at ``g``. Shape (B, n) [N, N*m].
-        """
-        return self._inertial_load(self.assemble(P), acceleration)
-
-    def _inertial_load(self, mats: Matrices, acceleration: dict[str, float]) -> np.ndarray:
-        vec = self.direction_vectors()
-        r = sum(a * vec[d] for d, a in acceleration.items()) + np.zeros(len(self.dofs))
-        return -np.einsum("bij,j->bi", mats.M, r)
 
     def output_label(self, name: str) -> str:
         """Write an output's definition from the model file as plain text.
