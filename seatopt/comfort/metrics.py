@@ -74,7 +74,7 @@ def comfort_categories(a_w: float) -> list[str]:
 # --------------------------------------------------------------------------- specs
 
 def check_log_grid(fmin: float, fmax: float, points_per_decade: int) -> None:
-    """Refuse, before any array is made, a logarithmic grid beyond the ``grid_points`` limit.
+    """Refuse, before any array is made, a logarithmic grid out of order or beyond the ``grid_points`` limit.
 
     Parameters
     ----------
@@ -85,9 +85,13 @@ def check_log_grid(fmin: float, fmax: float, points_per_decade: int) -> None:
 
     Raises
     ------
+    ValueError
+        ``fmin >= fmax``.
     LocatedError
         At ``points_per_decade``: more points than ``SEATOPT_MAX_GRID_POINTS``.
     """
+    if fmin >= fmax:
+        raise ValueError(f"fmin {fmin} must be below fmax {fmax}")
     n = (math.log10(fmax) - math.log10(fmin)) * points_per_decade + 1  # fmax / fmin may overflow
     if not n <= limits.get("grid_points"):
         raise LocatedError(("points_per_decade",), limits.message("grid_points", f"{n:.0f}" if n < 1e15
@@ -103,8 +107,6 @@ class ComfortGrid(Strict):
 
     @model_validator(mode="after")
     def _order(self) -> ComfortGrid:
-        if self.fmin >= self.fmax:
-            raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
         check_log_grid(self.fmin, self.fmax, self.points_per_decade)
         return self
 

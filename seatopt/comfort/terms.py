@@ -155,8 +155,6 @@ class SpectralOptions(TimeOptions):
 
     @model_validator(mode="after")
     def _check(self) -> SpectralOptions:
-        if self.fmin >= self.fmax:
-            raise ValueError(f"fmin {self.fmin} must be below fmax {self.fmax}")
         check_log_grid(self.fmin, self.fmax, self.points_per_decade)
         return self
 

@@ -136,15 +136,6 @@ def _input_dofs(model: Model, u: int) -> np.ndarray:
     return np.sort(np.concatenate(blocks)) if blocks else np.zeros(0, int)
 
 
-def _rows(model: Model, P: np.ndarray | None, check: bool) -> tuple[np.ndarray, Matrices]:
-    """Validate parameter rows and assemble their matrices (checked, or the optimiser's path)."""
-    if check:
-        P = model.checked_rows(P, physical=True)
-        return P, model.assemble(P)
-    P = model.checked_rows(P, physical=False)
-    return P, model._assemble(P)
-
-
 # --------------------------------------------------------------------------- the solve
 
 @dataclass(frozen=True)
@@ -284,7 +275,7 @@ def interface_force(model: Model, freq_hz: Any, P: np.ndarray | None = None, *, 
                          expected=f"one of {', '.join(els)}")
     f = checked_frequencies(freq_hz)
     u = _check_input(model, input)
-    P, mats = _rows(model, P, check)
+    P, mats = model.rows_and_matrices(P, check=check)
     sol = _solve(model, mats, u, f)
     force, coef, scale = _element_force(els[element], P, model, sol, input)
     return _per_motion(force, coef, scale, sol.omega, 2)
@@ -315,7 +306,7 @@ def driving_point_force(model: Model, freq_hz: Any, P: np.ndarray | None = None,
     if not attached:
         raise ModelError(f"no element of model {model.name!r} acts on input {input!r}",
                          expected="an element whose delta holds the input")
-    P, mats = _rows(model, P, check)
+    P, mats = model.rows_and_matrices(P, check=check)
     sol = _solve(model, mats, u, f)
     total = np.zeros((P.shape[0], f.size), complex)
     coef, scale = np.zeros((3, P.shape[0])), np.zeros((3, P.shape[0]))
@@ -414,7 +405,7 @@ def evaluate_output(model: Model, name: str, freq_hz: Any, P: np.ndarray | None 
     else:
         o = model.outputs.index(name)
         u = model.output_input[o]
-        P, mats = _rows(model, P, check)
+        P, mats = model.rows_and_matrices(P, check=check)
         sol = _solve(model, mats, int(u), f)
         R = mats.R[:, o][:, sol.dofs]
         v = np.einsum("bn,bfn->bf", R, sol.series[0][:, None, :] + sol.Y) + mats.D[:, o, u][:, None]

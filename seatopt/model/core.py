@@ -690,16 +690,22 @@ class Model:
                              file=self.source, field="inertia") from None
 
     @cached_property
+    def coupling(self) -> np.ndarray:
+        """Which DOFs any inertia, spring or damper term couples, whatever the parameters.
+
+        Boolean (n, n): the structural pattern of M, C and K together.
+        """
+        s = self.structure
+        return s["M"] | s["C"] | s["K"]
+
+    @cached_property
     def blocks(self) -> list[np.ndarray]:
         """Groups of DOFs that no inertia, spring or damper term couples to each other.
 
-        Found from the structural pattern of M, C and K (which entries any term can make
-        non-zero, whatever the parameter values), not from the model's name.
+        Found from the structural pattern of M, C and K (:attr:`coupling`), not from the
+        model's name.
         """
-        n = len(self.dofs)
-        pattern = np.zeros((n, n), bool)
-        for key in ("M", "C", "K"):
-            pattern |= self.structure[key]
+        pattern = self.coupling
         count, labels = connected_components(pattern | pattern.T, directed=False)
         return [np.flatnonzero(labels == c) for c in range(count)]
 
@@ -741,8 +747,7 @@ class Model:
             pattern = np.zeros((n + o, n + 1), bool)
             for dofs, u, outs in self._output_groups:
                 if dofs.size == n:
-                    ix = np.ix_(dofs, dofs)
-                    pattern[:n, :n] |= struct["M"][ix] | struct["C"][ix] | struct["K"][ix]
+                    pattern[:n, :n] |= self.coupling[np.ix_(dofs, dofs)]
                     pattern[:n, n] |= struct["Kb"][dofs, u] | struct["Cb"][dofs, u]
                     pattern[n:, :n] |= struct["R"][np.ix_(outs, dofs)].any(axis=0)
             layout = response.entry_layout(pattern, n)
@@ -844,6 +849,16 @@ class Model:
         mats = self._assemble(P)
         self.check_matrices(mats)
         return mats
+
+    def rows_and_matrices(self, P: Any = None, *, check: bool = True) -> tuple[np.ndarray, Matrices]:
+        """Validate parameter rows (:meth:`checked_rows`) and assemble their matrices.
+
+        With ``check`` as :meth:`assemble` does (an inadmissible design is a ModelError);
+        without it the optimiser's path (:meth:`_assemble`): shapes checked, a non-physical
+        design gives non-finite matrices, penalised and counted, not an error.
+        """
+        P = self.checked_rows(P, physical=check)
+        return P, self.assemble(P) if check else self._assemble(P)
 
     def derived_values(self, P: np.ndarray) -> np.ndarray:
         """Evaluate the expression coefficients of a batch (the derived columns of the parameter row).

@@ -401,12 +401,21 @@ def modal_response(M: np.ndarray, C: np.ndarray, K: np.ndarray,
     bad |= ~np.isfinite(H).all(axis=1)
     ib, jf = np.nonzero(bad)
     if ib.size:
-        w = omega[jf][:, None, None]
-        Z = K[ib] - w**2 * M[ib] + 1j * w * C[ib]
-        q = solve_or_nan(Z, (fk[ib] + 1j * w[:, 0] * fc[ib])[..., None])[..., 0]
-        Hd = np.einsum("kon,kn->ko", r[ib], q)
-        H[ib, :, jf] = np.abs(Hd) if magnitude else Hd
+        H[ib, :, jf] = _solve_points(M, C, K, fk, fc, r, ib, omega[jf], magnitude)
     return H, int(ib.size)
+
+
+def _solve_points(M: np.ndarray, C: np.ndarray, K: np.ndarray, fk: np.ndarray, fc: np.ndarray,
+                  r: np.ndarray, ib: np.ndarray, w: np.ndarray, magnitude: bool) -> np.ndarray:
+    """Solve design ``ib[k]`` at ``w[k]`` [rad/s] directly, one point each.
+
+    Returns (k, o), complex, or ``|H|`` if ``magnitude``.
+    """
+    w = w[:, None, None]
+    Z = K[ib] - w**2 * M[ib] + 1j * w * C[ib]
+    q = solve_or_nan(Z, (fk[ib] + 1j * w[:, 0] * fc[ib])[..., None])[..., 0]
+    Hd = np.einsum("kon,kn->ko", r[ib], q)
+    return np.abs(Hd) if magnitude else Hd
 
 
 # --------------------------------------------------------------------------- sparse products
@@ -845,13 +854,9 @@ def entries_response(vals: np.ndarray, layout: EntryLayout, omega: npt.ArrayLike
             c.points += bpt.size
             c.point_fallback += ib.size
             if ib.size:
-                M, C, K, fk, fc, r = dense = layout.dense(vals)
+                dense = layout.dense(vals)
                 jf = plan.elim[jp]
-                wq = omega[jf][:, None, None]
-                Z = K[ib] - wq**2 * M[ib] + 1j * wq * C[ib]
-                q = solve_or_nan(Z, (fk[ib] + 1j * wq[:, 0] * fc[ib])[..., None])[..., 0]
-                Hd = np.einsum("kon,kn->ko", r[ib], q)
-                H[ib, :, jf] = np.abs(Hd) if magnitude else Hd
+                H[ib, :, jf] = _solve_points(*dense, ib, omega[jf], magnitude)
     if plan.pts.size and not magnitude and omega[plan.pts].min() < 0:
         neg = plan.pts[omega[plan.pts] < 0]
         H[:, :, neg] = H[:, :, neg].conj()

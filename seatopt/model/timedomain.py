@@ -69,7 +69,7 @@ import scipy.linalg
 from numba import njit
 from scipy.sparse.csgraph import connected_components
 
-from seatopt.config.expr import Monomial, parse_coefficient
+from seatopt.config.expr import parse_coefficient
 from seatopt.errors import ModelError
 
 if TYPE_CHECKING:
@@ -607,12 +607,8 @@ def _combination_rows(model: Model, comb: Mapping[str, Any], P: np.ndarray, what
         unknown = mono.names() - set(model.param_index)
         if unknown:
             raise ModelError(f"{what}: unknown parameter(s) {sorted(unknown)}", field=str(q))
-        if isinstance(mono, Monomial):
-            val = np.full(B, mono.const)
-            for name, pw in mono.powers.items():
-                val = val * P[:, model.param_index[name]] ** pw
-        else:  # an expression (e.g. "l1 + l2*sin(b)")
-            val = mono.evaluate({k: P[:, model.param_index[k]] for k in mono.names()}, B)
+        # a monomial or an expression (e.g. "l1 + l2*sin(b)"), per design
+        val = mono.evaluate({k: P[:, model.param_index[k]] for k in mono.names()}, B)
         if q in model.dofs:
             rq[:, model.dofs.index(q)] += val
         elif q in model.inputs:
@@ -668,9 +664,7 @@ def _selected_dofs(model: Model, used: list[np.ndarray]) -> np.ndarray:
     ``used``: per channel, (n,) bool.
     """
     n = len(model.dofs)
-    pattern = np.zeros((n, n), bool)
-    for key in ("M", "C", "K"):
-        pattern |= model.structure[key]
+    pattern = model.coupling.copy()
     for on in model.nonlinear_structure:
         pattern |= on[:, None] & on[None, :]
     _, labels = connected_components(pattern | pattern.T, directed=False)
@@ -742,8 +736,7 @@ def simulate(model: Model, P: np.ndarray | None, inputs: Mapping[str, Any], fs: 
         raise ModelError("simulate: the history is too short for the warm-up",
                          expected=f"more than {nw + 1} samples", found=f"{N} samples")
 
-    rows = model.checked_rows(P, physical=check)
-    mats = model.assemble(rows) if check else model._assemble(rows)
+    rows, mats = model.rows_and_matrices(P, check=check)
     B = rows.shape[0]
     nl = model.nonlinear_parts(rows, check=check)
     assert mats.flat is not None  # _assemble always sets it
