@@ -49,15 +49,6 @@ _ITEM_SECTIONS = ("dofs", "inputs", "inertia", "elements", "stiffness", "outputs
 
 # --------------------------------------------------------------------------- loading
 
-def _read_raw(path: Path) -> tuple[dict, dict]:
-    """Read a model file and resolve ``extends`` / ``remove`` into one plain mapping.
-
-    Returns the mapping and the field lines of ``path`` itself (for error messages).
-    """
-    merged, chain = extends.resolve(path, "models", ModelError, "model", _merge)
-    return merged, chain[-1][2]
-
-
 def _line(lines: Lines, key: tuple) -> int | None:
     """Return the line ``lines`` gives the field ``key`` (None when it has none)."""
     hit = lines.get(key)
@@ -136,8 +127,9 @@ def load_model(name_or_path: str | Path) -> Model:
         The file is missing or invalid; the message names the file, field and line.
     """
     path = _model_path(name_or_path)
-    raw, lines = _read_raw(path)
-    spec = validate(ModelSpec, raw, file=path, lines=lines, error=ModelError)
+    # extends / remove resolved into one plain mapping; the lines are the file's own
+    raw, chain = extends.resolve(path, "models", ModelError, "model", _merge)
+    spec = validate(ModelSpec, raw, file=path, lines=chain[-1][2], error=ModelError)
     return Model(spec, source=path.resolve())
 
 

@@ -467,7 +467,6 @@ def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 _CSR: dict[tuple, tuple] = {}
-_SYMBOLIC: dict[bytes, tuple] = {}
 
 
 def _symbolic(pattern: np.ndarray, n: int) -> tuple:
@@ -476,20 +475,16 @@ def _symbolic(pattern: np.ndarray, n: int) -> tuple:
     Returns ``(entries, steps)``: ``entries`` lists every position that is non-zero or
     fills in; each step ``(k, rows, cols)`` eliminates column ``k`` (natural order, no
     pivoting) from the non-zero ``rows`` below it, updating their non-zero ``cols``.
-    Cached by pattern.
     """
-    key = pattern.tobytes() + bytes([n])
-    if key not in _SYMBOLIC:
-        P = pattern.copy()
-        steps = []
-        for k in range(n):
-            rows = [i for i in range(k + 1, P.shape[0]) if P[i, k]]
-            cols = [j for j in range(k + 1, P.shape[1]) if P[k, j]]
-            for i in rows:
-                P[i, cols] = True
-            steps.append((k, rows, cols))
-        _SYMBOLIC[key] = (list(zip(*np.nonzero(P), strict=True)), steps)
-    return _SYMBOLIC[key]
+    P = pattern.copy()
+    steps = []
+    for k in range(n):
+        rows = [i for i in range(k + 1, P.shape[0]) if P[i, k]]
+        cols = [j for j in range(k + 1, P.shape[1]) if P[k, j]]
+        for i in rows:
+            P[i, cols] = True
+        steps.append((k, rows, cols))
+    return list(zip(*np.nonzero(P), strict=True)), steps
 
 
 # --------------------------------------------------------------------------- Chebyshev
@@ -659,7 +654,6 @@ def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> Ch
 # The kernels' schedule arguments: piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner
 Schedule = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                  np.ndarray]
-_SCHEDULES: dict[bytes, tuple[np.ndarray, np.ndarray, *Schedule]] = {}
 
 
 def _schedule(pattern: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, *Schedule]:
@@ -669,28 +663,24 @@ def _schedule(pattern: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, *Sch
     corner)``: stored entries, and per step the pivot, the rows below it (their entry in
     the pivot column) and, per row, the entries updated and their sources in the pivot row.
     """
-    key = pattern.tobytes() + bytes([n]) + bytes(pattern.shape)
-    if key not in _SCHEDULES:
-        entries, steps = _symbolic(pattern, n)
-        pos = {e: i for i, e in enumerate(entries)}
-        piv, ell_ptr, ell_pos, upd_ptr, tgt, src = [], [0], [], [0], [], []
-        for k, below, right in steps:
-            piv.append(pos[k, k])
-            for i in below:
-                ell_pos.append(pos[i, k])
-                for j in right:
-                    tgt.append(pos[i, j])
-                    src.append(pos[k, j])
-                upd_ptr.append(len(tgt))
-            ell_ptr.append(len(ell_pos))
-        o = pattern.shape[0] - n
-        def arr(v: list[int]) -> np.ndarray:
-            return (np.array(v, np.int64))
-        rows, cols = np.array(entries).T
-        _SCHEDULES[key] = (rows, cols, arr(piv), arr(ell_ptr), arr(ell_pos), arr(upd_ptr),
-                           arr(tgt), arr(src), arr([pos[i, i] for i in range(n)]),
-                           arr([pos[n + j, n] for j in range(o)]))
-    return _SCHEDULES[key]
+    entries, steps = _symbolic(pattern, n)
+    pos = {e: i for i, e in enumerate(entries)}
+    piv, ell_ptr, ell_pos, upd_ptr, tgt, src = [], [0], [], [0], [], []
+    for k, below, right in steps:
+        piv.append(pos[k, k])
+        for i in below:
+            ell_pos.append(pos[i, k])
+            for j in right:
+                tgt.append(pos[i, j])
+                src.append(pos[k, j])
+            upd_ptr.append(len(tgt))
+        ell_ptr.append(len(ell_pos))
+    o = pattern.shape[0] - n
+    def arr(v: list[int]) -> np.ndarray:
+        return (np.array(v, np.int64))
+    rows, cols = np.array(entries).T
+    return (rows, cols, arr(piv), arr(ell_ptr), arr(ell_pos), arr(upd_ptr), arr(tgt), arr(src),
+            arr([pos[i, i] for i in range(n)]), arr([pos[n + j, n] for j in range(o)]))
 
 
 def _entries(M: np.ndarray, C: np.ndarray, K: np.ndarray,
@@ -744,7 +734,10 @@ _LAYOUTS: dict[bytes, EntryLayout] = {}
 
 
 def entry_layout(pattern: np.ndarray, n: int) -> EntryLayout:
-    """Lay out a bordered pattern's stored entries (its corners always stored); cached."""
+    """Lay out a bordered pattern's stored entries (its corners always stored).
+
+    Cached by pattern: the schedule (:func:`_schedule`) is made once per pattern.
+    """
     pattern = np.array(pattern, bool)
     pattern[n:, n] = True  # the corner is always stored (zero if no path to the output)
     key = pattern.tobytes() + bytes(pattern.shape) + bytes([n])
