@@ -205,8 +205,9 @@ def load_comfort(source: str | Path | dict[str, Any], *, base: Path | None = Non
         data, lines = load_yaml(path)
         spec = validate(ComfortSpec, data, file=path, lines=lines)
         folder = path.parent
-    for s in spec.input.values():
-        sp.prepare(s, folder)
+    for s in spec.input.values():  # a table's or a record's file is read
+        if hasattr(s, "prepare"):
+            s.prepare(folder)
     return spec
 
 

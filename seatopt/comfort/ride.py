@@ -153,11 +153,6 @@ class RideResult:
     info: dict[str, Any] = field(default_factory=dict)
 
 
-def _uses_simulator(model: Model, spec: ComfortSpec) -> bool:
-    """Whether to use the compiled simulator: a model with end stops or friction, or a record input."""
-    return model.is_nonlinear or any(not getattr(s, "spectral", True) for s in spec.input.values())
-
-
 def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
          duration: float | None = None, fs: float | None = None, seed: int = 0,
          warmup: float = 10.0, substeps: int = 1) -> RideResult:
@@ -208,8 +203,8 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
     if not (math.isfinite(warmup) and warmup >= 0):
         raise ConfigError("warmup must be a finite number >= 0", field="--warmup", found=repr(warmup))
     P = model.params() if P is None else np.atleast_2d(np.asarray(P, float))
-    timed = _uses_simulator(model, spec)
     records = [u for u, s in spec.input.items() if not getattr(s, "spectral", True)]
+    timed = model.is_nonlinear or bool(records)  # end stops, friction or a record: simulated
     if records and duration is not None:
         raise ConfigError(f"input {records[0]!r} is a record, which has its own length; "
                           "remove the duration", field="--duration", found=repr(duration))

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, ClassVar, Literal, TypeVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -36,9 +36,6 @@ from seatopt.io import count_rows, file_digest
 N0 = 0.1  # ISO 8608 reference spatial frequency [cycles/m]
 # ISO 8608 class geometric means of G_d(n0) [m^3] (class limits are x2 and /2 of these).
 ROAD_CLASSES: dict[str, float] = {c: 16e-6 * 4**i for i, c in enumerate("ABCDEFGH")}
-
-
-S = TypeVar("S")
 
 
 def _two_pi_f_4(f: np.ndarray) -> np.ndarray:
@@ -309,13 +306,3 @@ class TableSpectrum(Strict):
 
 
 Spectrum = Annotated[WhiteSpectrum | RoadSpectrum | TableSpectrum, Field(discriminator="kind")]
-
-
-def prepare(spec: S, base: Path | None = None) -> S:
-    """Make a validated input ready to use and return it.
-
-    A table's or a record's file is read, relative to folder ``base``.
-    """
-    if hasattr(spec, "prepare"):
-        spec.prepare(base)
-    return spec

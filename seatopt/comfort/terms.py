@@ -207,14 +207,10 @@ def _points(band: tuple[float, float] | None, grid: np.ndarray, opts: SpectralOp
     return opts.freq()
 
 
-def _psd(opts: SpectralOptions, freq: np.ndarray, what: str) -> np.ndarray:
-    return getattr(opts.spectrum, what)(freq)
-
-
 def _weighted_power(freq: np.ndarray, opts: WeightedOptions) -> np.ndarray:
     """``|W|^2 G_a df`` per frequency point: a_w^2 = sum(|H|^2 * this)."""
     W2 = np.abs(WEIGHTINGS[opts.weighting].response(freq)) ** 2
-    return W2 * _psd(opts, freq, "acceleration_psd") * trapezoid_weights(freq)
+    return W2 * opts.spectrum.acceleration_psd(freq) * trapezoid_weights(freq)
 
 
 def _a_w(values: np.ndarray, freq: np.ndarray | None, opts: WeightedOptions) -> np.ndarray:
@@ -230,7 +226,7 @@ def _seat(values: np.ndarray, freq: np.ndarray | None, opts: WeightedOptions) ->
 
 def _travel(values: np.ndarray, freq: np.ndarray | None, opts: SpectralOptions) -> np.ndarray:
     assert freq is not None  # a frequency aggregate is given its points
-    g = _psd(opts, freq, "displacement_psd") * trapezoid_weights(freq)
+    g = opts.spectrum.displacement_psd(freq) * trapezoid_weights(freq)
     return np.sqrt(np.sum(values**2 * g, axis=1))
 
 

@@ -372,13 +372,6 @@ class ParameterRows(np.ndarray):
                f"[{', '.join(self.names[:6])}{', ...' if len(self.names) > 6 else ''}])"
 
 
-def nonlinear_message(model: str, elements: list[str], what: str) -> str:
-    """Word the frequency-domain refusal of a model with end stops or friction (one line)."""
-    return (f"{what}: model {model!r} has end stops/friction (element(s) {', '.join(elements)}); "
-            "the frequency domain would linearise it: use the time domain (seatopt ride, "
-            "time-domain terms)")
-
-
 @dataclass(frozen=True)
 class NonlinearParts:
     """End stops and friction of a model's nonlinear elements for a batch of designs.
@@ -582,7 +575,9 @@ class Model:
             points to the time domain.
         """
         if self.is_nonlinear:
-            raise ModelError(nonlinear_message(self.name, self.nonlinear_elements, what),
+            raise ModelError(f"{what}: model {self.name!r} has end stops/friction (element(s) "
+                             f"{', '.join(self.nonlinear_elements)}); the frequency domain would "
+                             "linearise it: use the time domain (seatopt ride, time-domain terms)",
                              file=self.source)
 
     def nonlinear_parts(self, P: np.ndarray | None = None, *, check: bool = True) -> NonlinearParts:
