@@ -491,17 +491,14 @@ class Model:
                 self.derived.append((c, where))
             return Monomial(1.0, {key: 1})
 
-        def quad(target: str, c: Monomial, comb: dict, where: str) -> None:
-            terms = [(dof[q], coef(a, f"{where}.of.{q}")) for q, a in comb.items()]
-            for i, ai in terms:
-                for j, aj in terms:
-                    mats[target].append((i, j, c * ai * aj))
-
-        for name, term in spec.inertia.items():
-            quad("M", coef(term.coefficient, f"inertia.{name}.coefficient"), term.of, f"inertia.{name}")
-        for name, term in spec.stiffness.items():
-            quad("K", coef(term.coefficient, f"stiffness.{name}.coefficient"), term.of,
-                 f"stiffness.{name}")
+        # an inertia or extra stiffness term 1/2 c (a . q)^2 adds c a_i a_j to M or K
+        for target, section, items in (("M", "inertia", spec.inertia), ("K", "stiffness", spec.stiffness)):
+            for name, term in items.items():
+                c = coef(term.coefficient, f"{section}.{name}.coefficient")
+                of = [(dof[q], coef(a, f"{section}.{name}.of.{q}")) for q, a in term.of.items()]
+                for i, ai in of:
+                    for j, aj in of:
+                        mats[target].append((i, j, c * ai * aj))
         for name, el in spec.elements.items():
             _element_entries(el, f"elements.{name}", dof, inp, coef, mats)
         for o, name in enumerate(self.outputs):

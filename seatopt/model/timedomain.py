@@ -858,11 +858,8 @@ def _prepare_design(b: int, mats: Matrices, nl: NonlinearParts,
     So they do not depend on the batch. Returns False if its static problem is singular.
     """
     n, m, E = dofs.size, inp.size, elements.size
-    M = np.ascontiguousarray(mats.M[b][sel])
-    C = np.ascontiguousarray(mats.C[b][sel])
-    K = np.ascontiguousarray(mats.K[b][sel])
-    Kb = np.ascontiguousarray(mats.Kb[b][np.ix_(dofs, inp)])
-    Cb = np.ascontiguousarray(mats.Cb[b][np.ix_(dofs, inp)])
+    M, C, K = (np.ascontiguousarray(x[b][sel]) for x in (mats.M, mats.C, mats.K))
+    Kb, Cb = (np.ascontiguousarray(x[b][np.ix_(dofs, inp)]) for x in (mats.Kb, mats.Cb))
     A = np.ascontiguousarray(nl.dof_rows[b][np.ix_(elements, dofs)])  # (E, n)
     Bn = np.ascontiguousarray(nl.input_rows[b][np.ix_(elements, inp)])  # (E, m)
     try:
