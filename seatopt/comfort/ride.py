@@ -87,19 +87,20 @@ def state_space(model: Model, P: np.ndarray, rows: np.ndarray,
 
 def simulate(system: scipy.signal.StateSpace, histories: list[InputHistory | None], fs: float,
              warmup: float) -> np.ndarray:
-    """Return the outputs of ``system`` (rows, samples) under the periodic inputs, warm-up discarded.
+    """Return the outputs of ``system`` (rows, samples) under the inputs, warm-up discarded.
 
-    ``histories`` holds one entry per model input (``None``: that input is still).
+    ``histories`` holds one entry per model input (``None``: that input is still), each
+    with its warm-up of ``warmup`` seconds first (a periodic input's periodic
+    continuation, :func:`seatopt.comfort.records.with_warmup`).
     """
-    N = next(h.t.size for h in histories if h is not None)
+    size = next(h.t.size for h in histories if h is not None)
     nw = int(round(warmup * fs))
-    idx = np.arange(-nw, N) % N  # periodic continuation before t = 0
     cols = []
     for part in ("disp", "vel", "acc"):
         for h in histories:
-            cols.append(np.zeros(idx.size) if h is None else getattr(h, part)[idx])
+            cols.append(np.zeros(size) if h is None else getattr(h, part))
     U = np.column_stack(cols)
-    t = np.arange(idx.size) / fs
+    t = np.arange(size) / fs
     _, y, _ = scipy.signal.lsim(system, U, t, interp=True)
     return np.atleast_2d(y.T if y.ndim > 1 else y[:, None].T)[:, nw:]
 
@@ -330,7 +331,7 @@ def _lsim(model: Model, spec: ComfortSpec, ev: ComfortEvaluator, P: np.ndarray,
     names = list(spec.measures)
     rows, irows = _location_rows(model, spec, ev, P)
     nw = int(round(warmup * fs))
-    y = simulate(state_space(model, P[0], rows, irows), _periodic(hist, nw), fs, warmup)
+    y = simulate(state_space(model, P[0], rows, irows), hist, fs, warmup)
     disp, acc = y[: len(names)], y[len(names):]
     series, frames = {}, {}
     for j, (name, meas) in enumerate(spec.measures.items()):
@@ -344,12 +345,6 @@ def _lsim(model: Model, spec: ComfortSpec, ev: ComfortEvaluator, P: np.ndarray,
             assert h is not None  # ev.inputs are the spec's inputs, each given a history
             frames[name] = _weighted(meas.weighting, h.acc[nw:], fs, nw)
     return series, frames
-
-
-def _periodic(hist: list[InputHistory | None], nw: int) -> list[InputHistory | None]:
-    """Return the histories without their warm-up (:func:`simulate` prepends it again)."""
-    return [None if h is None else InputHistory(h.t[nw:] - h.t[nw], h.disp[nw:], h.vel[nw:],
-                                                h.acc[nw:], None, h.fs) for h in hist]
 
 
 def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputHistory | None],

@@ -315,11 +315,9 @@ def driving_point_force(model: Model, freq_hz: Any, P: np.ndarray | None = None,
         force, c, s = _element_force(el, P, model, sol, input)
         total = total - b[:, None] * force
         coef, scale = coef - b * c, scale + np.abs(b) * s
-    if order == 0:
-        out = total.copy()
-        zero = sol.omega == 0
-        out[:, zero] = coef[0][:, None]
-        return out
+    if order == 0:  # total is this function's own array
+        total[:, sol.omega == 0] = coef[0][:, None]
+        return total
     if order not in (1, 2):
         raise ValueError(f"order must be 0, 1 or 2, not {order!r}")
     return _per_motion(total, coef, scale, sol.omega, order)

@@ -624,26 +624,21 @@ def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> Ch
     from seatopt.model.kernels import chebyshev_points  # deferred: numba's start-up
 
     xq, _ = chebyshev_points(J)  # the kernel's coefficients are generated for these points
-    ny, nw, sn, sp, pts, xs, wpt = [], [], [0], [0], [], [], []
+    ny, xs = [], []  # per sub-band its nodes in y, its points' mapped coordinates
     for idx in segs:
         y = omega[idx] ** 2
         a, b = float(y.min()), float(y.max())
-        yq = (a + b) / 2 + (b - a) / 2 * xq
-        ny.append(yq)
-        nw.append(np.sqrt(yq))
-        sn.append(sn[-1] + J)
-        sp.append(sp[-1] + idx.size)
-        pts.append(idx)
+        ny.append((a + b) / 2 + (b - a) / 2 * xq)
         xs.append((2 * y - (a + b)) / (b - a))
-        wpt.append(np.abs(omega[idx]))
     def cat(v: list[np.ndarray]) -> np.ndarray:
         return (np.concatenate(v) if v else np.zeros(0))
+    pts = cat(segs).astype(np.int64)
+    sp = np.concatenate([[0], np.cumsum([i.size for i in segs])]).astype(np.int64)
     contiguous = all(np.array_equal(i, np.arange(i[0], i[0] + i.size)) for i in segs)
     dst = np.array([i[0] for i in segs] if contiguous else sp[:-1], np.int64)
     plan = ChebyshevPlan(
-        cat(ny), cat(nw), np.array(sn, np.int64), np.array(sp, np.int64),
-        cat(pts).astype(np.int64), dst, bool(contiguous),
-        cat(xs), cat(wpt),
+        cat(ny), np.sqrt(cat(ny)), J * np.arange(len(segs) + 1, dtype=np.int64), sp, pts, dst,
+        bool(contiguous), cat(xs), np.abs(omega[pts]),
         float(1 + 2 / np.pi * np.log(J + 1)), np.sort(cat(elim)).astype(np.int64), direct)
     if len(_CPLANS) >= 32:
         _CPLANS.pop(next(iter(_CPLANS)))

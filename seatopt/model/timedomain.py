@@ -663,14 +663,11 @@ def _selected_dofs(model: Model, used: list[np.ndarray]) -> np.ndarray:
     whatever the parameter values, so a design's system does not depend on its batch.
     ``used``: per channel, (n,) bool.
     """
-    n = len(model.dofs)
     pattern = model.coupling.copy()
     for on in model.nonlinear_structure:
         pattern |= on[:, None] & on[None, :]
     _, labels = connected_components(pattern | pattern.T, directed=False)
-    seen = np.zeros(n, bool)
-    for u in used:
-        seen |= u
+    seen = np.any(used, axis=0)  # what some channel looks at
     return np.flatnonzero(np.isin(labels, np.unique(labels[seen])))
 
 
