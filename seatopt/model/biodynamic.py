@@ -79,11 +79,6 @@ class OutputValues:
     values: np.ndarray
 
     @property
-    def magnitude(self) -> np.ndarray:
-        """``|values|`` [:attr:`unit`], shape (B, F)."""
-        return np.abs(self.values)
-
-    @property
     def phase_deg(self) -> np.ndarray:
         """Phase [deg] in (-180, 180], shape (B, F)."""
         return np.degrees(np.angle(self.values))

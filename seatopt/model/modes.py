@@ -35,7 +35,6 @@ import pandas as pd
 if TYPE_CHECKING:  # annotations only: core imports this module (Model.describe)
     from seatopt.model.core import Model
 
-KINDS = ("underdamped", "overdamped", "unstable", "rigid")
 _RIGID_TOL = 1e-10  # |lambda| below this fraction of the largest |lambda| is 0
 
 
