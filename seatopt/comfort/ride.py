@@ -215,10 +215,9 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
                                                substeps if timed else 1), "ride", weightings, "--")
     hist, fs, nw = _input_histories(model, spec, duration, fs, seed, warmup, weightings)
     warmup = nw / fs
-    names = list(spec.measures)
     if timed:
         series, frames, extra, units_extra = _simulated(model, spec, P, hist, fs, warmup, substeps)
-        spectral = {n: math.nan for n in names}
+        spectral = {n: math.nan for n in spec.measures}
         method = "simulate"
     else:
         ev = ComfortEvaluator(model, spec)
@@ -262,8 +261,7 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
         rows_out.append(row)
     cols.update(extra)
     units.update(units_extra)
-    evaluated = N / fs
-    info = {"duration_s": evaluated, "fs_hz": fs, "warmup_s": warmup, "seed": seed,
+    info = {"duration_s": N / fs, "fs_hz": fs, "warmup_s": warmup, "seed": seed,
             "method": method, "substeps": substeps if timed else None,
             "inputs": {u: s.describe() for u, s in spec.input.items()}}
     return RideResult(pd.DataFrame(cols), units, pd.DataFrame(rows_out), spectral, info)
@@ -358,12 +356,7 @@ def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputH
     """
     chans = []
     for name, meas in spec.measures.items():
-        where: dict[str, Any]
-        if meas.output is not None:
-            where = {"output": meas.output}
-        else:
-            assert meas.of is not None  # Measure: exactly one of output and of
-            where = {"of": dict(meas.of)}
+        where: dict[str, Any] = {"output": meas.output, "of": meas.of}  # Measure: exactly one
         if meas.metric == "travel":
             chans.append(Channel(name, "displacement", **where))
             continue
