@@ -87,19 +87,20 @@ def state_space(model: Model, P: np.ndarray, rows: np.ndarray,
 
 def simulate(system: scipy.signal.StateSpace, histories: list[InputHistory | None], fs: float,
              warmup: float) -> np.ndarray:
-    """Return the outputs of ``system`` (rows, samples) under the periodic inputs, warm-up discarded.
+    """Return the outputs of ``system`` (rows, samples) under the inputs, warm-up discarded.
 
-    ``histories`` holds one entry per model input (``None``: that input is still).
+    ``histories`` holds one entry per model input (``None``: that input is still), each
+    with its warm-up of ``warmup`` seconds first (a periodic input's periodic
+    continuation, :func:`seatopt.comfort.records.with_warmup`).
     """
-    N = next(h.t.size for h in histories if h is not None)
+    size = next(h.t.size for h in histories if h is not None)
     nw = int(round(warmup * fs))
-    idx = np.arange(-nw, N) % N  # periodic continuation before t = 0
     cols = []
     for part in ("disp", "vel", "acc"):
         for h in histories:
-            cols.append(np.zeros(idx.size) if h is None else getattr(h, part)[idx])
+            cols.append(np.zeros(size) if h is None else getattr(h, part))
     U = np.column_stack(cols)
-    t = np.arange(idx.size) / fs
+    t = np.arange(size) / fs
     _, y, _ = scipy.signal.lsim(system, U, t, interp=True)
     return np.atleast_2d(y.T if y.ndim > 1 else y[:, None].T)[:, nw:]
 
@@ -153,11 +154,6 @@ class RideResult:
     info: dict[str, Any] = field(default_factory=dict)
 
 
-def _uses_simulator(model: Model, spec: ComfortSpec) -> bool:
-    """Whether to use the compiled simulator: a model with end stops or friction, or a record input."""
-    return model.is_nonlinear or any(not getattr(s, "spectral", True) for s in spec.input.values())
-
-
 def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
          duration: float | None = None, fs: float | None = None, seed: int = 0,
          warmup: float = 10.0, substeps: int = 1) -> RideResult:
@@ -208,8 +204,8 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
     if not (math.isfinite(warmup) and warmup >= 0):
         raise ConfigError("warmup must be a finite number >= 0", field="--warmup", found=repr(warmup))
     P = model.params() if P is None else np.atleast_2d(np.asarray(P, float))
-    timed = _uses_simulator(model, spec)
     records = [u for u, s in spec.input.items() if not getattr(s, "spectral", True)]
+    timed = model.is_nonlinear or bool(records)  # end stops, friction or a record: simulated
     if records and duration is not None:
         raise ConfigError(f"input {records[0]!r} is a record, which has its own length; "
                           "remove the duration", field="--duration", found=repr(duration))
@@ -219,10 +215,9 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
                                                substeps if timed else 1), "ride", weightings, "--")
     hist, fs, nw = _input_histories(model, spec, duration, fs, seed, warmup, weightings)
     warmup = nw / fs
-    names = list(spec.measures)
     if timed:
         series, frames, extra, units_extra = _simulated(model, spec, P, hist, fs, warmup, substeps)
-        spectral = {n: math.nan for n in names}
+        spectral = {n: math.nan for n in spec.measures}
         method = "simulate"
     else:
         ev = ComfortEvaluator(model, spec)
@@ -266,8 +261,7 @@ def ride(model: Model, spec: ComfortSpec, P: np.ndarray | None = None, *,
         rows_out.append(row)
     cols.update(extra)
     units.update(units_extra)
-    evaluated = N / fs
-    info = {"duration_s": evaluated, "fs_hz": fs, "warmup_s": warmup, "seed": seed,
+    info = {"duration_s": N / fs, "fs_hz": fs, "warmup_s": warmup, "seed": seed,
             "method": method, "substeps": substeps if timed else None,
             "inputs": {u: s.describe() for u, s in spec.input.items()}}
     return RideResult(pd.DataFrame(cols), units, pd.DataFrame(rows_out), spectral, info)
@@ -335,7 +329,7 @@ def _lsim(model: Model, spec: ComfortSpec, ev: ComfortEvaluator, P: np.ndarray,
     names = list(spec.measures)
     rows, irows = _location_rows(model, spec, ev, P)
     nw = int(round(warmup * fs))
-    y = simulate(state_space(model, P[0], rows, irows), _periodic(hist, nw), fs, warmup)
+    y = simulate(state_space(model, P[0], rows, irows), hist, fs, warmup)
     disp, acc = y[: len(names)], y[len(names):]
     series, frames = {}, {}
     for j, (name, meas) in enumerate(spec.measures.items()):
@@ -351,12 +345,6 @@ def _lsim(model: Model, spec: ComfortSpec, ev: ComfortEvaluator, P: np.ndarray,
     return series, frames
 
 
-def _periodic(hist: list[InputHistory | None], nw: int) -> list[InputHistory | None]:
-    """Return the histories without their warm-up (:func:`simulate` prepends it again)."""
-    return [None if h is None else InputHistory(h.t[nw:] - h.t[nw], h.disp[nw:], h.vel[nw:],
-                                                h.acc[nw:], None, h.fs) for h in hist]
-
-
 def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputHistory | None],
                fs: float, warmup: float, substeps: int
                ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray],
@@ -368,12 +356,7 @@ def _simulated(model: Model, spec: ComfortSpec, P: np.ndarray, hist: list[InputH
     """
     chans = []
     for name, meas in spec.measures.items():
-        where: dict[str, Any]
-        if meas.output is not None:
-            where = {"output": meas.output}
-        else:
-            assert meas.of is not None  # Measure: exactly one of output and of
-            where = {"of": dict(meas.of)}
+        where: dict[str, Any] = {"output": meas.output, "of": meas.of}  # Measure: exactly one
         if meas.metric == "travel":
             chans.append(Channel(name, "displacement", **where))
             continue

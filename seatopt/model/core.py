@@ -49,15 +49,6 @@ _ITEM_SECTIONS = ("dofs", "inputs", "inertia", "elements", "stiffness", "outputs
 
 # --------------------------------------------------------------------------- loading
 
-def _read_raw(path: Path) -> tuple[dict, dict]:
-    """Read a model file and resolve ``extends`` / ``remove`` into one plain mapping.
-
-    Returns the mapping and the field lines of ``path`` itself (for error messages).
-    """
-    merged, chain = extends.resolve(path, "models", ModelError, "model", _merge)
-    return merged, chain[-1][2]
-
-
 def _line(lines: Lines, key: tuple) -> int | None:
     """Return the line ``lines`` gives the field ``key`` (None when it has none)."""
     hit = lines.get(key)
@@ -136,8 +127,9 @@ def load_model(name_or_path: str | Path) -> Model:
         The file is missing or invalid; the message names the file, field and line.
     """
     path = _model_path(name_or_path)
-    raw, lines = _read_raw(path)
-    spec = validate(ModelSpec, raw, file=path, lines=lines, error=ModelError)
+    # extends / remove resolved into one plain mapping; the lines are the file's own
+    raw, chain = extends.resolve(path, "models", ModelError, "model", _merge)
+    spec = validate(ModelSpec, raw, file=path, lines=chain[-1][2], error=ModelError)
     return Model(spec, source=path.resolve())
 
 
@@ -380,13 +372,6 @@ class ParameterRows(np.ndarray):
                f"[{', '.join(self.names[:6])}{', ...' if len(self.names) > 6 else ''}])"
 
 
-def nonlinear_message(model: str, elements: list[str], what: str) -> str:
-    """Word the frequency-domain refusal of a model with end stops or friction (one line)."""
-    return (f"{what}: model {model!r} has end stops/friction (element(s) {', '.join(elements)}); "
-            "the frequency domain would linearise it: use the time domain (seatopt ride, "
-            "time-domain terms)")
-
-
 @dataclass(frozen=True)
 class NonlinearParts:
     """End stops and friction of a model's nonlinear elements for a batch of designs.
@@ -506,17 +491,14 @@ class Model:
                 self.derived.append((c, where))
             return Monomial(1.0, {key: 1})
 
-        def quad(target: str, c: Monomial, comb: dict, where: str) -> None:
-            terms = [(dof[q], coef(a, f"{where}.of.{q}")) for q, a in comb.items()]
-            for i, ai in terms:
-                for j, aj in terms:
-                    mats[target].append((i, j, c * ai * aj))
-
-        for name, term in spec.inertia.items():
-            quad("M", coef(term.coefficient, f"inertia.{name}.coefficient"), term.of, f"inertia.{name}")
-        for name, term in spec.stiffness.items():
-            quad("K", coef(term.coefficient, f"stiffness.{name}.coefficient"), term.of,
-                 f"stiffness.{name}")
+        # an inertia or extra stiffness term 1/2 c (a . q)^2 adds c a_i a_j to M or K
+        for target, section, items in (("M", "inertia", spec.inertia), ("K", "stiffness", spec.stiffness)):
+            for name, term in items.items():
+                c = coef(term.coefficient, f"{section}.{name}.coefficient")
+                of = [(dof[q], coef(a, f"{section}.{name}.of.{q}")) for q, a in term.of.items()]
+                for i, ai in of:
+                    for j, aj in of:
+                        mats[target].append((i, j, c * ai * aj))
         for name, el in spec.elements.items():
             _element_entries(el, f"elements.{name}", dof, inp, coef, mats)
         for o, name in enumerate(self.outputs):
@@ -590,7 +572,9 @@ class Model:
             points to the time domain.
         """
         if self.is_nonlinear:
-            raise ModelError(nonlinear_message(self.name, self.nonlinear_elements, what),
+            raise ModelError(f"{what}: model {self.name!r} has end stops/friction (element(s) "
+                             f"{', '.join(self.nonlinear_elements)}); the frequency domain would "
+                             "linearise it: use the time domain (seatopt ride, time-domain terms)",
                              file=self.source)
 
     def nonlinear_parts(self, P: np.ndarray | None = None, *, check: bool = True) -> NonlinearParts:
@@ -690,16 +674,22 @@ class Model:
                              file=self.source, field="inertia") from None
 
     @cached_property
+    def coupling(self) -> np.ndarray:
+        """Which DOFs any inertia, spring or damper term couples, whatever the parameters.
+
+        Boolean (n, n): the structural pattern of M, C and K together.
+        """
+        s = self.structure
+        return s["M"] | s["C"] | s["K"]
+
+    @cached_property
     def blocks(self) -> list[np.ndarray]:
         """Groups of DOFs that no inertia, spring or damper term couples to each other.
 
-        Found from the structural pattern of M, C and K (which entries any term can make
-        non-zero, whatever the parameter values), not from the model's name.
+        Found from the structural pattern of M, C and K (:attr:`coupling`), not from the
+        model's name.
         """
-        n = len(self.dofs)
-        pattern = np.zeros((n, n), bool)
-        for key in ("M", "C", "K"):
-            pattern |= self.structure[key]
+        pattern = self.coupling
         count, labels = connected_components(pattern | pattern.T, directed=False)
         return [np.flatnonzero(labels == c) for c in range(count)]
 
@@ -741,8 +731,7 @@ class Model:
             pattern = np.zeros((n + o, n + 1), bool)
             for dofs, u, outs in self._output_groups:
                 if dofs.size == n:
-                    ix = np.ix_(dofs, dofs)
-                    pattern[:n, :n] |= struct["M"][ix] | struct["C"][ix] | struct["K"][ix]
+                    pattern[:n, :n] |= self.coupling[np.ix_(dofs, dofs)]
                     pattern[:n, n] |= struct["Kb"][dofs, u] | struct["Cb"][dofs, u]
                     pattern[n:, :n] |= struct["R"][np.ix_(outs, dofs)].any(axis=0)
             layout = response.entry_layout(pattern, n)
@@ -844,6 +833,16 @@ class Model:
         mats = self._assemble(P)
         self.check_matrices(mats)
         return mats
+
+    def rows_and_matrices(self, P: Any = None, *, check: bool = True) -> tuple[np.ndarray, Matrices]:
+        """Validate parameter rows (:meth:`checked_rows`) and assemble their matrices.
+
+        With ``check`` as :meth:`assemble` does (an inadmissible design is a ModelError);
+        without it the optimiser's path (:meth:`_assemble`): shapes checked, a non-physical
+        design gives non-finite matrices, penalised and counted, not an error.
+        """
+        P = self.checked_rows(P, physical=check)
+        return P, self.assemble(P) if check else self._assemble(P)
 
     def derived_values(self, P: np.ndarray) -> np.ndarray:
         """Evaluate the expression coefficients of a batch (the derived columns of the parameter row).
@@ -1097,63 +1096,37 @@ class Model:
             out.append(np.abs(self._add_input_part(H, mats, [o])[:, 0]) if rel else H[:, 0])
         return out
 
-    def static(self, P: np.ndarray | None, load: np.ndarray, outputs: list[str] | None = None
-               ) -> np.ndarray:
-        """Solve the static response to loads on the DOFs: ``K q = f``, relative to the frame.
+    def static_response(self, P: np.ndarray | None, acceleration: dict[str, float],
+                        outputs: list[str] | None = None) -> np.ndarray:
+        """Solve the static response to a steady frame acceleration: ``K q = -M r``.
+
+        ``r`` is the acceleration along each translational DOF (z up, x forward); gravity
+        ``g`` downward is the frame accelerating upward at ``g``. The solution is relative
+        to the frame, the outputs' inputs zero.
 
         Parameters
         ----------
         P : ndarray, shape (B, P), optional
             Parameter rows (:meth:`params`); nominal if omitted.
-        load : ndarray, shape (B, n) or (n,)
-            Generalised forces on the DOFs [N, N*m] (see :meth:`inertial_load`).
+        acceleration : dict
+            Frame acceleration [m/s^2] per direction (``vertical``, ``horizontal``).
         outputs : list of str, optional
-            Output names (default: all); their inputs are zero (the frame is the reference).
+            Output names (default: all).
 
         Returns
         -------
         ndarray, shape (B, len(outputs))
             Static outputs [m, rad]; NaN where K is singular.
         """
-        return self._static(self.assemble(P), load, outputs)
-
-    def _static(self, mats: Matrices, load: np.ndarray, outputs: list[str] | None) -> np.ndarray:
+        mats = self.assemble(P)
+        vec = {d: np.array([float(c.kind == "translation" and c.direction == d)
+                            for c in self.spec.dofs.values()]) for d in ("vertical", "horizontal")}
+        r = sum(a * vec[d] for d, a in acceleration.items()) + np.zeros(len(self.dofs))
+        load = -np.einsum("bij,j->bi", mats.M, r)
         names = self.outputs if outputs is None else list(outputs)
         want = np.array([self.outputs.index(o) for o in names], int)
-        f = np.broadcast_to(np.asarray(load, float), mats.K.shape[:2])
-        q = response.solve_or_nan(mats.K, f[..., None])[..., 0]
+        q = response.solve_or_nan(mats.K, load[..., None])[..., 0]
         return np.einsum("bon,bn->bo", mats.R[:, want], q)
-
-    def static_response(self, P: np.ndarray | None, acceleration: dict[str, float],
-                        outputs: list[str] | None = None) -> np.ndarray:
-        """Solve :meth:`static` under the loads of :meth:`inertial_load`, assembling once.
-
-        The static outputs [m, rad] of a steady frame acceleration [m/s^2] per direction
-        (gravity as the frame accelerating upward), shape (B, len(outputs)).
-        """
-        mats = self.assemble(P)
-        return self._static(mats, self._inertial_load(mats, acceleration), outputs)
-
-    def direction_vectors(self) -> dict[str, np.ndarray]:
-        """Per direction (vertical, horizontal), 1 on the translational DOFs along it."""
-        out = {}
-        for d in ("vertical", "horizontal"):
-            out[d] = np.array([float(c.kind == "translation" and c.direction == d)
-                               for c in self.spec.dofs.values()])
-        return out
-
-    def inertial_load(self, P: np.ndarray | None, acceleration: dict[str, float]) -> np.ndarray:
-        """``f = -M r``: the DOF loads of a steady frame acceleration [m/s^2] per direction.
-
-        ``r`` is the acceleration along each translational DOF (z up, x forward); gravity
-        ``g`` downward is the frame accelerating upward at ``g``. Shape (B, n) [N, N*m].
-        """
-        return self._inertial_load(self.assemble(P), acceleration)
-
-    def _inertial_load(self, mats: Matrices, acceleration: dict[str, float]) -> np.ndarray:
-        vec = self.direction_vectors()
-        r = sum(a * vec[d] for d, a in acceleration.items()) + np.zeros(len(self.dofs))
-        return -np.einsum("bij,j->bi", mats.M, r)
 
     def output_label(self, name: str) -> str:
         """Write an output's definition from the model file as plain text.

@@ -401,12 +401,21 @@ def modal_response(M: np.ndarray, C: np.ndarray, K: np.ndarray,
     bad |= ~np.isfinite(H).all(axis=1)
     ib, jf = np.nonzero(bad)
     if ib.size:
-        w = omega[jf][:, None, None]
-        Z = K[ib] - w**2 * M[ib] + 1j * w * C[ib]
-        q = solve_or_nan(Z, (fk[ib] + 1j * w[:, 0] * fc[ib])[..., None])[..., 0]
-        Hd = np.einsum("kon,kn->ko", r[ib], q)
-        H[ib, :, jf] = np.abs(Hd) if magnitude else Hd
+        H[ib, :, jf] = _solve_points(M, C, K, fk, fc, r, ib, omega[jf], magnitude)
     return H, int(ib.size)
+
+
+def _solve_points(M: np.ndarray, C: np.ndarray, K: np.ndarray, fk: np.ndarray, fc: np.ndarray,
+                  r: np.ndarray, ib: np.ndarray, w: np.ndarray, magnitude: bool) -> np.ndarray:
+    """Solve design ``ib[k]`` at ``w[k]`` [rad/s] directly, one point each.
+
+    Returns (k, o), complex, or ``|H|`` if ``magnitude``.
+    """
+    w = w[:, None, None]
+    Z = K[ib] - w**2 * M[ib] + 1j * w * C[ib]
+    q = solve_or_nan(Z, (fk[ib] + 1j * w[:, 0] * fc[ib])[..., None])[..., 0]
+    Hd = np.einsum("kon,kn->ko", r[ib], q)
+    return np.abs(Hd) if magnitude else Hd
 
 
 # --------------------------------------------------------------------------- sparse products
@@ -458,7 +467,6 @@ def rows_matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 _CSR: dict[tuple, tuple] = {}
-_SYMBOLIC: dict[bytes, tuple] = {}
 
 
 def _symbolic(pattern: np.ndarray, n: int) -> tuple:
@@ -467,20 +475,16 @@ def _symbolic(pattern: np.ndarray, n: int) -> tuple:
     Returns ``(entries, steps)``: ``entries`` lists every position that is non-zero or
     fills in; each step ``(k, rows, cols)`` eliminates column ``k`` (natural order, no
     pivoting) from the non-zero ``rows`` below it, updating their non-zero ``cols``.
-    Cached by pattern.
     """
-    key = pattern.tobytes() + bytes([n])
-    if key not in _SYMBOLIC:
-        P = pattern.copy()
-        steps = []
-        for k in range(n):
-            rows = [i for i in range(k + 1, P.shape[0]) if P[i, k]]
-            cols = [j for j in range(k + 1, P.shape[1]) if P[k, j]]
-            for i in rows:
-                P[i, cols] = True
-            steps.append((k, rows, cols))
-        _SYMBOLIC[key] = (list(zip(*np.nonzero(P), strict=True)), steps)
-    return _SYMBOLIC[key]
+    P = pattern.copy()
+    steps = []
+    for k in range(n):
+        rows = [i for i in range(k + 1, P.shape[0]) if P[i, k]]
+        cols = [j for j in range(k + 1, P.shape[1]) if P[k, j]]
+        for i in rows:
+            P[i, cols] = True
+        steps.append((k, rows, cols))
+    return list(zip(*np.nonzero(P), strict=True)), steps
 
 
 # --------------------------------------------------------------------------- Chebyshev
@@ -620,26 +624,21 @@ def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> Ch
     from seatopt.model.kernels import chebyshev_points  # deferred: numba's start-up
 
     xq, _ = chebyshev_points(J)  # the kernel's coefficients are generated for these points
-    ny, nw, sn, sp, pts, xs, wpt = [], [], [0], [0], [], [], []
+    ny, xs = [], []  # per sub-band its nodes in y, its points' mapped coordinates
     for idx in segs:
         y = omega[idx] ** 2
         a, b = float(y.min()), float(y.max())
-        yq = (a + b) / 2 + (b - a) / 2 * xq
-        ny.append(yq)
-        nw.append(np.sqrt(yq))
-        sn.append(sn[-1] + J)
-        sp.append(sp[-1] + idx.size)
-        pts.append(idx)
+        ny.append((a + b) / 2 + (b - a) / 2 * xq)
         xs.append((2 * y - (a + b)) / (b - a))
-        wpt.append(np.abs(omega[idx]))
     def cat(v: list[np.ndarray]) -> np.ndarray:
         return (np.concatenate(v) if v else np.zeros(0))
+    pts = cat(segs).astype(np.int64)
+    sp = np.concatenate([[0], np.cumsum([i.size for i in segs])]).astype(np.int64)
     contiguous = all(np.array_equal(i, np.arange(i[0], i[0] + i.size)) for i in segs)
     dst = np.array([i[0] for i in segs] if contiguous else sp[:-1], np.int64)
     plan = ChebyshevPlan(
-        cat(ny), cat(nw), np.array(sn, np.int64), np.array(sp, np.int64),
-        cat(pts).astype(np.int64), dst, bool(contiguous),
-        cat(xs), cat(wpt),
+        cat(ny), np.sqrt(cat(ny)), J * np.arange(len(segs) + 1, dtype=np.int64), sp, pts, dst,
+        bool(contiguous), cat(xs), np.abs(omega[pts]),
         float(1 + 2 / np.pi * np.log(J + 1)), np.sort(cat(elim)).astype(np.int64), direct)
     if len(_CPLANS) >= 32:
         _CPLANS.pop(next(iter(_CPLANS)))
@@ -650,7 +649,6 @@ def chebyshev_plan(omega: npt.ArrayLike, n: int, interpolate: bool = True) -> Ch
 # The kernels' schedule arguments: piv, ell_ptr, ell_pos, upd_ptr, upd_tgt, upd_src, diag, corner
 Schedule = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                  np.ndarray]
-_SCHEDULES: dict[bytes, tuple[np.ndarray, np.ndarray, *Schedule]] = {}
 
 
 def _schedule(pattern: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, *Schedule]:
@@ -660,28 +658,24 @@ def _schedule(pattern: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, *Sch
     corner)``: stored entries, and per step the pivot, the rows below it (their entry in
     the pivot column) and, per row, the entries updated and their sources in the pivot row.
     """
-    key = pattern.tobytes() + bytes([n]) + bytes(pattern.shape)
-    if key not in _SCHEDULES:
-        entries, steps = _symbolic(pattern, n)
-        pos = {e: i for i, e in enumerate(entries)}
-        piv, ell_ptr, ell_pos, upd_ptr, tgt, src = [], [0], [], [0], [], []
-        for k, below, right in steps:
-            piv.append(pos[k, k])
-            for i in below:
-                ell_pos.append(pos[i, k])
-                for j in right:
-                    tgt.append(pos[i, j])
-                    src.append(pos[k, j])
-                upd_ptr.append(len(tgt))
-            ell_ptr.append(len(ell_pos))
-        o = pattern.shape[0] - n
-        def arr(v: list[int]) -> np.ndarray:
-            return (np.array(v, np.int64))
-        rows, cols = np.array(entries).T
-        _SCHEDULES[key] = (rows, cols, arr(piv), arr(ell_ptr), arr(ell_pos), arr(upd_ptr),
-                           arr(tgt), arr(src), arr([pos[i, i] for i in range(n)]),
-                           arr([pos[n + j, n] for j in range(o)]))
-    return _SCHEDULES[key]
+    entries, steps = _symbolic(pattern, n)
+    pos = {e: i for i, e in enumerate(entries)}
+    piv, ell_ptr, ell_pos, upd_ptr, tgt, src = [], [0], [], [0], [], []
+    for k, below, right in steps:
+        piv.append(pos[k, k])
+        for i in below:
+            ell_pos.append(pos[i, k])
+            for j in right:
+                tgt.append(pos[i, j])
+                src.append(pos[k, j])
+            upd_ptr.append(len(tgt))
+        ell_ptr.append(len(ell_pos))
+    o = pattern.shape[0] - n
+    def arr(v: list[int]) -> np.ndarray:
+        return (np.array(v, np.int64))
+    rows, cols = np.array(entries).T
+    return (rows, cols, arr(piv), arr(ell_ptr), arr(ell_pos), arr(upd_ptr), arr(tgt), arr(src),
+            arr([pos[i, i] for i in range(n)]), arr([pos[n + j, n] for j in range(o)]))
 
 
 def _entries(M: np.ndarray, C: np.ndarray, K: np.ndarray,
@@ -735,7 +729,10 @@ _LAYOUTS: dict[bytes, EntryLayout] = {}
 
 
 def entry_layout(pattern: np.ndarray, n: int) -> EntryLayout:
-    """Lay out a bordered pattern's stored entries (its corners always stored); cached."""
+    """Lay out a bordered pattern's stored entries (its corners always stored).
+
+    Cached by pattern: the schedule (:func:`_schedule`) is made once per pattern.
+    """
     pattern = np.array(pattern, bool)
     pattern[n:, n] = True  # the corner is always stored (zero if no path to the output)
     key = pattern.tobytes() + bytes(pattern.shape) + bytes([n])
@@ -845,13 +842,9 @@ def entries_response(vals: np.ndarray, layout: EntryLayout, omega: npt.ArrayLike
             c.points += bpt.size
             c.point_fallback += ib.size
             if ib.size:
-                M, C, K, fk, fc, r = dense = layout.dense(vals)
+                dense = layout.dense(vals)
                 jf = plan.elim[jp]
-                wq = omega[jf][:, None, None]
-                Z = K[ib] - wq**2 * M[ib] + 1j * wq * C[ib]
-                q = solve_or_nan(Z, (fk[ib] + 1j * wq[:, 0] * fc[ib])[..., None])[..., 0]
-                Hd = np.einsum("kon,kn->ko", r[ib], q)
-                H[ib, :, jf] = np.abs(Hd) if magnitude else Hd
+                H[ib, :, jf] = _solve_points(*dense, ib, omega[jf], magnitude)
     if plan.pts.size and not magnitude and omega[plan.pts].min() < 0:
         neg = plan.pts[omega[plan.pts] < 0]
         H[:, :, neg] = H[:, :, neg].conj()
