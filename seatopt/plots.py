@@ -43,6 +43,13 @@ def save_figure(fig: Figure, path: str | Path, *, dpi: int = 110) -> Path:
     return Path(path)
 
 
+def maybe_save(fig: Figure, path: str | Path | None, dpi: int = 110) -> Figure:
+    """Return ``fig``, first written as PNG to ``path`` (:func:`save_figure`) when given."""
+    if path is not None:
+        save_figure(fig, path, dpi=dpi)
+    return fig
+
+
 def _unit(unit: str | None) -> str:
     return f" [{unit}]" if unit else ""
 
@@ -236,16 +243,9 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
             name = f"[{i + 1}]" if key else f"{c.label};"
             (drawn[i],) = ax.plot(c.freq_hz, y, style, lw=1.5,
                                   label=f"{name} {_peak_text(c.freq_hz, y)}")
-        if logx and fmin > 0:
-            ax.set_xscale("log")
-            ax.xaxis.set_major_locator(FixedLocator([t for t in LOG_TICKS if fmin <= t <= fmax]))
-            ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
-            ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_xlim(fmin, fmax)
+        _frequency_axis(ax, fmin, fmax, log=logx)
         ax.set_ylim(bottom=0)
-        ax.set_xlabel("frequency [Hz]" + (" (log scale)" if logx and fmin > 0 else ""))
         ax.set_ylabel(ylabels.get(out, out))
-        ax.grid(alpha=0.3, which="both")
         # Below the panel: a legend inside could cover a peak.
         ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
     if key:
@@ -253,10 +253,7 @@ def curves_figure(path: str | Path | None, curves: Sequence[Curve], *, outputs: 
         fig.legend([drawn[i] for i in shown], [f"[{i + 1}] {curves[i].label}" for i in shown],
                    loc="outside lower center", fontsize=8, frameon=False)
     fig.suptitle(title, fontsize=11)
-    if path is None:
-        return fig
-    save_figure(fig, path, dpi=dpi)
-    return fig
+    return maybe_save(fig, path, dpi)
 
 
 def ylabels_of(*models: Model) -> dict[str, str]:
@@ -304,14 +301,16 @@ def response_figure(series: Sequence[tuple[str, FrequencyResponse]], path: str |
                          title=title or f"transmissibility of {', '.join(models)}")
 
 
-def _log_axis(ax: Axes, fmin: float, fmax: float) -> None:
-    if fmin > 0:
+def _frequency_axis(ax: Axes, fmin: float, fmax: float, *, log: bool = True) -> None:
+    """Label the frequency axis [Hz]; log scale, ticks at :data:`LOG_TICKS`, if ``log`` and ``fmin > 0``."""
+    log = log and fmin > 0
+    if log:
         ax.set_xscale("log")
         ax.xaxis.set_major_locator(FixedLocator([t for t in LOG_TICKS if fmin <= t <= fmax]))
         ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
         ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlim(fmin, fmax)
-    ax.set_xlabel("frequency [Hz]" + (" (log scale)" if fmin > 0 else ""))
+    ax.set_xlabel("frequency [Hz]" + (" (log scale)" if log else ""))
     ax.grid(alpha=0.3, which="both")
 
 
@@ -357,7 +356,7 @@ def target_figure(path: str | Path | None, *, curves: Sequence[tuple[str, np.nda
     if outside is not None and np.any(outside):
         ax.plot(tf[outside], np.asarray(target["model_at_points"])[outside], "rx", ms=7, mew=1.5,
                 label="model outside the range (at the target's points)")
-    _log_axis(ax, fmin, fmax)
+    _frequency_axis(ax, fmin, fmax)
     ax.set_ylim(bottom=0)
     ax.set_ylabel(ylabel)
     ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
@@ -366,11 +365,8 @@ def target_figure(path: str | Path | None, *, curves: Sequence[tuple[str, np.nda
         ax.plot(tf, target["phase"], "ko", ms=3.5, label=f"{target['label']}: phase")
         for i, (label, f, _, ph) in enumerate(curves):
             ax.plot(f, np.degrees(np.unwrap(np.radians(ph))), f"C{i}-", lw=1.5, label=label)
-        _log_axis(ax, fmin, fmax)
+        _frequency_axis(ax, fmin, fmax)
         ax.set_ylabel("phase [deg] (a lag is negative)")
         ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
     fig.suptitle(title, fontsize=11)
-    if path is None:
-        return fig
-    save_figure(fig, path, dpi=dpi)
-    return fig
+    return maybe_save(fig, path, dpi)

@@ -288,9 +288,7 @@ def pareto_figure(path: Path, fronts: list[tuple[str, pd.DataFrame, list[str]]],
     nominal : list of (label, {term: value}), optional
         The nominal seat of each front's model (:func:`nominal_terms`), a star.
     """
-    import matplotlib.pyplot as plt
-
-    from seatopt.plots import save_figure  # sets the Agg backend
+    from seatopt.plots import plt, save_figure  # deferred: matplotlib's start-up (and its Agg backend)
 
     fig, axes = plt.subplots(1, 2, figsize=(12.0, 5.4))
     names = fronts[0][2][:2]

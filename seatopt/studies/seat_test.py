@@ -586,12 +586,7 @@ def seat_test_figure(path: Path, t: SeatTest, res: SeatTestResult) -> Path:
 
     Each against its limit; the curve with its peak and the travel peak beside it.
     """
-    import matplotlib  # deferred: matplotlib's start-up, for the figure only
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from seatopt.plots import save_figure  # deferred with matplotlib
+    from seatopt.plots import plt, save_figure  # deferred: matplotlib's start-up, for the figure only
 
     s, tab = t.spec, res.table
     panels = 2 if res.curve is not None else 1

@@ -56,7 +56,7 @@ from seatopt.design.diagnostics import best_position
 from seatopt.design.problem import Problem
 from seatopt.errors import ConfigError
 from seatopt.io import read_metadata, write_parquet
-from seatopt.plots import plt, save_figure
+from seatopt.plots import maybe_save, plt
 from seatopt.run.runner import units as run_units
 
 if TYPE_CHECKING:
@@ -399,9 +399,7 @@ def tornado_figure(result: SensitivityResult, path: str | Path | None = None, *,
     title = textwrap.fill(f"One-at-a-time ±{t:.0%} tolerance{label}", width=int(fig.get_figwidth() * 12))
     fig.suptitle(title, fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
-    if path is not None:
-        save_figure(fig, path)
-    return fig
+    return maybe_save(fig, path)
 
 
 # --------------------------------------------------------------------------- of a run or a design
@@ -513,6 +511,5 @@ def write_outputs(result: SensitivityResult, folder: str | Path,
     """Write ``sensitivity.parquet`` and ``tornado.png`` into ``folder`` (atomically)."""
     folder = Path(folder)
     out = [result.write(folder / FILES[0], metadata)]
-    fig = tornado_figure(result, folder / FILES[1])
-    plt.close(fig)
+    tornado_figure(result, folder / FILES[1])  # written and closed
     return [*out, folder / FILES[1]]
