@@ -9,7 +9,7 @@ objective in the title and each curve's seed, objective value and peak in the le
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -167,7 +167,6 @@ class Curve:
     freq_hz: np.ndarray
     values: dict[str, np.ndarray]
     style: str | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

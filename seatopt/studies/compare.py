@@ -101,17 +101,13 @@ def _experiment_of(it: Item, items: list[Item], experiment: Resolved | None) -> 
     return exp if exp is not None and exp.model.name == it.model.name else None
 
 
-def metrics_table(items: list[Item], experiment: Resolved | None = None,
-                  responses: list | None = None) -> pd.DataFrame:
+def metrics_table(items: list[Item], experiment: Resolved | None, responses: list) -> pd.DataFrame:
     """Tabulate the items' metrics, one row per item, in order.
 
     Objective, terms, report entries and constraints (under its experiment) and peaks (of
-    ``responses``, each item's response on the stored curves' grid, computed here if not
-    given); ``attrs["units"]`` the columns' units.
+    ``responses``, each item's response on the stored curves' grid); ``attrs["units"]`` the
+    columns' units.
     """
-    if responses is None:
-        f = CURVE_GRID.points()
-        responses = [it.model.frequency_response(f, it.params or None) for it in items]
     rows, units = [], {}
     for it, fr in zip(items, responses, strict=True):
         row: dict[str, Any] = {"item": it.label, "model": it.model.name}

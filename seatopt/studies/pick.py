@@ -35,7 +35,6 @@ _TOKEN = re.compile(r"\s*(?:(?P<op><=|>=|<|>)|(?P<num>[+-]?[\d.][\w.+-]*)|"
                     r"(?P<name>[^\W\d]\w*)|(?P<bad>\S))")
 _SHOWN = 80  # characters of an expression or a name an error quotes
 KEYWORDS = ("min", "max", "where", "and")
-OPERATORS = ("<=", "<", ">=", ">")
 
 
 @dataclass(frozen=True)

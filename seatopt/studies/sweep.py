@@ -35,7 +35,6 @@ import pandas as pd
 from seatopt.config import extends, paths
 from seatopt.config.base import validate
 from seatopt.config.overrides import WEIGHTS, matches, point_name, with_weights
-from seatopt.config.terms import shorthand_terms
 from seatopt.config.yamlio import Lines, locate, tag_lines
 from seatopt.design.experiment import Resolved, load_experiment, read_experiment, term_text
 from seatopt.errors import ConfigError, SeatoptError
@@ -369,12 +368,7 @@ def field_unit(exp: Resolved, field: str) -> str | None:
 
 
 def _point_units(exps: Sequence[Resolved], fields: list[str]) -> dict[str, str]:
-    out = {}
-    for f in fields:
-        u = field_unit(exps[0], f)
-        if u is not None:
-            out[f] = u
-    return out
+    return {f: u for f in fields if (u := field_unit(exps[0], f)) is not None}
 
 
 def _row_units(runs: Sequence[RunResult]) -> dict[str, str]:
@@ -393,16 +387,11 @@ def _row_units(runs: Sequence[RunResult]) -> dict[str, str]:
 def stored_metrics(config: dict) -> list[str]:
     """List the metrics a run of the experiment ``config`` (as in ``run.json``) stores per design.
 
-    Its terms, report entries and constraints (a config written in the objective's
-    shorthand, by a version before its translation, included).
+    Its terms, report entries and constraints (``run.json`` holds the config with the
+    objective's shorthand translated into terms).
     """
     obj = config.get("objective", {})
-    if "terms" in obj:
-        names = [*obj["terms"], *obj.get("report", {})]
-    else:
-        terms, report, _ = shorthand_terms(obj)
-        names = [*terms, *report]
-    return names + list(config.get("constraints", {}))
+    return [*obj.get("terms", {}), *obj.get("report", {}), *config.get("constraints", {})]
 
 
 def optimum_row(optima: pd.DataFrame, info: dict) -> dict[str, Any]:
@@ -452,15 +441,6 @@ def _overridden(rj: dict) -> dict[str, Any]:
     return {k: b[k] for k in b if k not in skip and a.get(k, object()) != b[k]}
 
 
-def find_runs(dirs: Sequence[str | Path]) -> list[Path]:
-    """Finished run folders (``run.json`` beside ``optima.parquet``) under ``dirs``.
-
-    Walked without recursion and without following links to folders
-    (:func:`seatopt.run.stored.find_folders`).
-    """
-    return find_folders(dirs)
-
-
 def _read_finished(d: Path) -> tuple[dict, pd.DataFrame]:
     """Read a found run folder's ``run.json`` and ``optima.parquet``; ConfigError if damaged."""
     rj = read_record(d / "run.json")
@@ -488,7 +468,7 @@ def collect(dirs: Sequence[str | Path], skip: Callable[[str], None] | None = Non
         is then left out; by default the first one raises its ConfigError.
     """
     rows, fields = [], []
-    for d in find_runs(dirs):
+    for d in find_folders(dirs):  # walked without recursion and without following links
         try:
             rj, optima = _read_finished(d)
         except ConfigError as err:
@@ -514,8 +494,7 @@ def _num(v: Any, nd: int = 4) -> str:
 
 
 def report(sweep: Sweep, table: pd.DataFrame, variables: dict[str, list[str]], figure: Path,
-           metrics: list[str], *, unweighted: Sequence[set[str]] | None = None,
-           idle: Sequence[set[str]] | None = None) -> str:
+           metrics: list[str], *, unweighted: Sequence[set[str]], idle: Sequence[set[str]]) -> str:
     """Write the Markdown summary of a sweep: ``metrics`` and optimal designs per point.
 
     ``variables`` maps a base experiment to its design variables.
@@ -525,8 +504,6 @@ def report(sweep: Sweep, table: pd.DataFrame, variables: dict[str, list[str]], f
     their values are marked ``*`` (not optimised there), and the spread of a variable over
     the points counts only the points that optimised it.
     """
-    unweighted = list(unweighted) if unweighted is not None else [set()] * len(table)
-    idle = list(idle) if idle is not None else [set()] * len(table)
     pos = {i: n for n, i in enumerate(table.index)}
     fields = [c for c in table.columns if c in sweep.axes or c in WEIGHTS]
 
