@@ -170,17 +170,11 @@ def run_pareto(exp: Resolved, seeds: list[int] | None = None,
     with threadpool_limits(limits=1):  # one BLAS thread: numbers independent of the machine load
         results = minimize(problem, opt, seeds, Callbacks(on_seed_done=done))
     X, F, G, found_by = merge_fronts(results)
-    front = pd.DataFrame({"seed": found_by})
-    for j, n in enumerate(exp.names):
-        front[n] = X[:, j]
-    for j, n in enumerate(problem.objective_names):
-        front[n] = F[:, j]
+    front = pd.DataFrame({"seed": found_by, **dict(zip(exp.names, X.T, strict=True)),
+                          **dict(zip(problem.objective_names, F.T, strict=True))})
     if problem.n_constr:
         values = problem.values(X, problem.constraint_names)
-        for n in problem.constraint_names:
-            front[n] = values[n]
-        for k, v in problem.feasibility(values).items():
-            front[k] = v
+        front = front.assign(**{n: values[n] for n in problem.constraint_names} | problem.feasibility(values))
     else:
         front["feasible"] = True
     front = front.sort_values(problem.objective_names, kind="stable").reset_index(drop=True)

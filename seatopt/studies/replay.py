@@ -131,6 +131,11 @@ class Reading:
         return f"{self.model_reading} | {self.metric_range} | {self.grid} | {self.value_order}"
 
 
+def _error(path: Path, lines: dict, loc: tuple, message: str, **kw: Any) -> ConfigError:
+    """Return the error of the field ``loc`` of the file ``path``, at its line."""
+    return ConfigError(message, file=path, field=".".join(map(str, loc)), line=lines.get(loc), **kw)
+
+
 def load_config(name_or_path: str | Path = "replay") -> tuple[ReplayConfig, Path]:
     """Read and validate a replay file (a name in ``configs/studies`` or a path)."""
     path = paths.resolve(name_or_path, "studies")
@@ -140,19 +145,17 @@ def load_config(name_or_path: str | Path = "replay") -> tuple[ReplayConfig, Path
         _, m1, _, _, m2 = _predicate(c.predicate)
         for m in (m1, m2):
             if m not in METRICS:
-                raise ConfigError(f"unknown metric {m!r} in the predicate", file=path,
-                                  field=f"claims.{i}.predicate", line=lines.get(("claims", i, "predicate")),
-                                  expected=f"one of {', '.join(METRICS)}")
+                raise _error(path, lines, ("claims", i, "predicate"),
+                             f"unknown metric {m!r} in the predicate",
+                             expected=f"one of {', '.join(METRICS)}")
     for flag, files in cfg.variants.items():
         for base, name in files.items():
             for what, value in (("base model", base), ("variant", name)):
                 try:
                     paths.resolve(value, "models")
                 except SeatoptError as exc:
-                    raise ConfigError(f"{what} {value!r}: {exc.message}", file=path,
-                                      field=f"variants.{flag}.{base}",
-                                      line=lines.get(("variants", flag, base)),
-                                      expected=exc.expected) from None
+                    raise _error(path, lines, ("variants", flag, base), f"{what} {value!r}: {exc.message}",
+                                 expected=exc.expected) from None
     return cfg, path
 
 
@@ -168,9 +171,8 @@ def check_paper_optima(study: Study, path: Path) -> None:
             try:
                 model.params({name: value})
             except SeatoptError as exc:
-                raise ConfigError(exc.message, file=path, field=f"paper_optima.{i}.values.{name}",
-                                  line=lines.get(("paper_optima", i, "values", name)),
-                                  expected=exc.expected, found=exc.found) from None
+                raise _error(path, lines, ("paper_optima", i, "values", name), exc.message,
+                             expected=exc.expected, found=exc.found) from None
 
 
 def check_against_study(cfg: ReplayConfig, path: Path, study: Study) -> None:
@@ -183,17 +185,15 @@ def check_against_study(cfg: ReplayConfig, path: Path, study: Study) -> None:
         a, _, _, b, _ = _predicate(c.predicate)
         for d in (a, b):
             if d not in designs:
-                raise ConfigError(f"unknown design {d!r} in the predicate", file=path,
-                                  field=f"claims.{i}.predicate",
-                                  line=lines.get(("claims", i, "predicate")),
-                                  expected=f"one of {', '.join(designs)}")
+                raise _error(path, lines, ("claims", i, "predicate"),
+                             f"unknown design {d!r} in the predicate",
+                             expected=f"one of {', '.join(designs)}")
     for order, names in cfg.value_orders.items():
         for j, n in enumerate(names):
             if n not in exps:
-                raise ConfigError(f"{n!r} is not an experiment with a published optimum",
-                                  file=path, field=f"value_orders.{order}.{j}",
-                                  line=lines.get(("value_orders", order, j)),
-                                  expected=f"one of {', '.join(exps)}")
+                raise _error(path, lines, ("value_orders", order, j),
+                             f"{n!r} is not an experiment with a published optimum",
+                             expected=f"one of {', '.join(exps)}")
 
 
 def readings(cfg: ReplayConfig) -> list[Reading]:
@@ -284,16 +284,16 @@ class _Cache:
 
     def experiment(self, name: str, files: tuple[str, ...], overrides: dict) -> Resolved:
         key = (name, files, tuple(sorted(overrides.items())))
-        if key not in self._exps:
-            plain = (name, (), tuple(sorted(overrides.items())))
-            if plain not in self._exps:
-                self._exps[plain] = load_experiment(name, overrides=dict(overrides) or None)
-            exp = self._exps[plain]
-            if files:  # the same experiment on the composed model
-                m = self.model(exp.model.name, files)
-                exp = dataclasses.replace(exp, model=m, base=m.params(exp.config.model.parameters)[0])
-            self._exps[key] = exp
-        return self._exps[key]
+        if key in self._exps:
+            return self._exps[key]
+        if files:  # the same experiment on the composed model
+            exp = self.experiment(name, (), overrides)
+            m = self.model(exp.model.name, files)
+            exp = dataclasses.replace(exp, model=m, base=m.params(exp.config.model.parameters)[0])
+        else:
+            exp = load_experiment(name, overrides=dict(overrides) or None)
+        self._exps[key] = exp
+        return exp
 
     def pair(self, name: str, base: str, r: Reading) -> tuple[Resolved, Resolved]:
         """Return the experiment for the RMS (and the objective) and the one for the max."""
@@ -437,16 +437,14 @@ def disagreements(replay: pd.DataFrame, within: float) -> pd.DataFrame:
 def single_moves(prob: Problem, x: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                  move: float) -> pd.DataFrame:
     """Objective after moving one variable by ±``move`` (rounded, clipped to the bounds)."""
-    X, what = [], []
+    X, rows = [], []
     for i in range(x.size):
         for s in (-1, 1):
             xi = x.copy()
             xi[i] = np.clip(np.round(x[i] * (1 + s * move)), lower[i], upper[i])
             X.append(xi)
-            what.append((prob.exp.names[i], s * move, xi[i]))
-    y = prob(np.array(X))
-    return pd.DataFrame({"variable": [w[0] for w in what], "move": [w[1] for w in what],
-                         "value": [w[2] for w in what], "objective": y})
+            rows.append({"variable": prob.exp.names[i], "move": s * move, "value": xi[i]})
+    return pd.DataFrame(rows).assign(objective=prob(np.array(X)))
 
 
 def search_readings(rs: list[Reading], ranking: pd.DataFrame) -> list[Reading]:
@@ -563,7 +561,8 @@ def run_replay(config: str | Path = "replay", *, out: str | Path = "runs/replay"
 
 # --------------------------------------------------------------------------- report
 
-def _f(v: float | None, nd: int = 3) -> str:
+def fixed(v: float | None, nd: int = 3) -> str:
+    """Write ``v`` with ``nd`` decimals; a dash for None or a non-finite float."""
     return "—" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.{nd}f}"
 
 
@@ -606,11 +605,11 @@ def report(cfg: ReplayConfig, study: Study, replay: pd.DataFrame, ranking: pd.Da
          "optima (Tables 7–10): median and maximum |relative difference|, and how many are "
          f"within {w}. Claims: how many of the {len(cfg.claims)} qualitative claims about "
          "Figures 3–8 hold.", "",
-         f"**Default reading** (`{default}`): median {_f(100 * drow.median_abs_rel, 1)}%, max "
-         f"{_f(100 * drow.max_abs_rel, 1)}%, {int(drow.n_within)}/{int(drow.n_values)} within {w}, "
+         f"**Default reading** (`{default}`): median {fixed(100 * drow.median_abs_rel, 1)}%, max "
+         f"{fixed(100 * drow.max_abs_rel, 1)}%, {int(drow.n_within)}/{int(drow.n_values)} within {w}, "
          f"rank {int(drow['rank'])} of {len(ranking)}.", "",
-         f"**Best reading** (`{best.reading}`): median {_f(100 * best.median_abs_rel, 1)}%, max "
-         f"{_f(100 * best.max_abs_rel, 1)}%, {int(best.n_within)}/{int(best.n_values)} within {w}.", "",
+         f"**Best reading** (`{best.reading}`): median {fixed(100 * best.median_abs_rel, 1)}%, max "
+         f"{fixed(100 * best.max_abs_rel, 1)}%, {int(best.n_within)}/{int(best.n_values)} within {w}.", "",
          "## Ranking (top 15 and the default)", "",
          "| rank | model reading | metric range | grid | value order | median | max | within "
          f"{w} | claims held |", "|---|---|---|---|---|---|---|---|---|"]
@@ -637,19 +636,17 @@ def _dimensions_section(cfg: ReplayConfig, replay: pd.DataFrame, ranking: pd.Dat
          "published optimum (flags that change nothing there tie in the ranking).", "",
          "| dimension | value | readings | best median | median of medians | best within | "
          "largest change |", "|---|---|---|---|---|---|---|"]
-    for col, values in (("metric_range", cfg.metric_ranges), ("grid", cfg.grids),
-                        ("value_order", cfg.value_orders)):
-        for v in values:
-            g = ranking[ranking[col] == v]
-            L.append(f"| {col} | {v} | {len(g)} | {100 * g.median_abs_rel.min():.1f}% | "
-                     f"{100 * g.median_abs_rel.median():.1f}% | {g.n_within.max()} | — |")
+    groups = [(col, v, ranking[ranking[col] == v], "—") for col, values in (
+        ("metric_range", cfg.metric_ranges), ("grid", cfg.grids), ("value_order", cfg.value_orders))
+        for v in values]  # (dimension, value, its readings, the largest change)
     for flag in cfg.variants:
         has = ranking["model_reading"].str.split("+").apply(lambda s, f=flag: f in s)
         eff = _flag_effect(replay, flag)
-        for v, g in (("with", ranking[has]), ("without", ranking[~has])):
-            L.append(f"| {flag} | {v} | {len(g)} | {100 * g.median_abs_rel.min():.1f}% | "
-                     f"{100 * g.median_abs_rel.median():.1f}% | {g.n_within.max()} | "
-                     f"{'—' if v == 'without' or eff is None else f'{eff:.1e}'} |")
+        groups += [(flag, "with", ranking[has], "—" if eff is None else f"{eff:.1e}"),
+                   (flag, "without", ranking[~has], "—")]
+    for dim, v, g, change in groups:
+        L.append(f"| {dim} | {v} | {len(g)} | {100 * g.median_abs_rel.min():.1f}% | "
+                 f"{100 * g.median_abs_rel.median():.1f}% | {g.n_within.max()} | {change} |")
     return L
 
 

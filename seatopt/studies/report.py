@@ -38,13 +38,12 @@ from seatopt.design.diagnostics import VariableSpace, best_position, bound_flags
 from seatopt.design.experiment import objective_text
 from seatopt.design.export import check_columns
 from seatopt.design.problem import Problem
-from seatopt.errors import ConfigError
 from seatopt.io import write_text
 from seatopt.plots import LOG_TICKS, plt
 from seatopt.run.runner import CURVE_GRID
 from seatopt.run.runner import units as run_units
 from seatopt.studies.pareto import nominal_terms
-from seatopt.studies.sensitivity import tornado_figure
+from seatopt.studies.sensitivity import seed_position, tornado_figure
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -286,13 +285,19 @@ def _sensitivity_for(sensitivity: Any, exp: Any, x: np.ndarray) -> tuple[Any, st
     return sensitivity, ""
 
 
+def _space(exp: Any) -> tuple[dict[str, str], VariableSpace, dict[str, tuple]]:
+    """Return the run's units, the variables' space and the constraints' limits of ``exp``."""
+    units = run_units(exp)
+    space = VariableSpace.of(exp, units={n: units.get(n, "") for n in exp.names})
+    return units, space, {n: tuple(t.limit) for n, t in exp.constraints.items()}
+
+
 def _design_report(exp: Any, row: pd.Series, *, what: str, diagnostics: Any, sensitivity: Any,
                    locations: Mapping[str, str] | None, provenance: dict[str, Any], subtitle: str,
                    seed: int | None, figures_after: Sequence[tuple[str, Any]] = (),
                    population: str = "seeds") -> ReportData:
     """Build the page of one design ``row`` (a row of ``optima.parquet`` or ``pareto.parquet``)."""
-    units = run_units(exp)
-    space = VariableSpace.of(exp, units={n: units.get(n, "") for n in exp.names})
+    units, space, limits = _space(exp)
     problem = Problem(exp)
     x_nom = exp.base[[exp.model.param_index[n] for n in exp.names]]
     x_opt = row[exp.names].to_numpy(float)
@@ -334,7 +339,6 @@ def _design_report(exp: Any, row: pd.Series, *, what: str, diagnostics: Any, sen
                             ". Annex C (ISO 2631-1) comfort categories are shown only for seat-surface "
                             "a_w values." if "Annex C" in obj.columns else "")))
 
-    limits = {n: tuple(t.limit) for n, t in exp.constraints.items()}
     if limits:
         vals = [float(row[n]) for n in limits]
         margins = [lim[1] - v if lim[0] == "max" else v - lim[1] for lim, v in zip(limits.values(), vals,
@@ -413,19 +417,10 @@ def report_data_from_run(run: Any, *, seed: int | None = None, sensitivity: Any 
     ReportData
     """
     exp, optima = run.experiment, run.optima
-    if seed is None:
-        pos = best_position(optima)
-    else:
-        hits = np.flatnonzero(optima["seed"].to_numpy() == seed)
-        if hits.size == 0:
-            raise ConfigError(f"the run has no seed {seed}", field="--seed",
-                              expected=f"one of {sorted(int(s) for s in optima['seed'])}")
-        pos = int(hits[0])
+    pos = seed_position(optima, seed)
     row = optima.iloc[pos]
     seed = int(row["seed"])
-    units = run_units(exp)
-    space = VariableSpace.of(exp, units={n: units.get(n, "") for n in exp.names})
-    limits = {n: tuple(t.limit) for n, t in exp.constraints.items()}
+    units, space, limits = _space(exp)
     d = diagnose(optima, space, limits=limits, units=units)
     if d.best_seed != seed:  # another seed than the best: its own bounds and margins
         one = optima.iloc[[pos]]
@@ -499,9 +494,7 @@ def report_data_from_front(front: Any, *, pick: str | None = None, index: int | 
     check_columns(front.front.columns, ["seed", *exp.names, *front.terms],
                   Path(front.folder) / "pareto.parquet")
     pos, row = front.row(pick=pick, index=index)
-    units = run_units(exp)
-    space = VariableSpace.of(exp, units={n: units.get(n, "") for n in exp.names})
-    limits = {n: tuple(t.limit) for n, t in exp.constraints.items()}
+    units, space, limits = _space(exp)
     one = pd.DataFrame([row]).assign(objective=float(row[front.terms[0]]))
     d = diagnose(one, space, limits=limits, units=units)
     flags = bound_flags(front.front[exp.names].to_numpy(float), space)  # how many designs share a bound

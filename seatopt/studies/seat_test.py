@@ -38,6 +38,8 @@ numbers (the spec, its input file's content, the models, the design, the code).
 from __future__ import annotations
 
 import math
+from collections.abc import Collection, Iterator
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -227,6 +229,17 @@ def _fail(file: Path | None, lines: Lines, loc: tuple, message: str, **kw: Any) 
                        field=".".join(map(str, loc)), line=where[1] if where else None, **kw)
 
 
+@contextmanager
+def _spec_field(file: Path, lines: Lines, loc: tuple, *, expected: bool = True) -> Iterator[None]:
+    """Report an error that names no file as the spec's field ``loc`` (with its ``expected``)."""
+    try:
+        yield
+    except SeatoptError as exc:
+        if exc.file is not None:
+            raise
+        raise _fail(file, lines, loc, exc.message, expected=exc.expected if expected else None) from None
+
+
 def _beside(name: str, folder: Path | None) -> str | Path:
     """Resolve a path relative to the spec's folder; a bare name stays (a configs/ name)."""
     if folder is not None and paths.looks_like_path(name) and not Path(name).is_absolute():
@@ -261,19 +274,11 @@ def load_seat_test(source: str | Path, *, design: str | None = None) -> SeatTest
     data, lines = load_yaml(path)
     spec = validate(SeatTestSpec, data, file=path, lines=lines)
     folder = path.parent
-    try:
+    with _spec_field(path, lines, ("seat", "spectrum"), expected=False):
         digests = spec.seat.prepare(folder)
-    except SeatoptError as exc:
-        if exc.file is None:
-            raise _fail(path, lines, ("seat", "spectrum"), exc.message) from None
-        raise
     target = design if design is not None else _beside(spec.model, folder)
-    try:
+    with _spec_field(path, lines, ("model",)) if design is None else nullcontext():
         model, values, label = resolve_design(str(target))
-    except SeatoptError as exc:
-        if design is None and exc.file is None:
-            raise _fail(path, lines, ("model",), exc.message, expected=exc.expected) from None
-        raise
     row = model.params(values or None)[0]
     persons = _person_rows(spec, model, row, path, lines)
     _check_names(spec, model, path, lines)
@@ -307,14 +312,19 @@ def _person_rows(spec: SeatTestSpec, model: Model, row: np.ndarray, file: Path,
     return model.params(pd.DataFrame(rows, columns=model.param_names))
 
 
+def _need(name: str, known: Collection[str], owner: str, kind: str, file: Path, lines: Lines,
+          loc: tuple) -> None:
+    """Refuse a ``name`` that is not one of ``known``: "<owner> has no <kind> <name>"."""
+    if name not in known:
+        raise _fail(file, lines, loc, f"{owner} has no {kind} {name!r}",
+                    expected=f"one of {', '.join(known)}")
+
+
 def _check_names(spec: SeatTestSpec, model: Model, file: Path, lines: Lines) -> None:
-    if spec.input not in model.inputs:
-        raise _fail(file, lines, ("input",), f"model {model.name!r} has no input {spec.input!r}",
-                    expected=f"one of {', '.join(model.inputs)}")
+    _need(spec.input, model.inputs, f"model {model.name!r}", "input", file, lines, ("input",))
     _check_point(spec.seat_surface, model, file, lines, ("seat_surface",))
-    if spec.travel is not None and spec.travel not in model.spec.elements:
-        raise _fail(file, lines, ("travel",), f"model {model.name!r} has no element {spec.travel!r}",
-                    expected=f"one of {', '.join(model.spec.elements)}")
+    if spec.travel is not None:
+        _need(spec.travel, model.spec.elements, f"model {model.name!r}", "element", file, lines, ("travel",))
     if spec.limits.travel is not None and spec.travel is None and \
             (spec.damping is None or spec.damping.travel is None):
         raise _fail(file, lines, ("limits", "travel"), "a travel limit needs travel: (an element) "
@@ -323,15 +333,11 @@ def _check_names(spec: SeatTestSpec, model: Model, file: Path, lines: Lines) -> 
 
 def _check_point(point: Point, model: Model, file: Path, lines: Lines, loc: tuple) -> None:
     if point.output is not None:
-        if point.output not in model.spec.outputs:
-            raise _fail(file, lines, (*loc, "output"), f"model {model.name!r} has no output "
-                        f"{point.output!r}", expected=f"one of {', '.join(model.spec.outputs)}")
-        return
-    known = set(model.dofs) | set(model.inputs)
+        _need(point.output, model.spec.outputs, f"model {model.name!r}", "output", file, lines,
+              (*loc, "output"))
     for name in point.of or {}:
-        if name not in known:
-            raise _fail(file, lines, (*loc, "of", name), f"model {model.name!r} has no DOF or "
-                        f"input {name!r}", expected=f"one of {', '.join([*model.dofs, *model.inputs])}")
+        _need(name, [*model.dofs, *model.inputs], f"model {model.name!r}", "DOF or input", file, lines,
+              (*loc, "of", name))
 
 
 def _history(spec: SeatTestSpec, file: Path, lines: Lines) -> tuple[InputHistory, float]:
@@ -350,23 +356,17 @@ def _rig(spec: SeatTestSpec, model: Model, row: np.ndarray, folder: Path, file: 
          lines: Lines) -> tuple[Model, np.ndarray]:
     d = spec.damping
     assert d is not None
-    try:
+    with _spec_field(file, lines, ("damping", "model")):
         rig = load_model(_beside(d.model, folder))
-    except SeatoptError as exc:
-        if exc.file is None:
-            raise _fail(file, lines, ("damping", "model"), exc.message, expected=exc.expected) from None
-        raise
     if d.mass_parameter not in rig.param_index or \
             rig.kinds[rig.param_index[d.mass_parameter]] != ParameterKind.mass:
         raise _fail(file, lines, ("damping", "mass_parameter"), f"{d.mass_parameter!r} is not a "
                     f"mass parameter of the rig {rig.name!r}")
-    if spec.input not in rig.inputs:
-        raise _fail(file, lines, ("damping", "model"), f"the rig {rig.name!r} has no input "
-                    f"{spec.input!r}", expected=f"one of {', '.join(rig.inputs)}")
+    _need(spec.input, rig.inputs, f"the rig {rig.name!r}", "input", file, lines, ("damping", "model"))
     _check_point(d.response, rig, file, lines, ("damping", "response"))
-    if d.travel is not None and d.travel not in rig.spec.elements:
-        raise _fail(file, lines, ("damping", "travel"), f"the rig {rig.name!r} has no element "
-                    f"{d.travel!r}", expected=f"one of {', '.join(rig.spec.elements)}")
+    if d.travel is not None:
+        _need(d.travel, rig.spec.elements, f"the rig {rig.name!r}", "element", file, lines,
+              ("damping", "travel"))
     shared = {p: float(row[model.param_index[p]]) for p in rig.param_names if p in model.param_index}
     steps = d.frequencies.values().size * (d.settle + d.cycles) * d.samples_per_cycle
     check_steps(steps, "seat-test damping", "damping.samples_per_cycle")

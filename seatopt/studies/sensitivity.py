@@ -430,6 +430,21 @@ def check_options(*, tolerance: float, samples: int, step: float = STEP, seed: i
         raise ConfigError("the log-space step must lie in 0 < h < 0.5", field="--step", found=str(step))
 
 
+def seed_position(optima: pd.DataFrame, seed: int | None, field: str = "--seed") -> int:
+    """Return the position of ``seed``'s row of ``optima`` (default: the best row).
+
+    The best row is :func:`~seatopt.design.diagnostics.best_position`'s; a seed the run
+    does not have is one line naming the option ``field``.
+    """
+    if seed is None:
+        return best_position(optima)
+    hits = np.flatnonzero(optima["seed"].to_numpy() == seed)
+    if hits.size == 0:
+        raise ConfigError(f"the run has no seed {seed}", field=field,
+                          expected=f"one of {sorted(int(s) for s in optima['seed'])}")
+    return int(hits[0])
+
+
 def run_design(run: Any, seed: int | None = None) -> tuple[Any, np.ndarray, str]:
     """Return ``(experiment, design vector [SI units], label)`` of a run's optimum.
 
@@ -437,15 +452,7 @@ def run_design(run: Any, seed: int | None = None) -> tuple[Any, np.ndarray, str]
     :func:`~seatopt.design.diagnostics.best_position`) of a
     :class:`~seatopt.run.result.RunResult`.
     """
-    optima = run.optima
-    if seed is None:
-        row = optima.iloc[best_position(optima)]
-    else:
-        hits = optima[optima["seed"] == seed]
-        if hits.empty:
-            raise ConfigError(f"the run has no seed {seed}", field="--run-seed",
-                              expected=f"one of {sorted(int(s) for s in optima['seed'])}")
-        row = hits.iloc[0]
+    row = run.optima.iloc[seed_position(run.optima, seed, "--run-seed")]
     exp = run.experiment
     x = row[exp.names].to_numpy(float)
     if not np.isfinite(x).all():  # a tampered optima.parquet: name it, not "design 0"

@@ -34,7 +34,7 @@ from seatopt.io import check_output_folder, provenance, write_json, write_parque
 from seatopt.plots import Curve, curves_figure, term_bands, ylabels_of
 from seatopt.run.result import RunResult
 from seatopt.run.runner import Job, check_writable, run_resolved
-from seatopt.studies.replay import paper_optima_rows
+from seatopt.studies.replay import fixed, paper_optima_rows
 from seatopt.studies.study_spec import Study, load_best_known, load_study
 
 SUCCESS_RTOL = 0.01  # a seed "finds the optimum" when within 1% of the best known value
@@ -239,10 +239,6 @@ def _figures(study: Study, s: dict, out: Path) -> list[Path]:
     return files
 
 
-def _fmt(v: float, nd: int = 3) -> str:
-    return "—" if v is None or (isinstance(v, float) and not np.isfinite(v)) else f"{v:.{nd}f}"
-
-
 def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: dict) -> str:
     """Markdown comparison of our results with the paper's."""
     a, b = (c.removesuffix("_run") for c in table.columns if c.endswith("_run"))  # the models
@@ -257,10 +253,10 @@ def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: d
          f"| paper | seeds within 1% of best known ({short[0]} / {short[1]}) |",
          "|---|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
-        L.append(f"| {r.objective} | {_fmt(r[a])} ({_fmt(r[f'{a}_median'])}, {_fmt(r[f'{a}_worst'])}) "
-                 f"| {_fmt(r[f'paper_{a}'], 2)} | {_fmt(r[b])} ({_fmt(r[f'{b}_median'])}, "
-                 f"{_fmt(r[f'{b}_worst'])}) | {_fmt(r[f'paper_{b}'], 2)} | {_fmt(r.improvement_pct, 1)} "
-                 f"| {_fmt(r.paper_improvement_pct, 1)} "
+        L.append(f"| {r.objective} | {fixed(r[a])} ({fixed(r[f'{a}_median'])}, {fixed(r[f'{a}_worst'])}) "
+                 f"| {fixed(r[f'paper_{a}'], 2)} | {fixed(r[b])} ({fixed(r[f'{b}_median'])}, "
+                 f"{fixed(r[f'{b}_worst'])}) | {fixed(r[f'paper_{b}'], 2)} | {fixed(r.improvement_pct, 1)} "
+                 f"| {fixed(r.paper_improvement_pct, 1)} "
                  f"| {r[f'{a}_success']:.0%} / {r[f'{b}_success']:.0%} |")
     L += ["", "Best known per cell: " + ", ".join(
         f"{n} {i['best_known']:.5f} ({i['best_known_source']})" for n, i in s.items()) + ".", ""]
@@ -271,8 +267,8 @@ def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: d
           "| experiment | table | metric | ours at the paper's optimum | paper reports | rel. diff |",
           "|---|---|---|---|---|---|"]
     for _, r in replay.iterrows():
-        L.append(f"| {r.experiment} | {r.table} | {r.metric} | {_fmt(r.ours_at_paper_optimum)} | "
-                 f"{_fmt(r.paper_reported, 2)} | {_fmt(100 * r.rel_diff, 1)}% |")
+        L.append(f"| {r.experiment} | {r.table} | {r.metric} | {fixed(r.ours_at_paper_optimum)} | "
+                 f"{fixed(r.paper_reported, 2)} | {fixed(100 * r.rel_diff, 1)}% |")
     L += ["", "## Our optima beside the paper's (Tables 7–10)", "",
           "Best seed's optimal variables against the paper's, in SI units; bounds are the "
           "experiment's (Table 5).", ""]
@@ -288,7 +284,7 @@ def report(table: pd.DataFrame, optima: pd.DataFrame, replay: pd.DataFrame, s: d
             L.append(f"| {r.variable} | {r.unit} | {r.nominal:.10g} | {r.lower:.10g} | "
                      f"{r.upper:.10g} | {r.ours:.10g} | "
                      f"{f'{r.paper:.10g}' if np.isfinite(r.paper) else '—'} | "
-                     f"{_fmt(ratio, 3)} |")
+                     f"{fixed(ratio, 3)} |")
         L.append("")
     L += ["## Grid check", "",
           "Largest relative change of the band RMS and max at the best optima when the grid "
