@@ -146,9 +146,7 @@ class NSGA2Algorithm:
                                  eliminate_duplicates=True)
         t0 = time.perf_counter()
         res = minimize(wrapped, algo, ("n_gen", opt.max_generations), seed=seed, verbose=False)
-        X = np.concatenate([a[0] for a in wrapped.archive])
-        F = np.concatenate([a[1] for a in wrapped.archive])
-        G = np.concatenate([a[2] for a in wrapped.archive])
+        X, F, G = (np.concatenate(part) for part in zip(*wrapped.archive, strict=True))
         feasible = np.all(G <= 0, axis=1) & np.all(F < BAD, axis=1)
         idx = np.flatnonzero(feasible)[non_dominated(F[feasible])]
         # pymoo counts the generation it would run next: one more than it ran
@@ -166,9 +164,7 @@ def merge_fronts(results: list[ParetoResult]) -> tuple[np.ndarray, np.ndarray, n
     """Merge several seeds' fronts into their non-dominated set: X, F, G and the seed of each."""
     if not results:
         raise ValueError("no results to merge")
-    X = np.concatenate([r.X for r in results])
-    F = np.concatenate([r.F for r in results])
-    G = np.concatenate([r.G for r in results])
-    seeds = np.concatenate([np.full(len(r.X), r.seed) for r in results])
+    X, F, G, seeds = (np.concatenate(part) for part in zip(
+        *[(r.X, r.F, r.G, np.full(len(r.X), r.seed)) for r in results], strict=True))
     idx = non_dominated(F)
     return X[idx], F[idx], G[idx], seeds[idx]

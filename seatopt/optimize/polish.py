@@ -40,6 +40,19 @@ class Polished(NamedTuple):
     cv: float
 
 
+def _evaluate(objective: Callable, X: np.ndarray,
+              on_iteration: Callable[[], None] | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Evaluate designs ``X`` in one call, then report the iteration.
+
+    Returns their values and violations, their order by Deb's rule (best first) and how
+    many of them are not finite.
+    """
+    f, cv = split(objective(X), len(X))
+    if on_iteration:
+        on_iteration()
+    return f, cv, constraint_order(f, cv), int((f == PENALTY).sum())
+
+
 # The compass search's first step, as a share of each variable's encoded span.
 COMPASS_STEP = 0.25
 
@@ -80,12 +93,8 @@ def compass_search(objective: Callable, enc: Encoding, x0: np.ndarray, f0: float
             cand = np.clip(x + signs * np.maximum(1.0, np.round(step * x)), enc.lower, enc.upper)
             if not (cand := cand[np.any(cand != x, axis=1)]).size:
                 break
-        fc, cvc = split(objective(cand), len(cand))
-        used += len(cand)
-        n_pen += int((fc == PENALTY).sum())
-        if on_iteration:
-            on_iteration()
-        j = int(constraint_order(fc, cvc)[0])
+        fc, cvc, order, bad = _evaluate(objective, cand, on_iteration)
+        used, n_pen, j = used + len(cand), n_pen + bad, int(order[0])
         if constraint_better(fc[j], cvc[j], f * (1 - rtol), cv):
             x, f, cv = cand[j], float(fc[j]), float(cvc[j])
         else:  # halve the step, or stop when it no longer reaches anything
@@ -143,12 +152,8 @@ def orthogonal_search(objective: Callable, enc: Encoding, x0: np.ndarray, f0: fl
         Q = np.zeros((m, n))
         Q[:, axes] = B.T if free_first else B  # (rows of B.T: the measured free_first stream)
         cand = enc.decode(enc.encode(x)[None, :] + step * span * np.concatenate([Q, -Q]))
-        fc, cvc = split(objective(cand), 2 * m)
-        used += 2 * m
-        n_pen += int((fc == PENALTY).sum())
-        if on_iteration:
-            on_iteration()
-        j = int(constraint_order(fc, cvc)[0])
+        fc, cvc, order, bad = _evaluate(objective, cand, on_iteration)
+        used, n_pen, j = used + 2 * m, n_pen + bad, int(order[0])
         if constraint_better(fc[j], cvc[j], f, cv):
             x, f, cv = cand[j], float(fc[j]), float(cvc[j])
             step, improved = min(2 * step, 1.0), used
@@ -217,26 +222,21 @@ def cma_search(objective: Callable, enc: Encoding, x0: np.ndarray, f0: float, bu
                    and not (patience and used - improved >= patience)):
                 Z = np.asarray(es.ask(), float)
                 X = relax.decode(enc.xl + np.clip(box(Z.ravel()).reshape(Z.shape), 0.0, 1.0) * span)
-                fz, cvz = split(objective(X), len(X))
-                used += len(X)
-                n_pen += int((fz == PENALTY).sum())
-                order = constraint_order(fz, cvz)
+                fz, cvz, order, bad = _evaluate(objective, X, on_iteration)
+                used, n_pen = used + len(X), n_pen + bad
                 rank = np.empty(len(X))
                 rank[order] = np.arange(len(X))
                 es.tell(list(Z), list(rank))
                 j = int(order[0])
                 if constraint_better(fz[j], cvz[j], best[1], best[2]):
                     best, improved = (X[j], float(fz[j]), float(cvz[j])), used
-                if on_iteration:
-                    on_iteration()
         finally:
             np.random.set_state(state)  # noqa: NPY002
     x, f, cv = np.array(x0, float), float(f0), float(cv0)
     if improved:  # CMA-ES found a relaxed design better than the start: rounded, does it still?
         xi = enc.decode(enc.encode(best[0])[None, :])
-        fi, cvi = split(objective(xi), 1)
-        used += 1
-        n_pen += int(fi[0] == PENALTY)
+        fi, cvi, _, bad = _evaluate(objective, xi, None)
+        used, n_pen = used + 1, n_pen + bad
         if constraint_better(fi[0], cvi[0], f, cv):
             x, f, cv = xi[0], float(fi[0]), float(cvi[0])
     x, f, u, p, cv = orthogonal_search(objective, enc, x, f, budget - used, rng, cv,
