@@ -548,10 +548,8 @@ def run_replay(config: str | Path = "replay", *, out: str | Path = "runs/replay"
             "our_optima": str(opt_path), **provenance.record()}
     write_parquet(replay, out / "replay.parquet", units={"paper": "1", "ours": "1", "rel_diff": "1"},
                   metadata=meta)
-    write_parquet(ranking, out / "ranking.parquet", metadata=meta)
-    write_parquet(claims, out / "claims.parquet", metadata=meta)
-    write_parquet(dis, out / "disagreements.parquet", metadata=meta)
-    write_parquet(local, out / "local.parquet", metadata=meta)
+    for name, frame in (("ranking", ranking), ("claims", claims), ("disagreements", dis), ("local", local)):
+        write_parquet(frame, out / f"{name}.parquet", metadata=meta)
     md = report(cfg, study, replay, ranking, claims, dis, local, rs)
     write_text(out / "replay.md", md)
     if progress:
