@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from seatopt.cli.options import PARAMETERS, add_command, parse_parameters
+from seatopt.cli.options import add_command, parse_parameters
 from seatopt.comfort import spectra as sp
 from seatopt.comfort.exposure import (
     T0_HOURS,
@@ -317,7 +317,7 @@ def cmd_comfort(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``ride`` and ``comfort`` to the ``seatopt`` parser."""
-    r = add_command(sub, "ride", parents=[PARAMETERS],
+    r = add_command(sub, "ride", shared=["parameters"],
                     help="time-domain ride simulation: a_w, VDV, MTVV, crest "
                     "factor, comfort category, travel; histories to Parquet and a figure "
                     "(end stops, friction and records by the compiled simulator)", examples=[
@@ -339,8 +339,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "spec>/<content hash>), e.g. --out /tmp/ride")
     r.set_defaults(func=cmd_ride)
 
-    c = add_command(sub, "comfort", parents=[PARAMETERS], help="spectral comfort metrics (a_w, SEAT, travel, "
-                    "category) of a model, a design or a run's optimum", examples=[
+    c = add_command(sub, "comfort", shared=["parameters"], help="spectral comfort metrics (a_w, SEAT, "
+                    "travel, category) of a model, a design or a run's optimum", examples=[
                         "seatopt comfort harsha9 headrest10",
                         "seatopt comfort runs/harsha9_comfort_roadC/<run-id> --road D --out c.parquet"])
     _common(c, many=True)

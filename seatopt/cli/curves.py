@@ -10,7 +10,7 @@ import argparse
 
 import numpy as np
 
-from seatopt.cli.options import PARAMETERS, add_command, frequency_grid, parse_parameters
+from seatopt.cli.options import add_command, frequency_grid, parse_parameters
 from seatopt.config.base import LocatedError
 from seatopt.config.targets import QUANTITIES, Target, load_target
 from seatopt.design.export import resolve_design
@@ -137,7 +137,7 @@ def cmd_curves(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``curves`` to the ``seatopt`` parser."""
     g = CURVE_GRID
-    c = add_command(sub, "curves", parents=[PARAMETERS],
+    c = add_command(sub, "curves", shared=["parameters"],
                     help="write a model's or design's curves (modulus and phase of every output; "
                     "CSV or Parquet, from the --out suffix); with --target, compare one output "
                     "with a target curve and say where it leaves the target's range", examples=[

@@ -10,17 +10,7 @@ import argparse
 import warnings
 from pathlib import Path
 
-from seatopt.cli.options import (
-    FRESH,
-    OUT,
-    SCHEDULER,
-    SEEDS,
-    SET,
-    WORKERS,
-    add_command,
-    parse_overrides,
-    parse_seeds,
-)
+from seatopt.cli.options import add_command, parse_overrides, parse_seeds
 from seatopt.design.experiment import load_experiment, objective_text
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
@@ -148,7 +138,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``run``, ``validate`` and ``export`` to the ``seatopt`` parser."""
-    r = add_command(sub, "run", parents=[SEEDS, WORKERS, SET, OUT, FRESH, SCHEDULER],
+    r = add_command(sub, "run", shared=["seeds", "workers", "set", "out", "fresh", "scheduler"],
                     help="run experiment file(s): GA over seeds, results to "
                     "runs/<experiment>/<run-id>/ (finished seeds are reused)", examples=[
                         "seatopt run harsha9_rms_w0.5 --seeds 10",
@@ -158,7 +148,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    ".yaml path(s), e.g. harsha9_rms_w0.5")
     r.set_defaults(func=cmd_run)
 
-    v = add_command(sub, "validate", parents=[SET],
+    v = add_command(sub, "validate", shared=["set"],
                     help="check an experiment file and show what it "
                     "resolves to (creates nothing)", examples=[
                         "seatopt validate harsha9_rms_w0.5",

@@ -1,12 +1,12 @@
 """What the commands share: :func:`add_command`, the option blocks and their parsers.
 
 The option blocks are those every command that runs experiments takes (argparse parent
-parsers, defined once here).
+parsers, defined once here, in :data:`BLOCKS`).
 
-``--seeds`` (:data:`SEEDS`), ``--set FIELD=VALUE`` (:data:`SET`), ``--workers``
-(:data:`WORKERS`), ``--scheduler`` (:data:`SCHEDULER`), ``--out`` as the root of the run
-folders (:data:`OUT`) and ``--fresh`` (:data:`FRESH`); ``--set NAME=VALUE`` on a model's
-parameters (:data:`PARAMETERS`). A command takes them with ``parents=[SEEDS, SET, ...]``.
+``--seeds`` (``seeds``), ``--set FIELD=VALUE`` (``set``), ``--workers`` (``workers``),
+``--scheduler`` (``scheduler``), ``--out`` as the root of the run folders (``out``) and
+``--fresh`` (``fresh``); ``--set NAME=VALUE`` on a model's parameters (``parameters``). A
+command takes them with ``add_command(..., shared=("seeds", "set", ...))``.
 """
 
 from __future__ import annotations
@@ -25,15 +25,18 @@ from seatopt.run.executors import default_workers
 
 
 def add_command(sub: argparse._SubParsersAction, name: str, *, help: str,
-                examples: Sequence[str], description: str | None = None,
+                examples: Sequence[str], shared: Sequence[str] = (),
                 **kwargs: Any) -> argparse.ArgumentParser:
     """Add a subcommand whose ``--help`` ends with worked examples.
 
-    Every subcommand is made with this helper, and every argument's help says what it is
-    and gives an example (``e.g. ...``); ``tests/cli/test_cli_help.py`` checks both.
+    ``shared`` names the option blocks of :data:`BLOCKS` it takes, in the order of its
+    ``--help`` (their parent parsers). Every subcommand is made with this helper, and every
+    argument's help says what it is and gives an example (``e.g. ...``);
+    ``tests/cli/test_cli_help.py`` checks both.
     """
     epilog = "examples:\n" + "\n".join(f"  {e}" for e in examples)
-    return sub.add_parser(name, help=help, description=description or help, epilog=epilog,
+    return sub.add_parser(name, help=help, description=help, epilog=epilog,
+                          parents=[BLOCKS[b] for b in shared],
                           formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
 
 
@@ -174,18 +177,21 @@ def _block(*flags: str, **kwargs: Any) -> argparse.ArgumentParser:
 
 
 CORES = default_workers()
-SEEDS = _block("--seeds", help="N (seeds 0..N-1), A:B or a comma list, instead of the file's "
-               "seeds, e.g. --seeds 10 or --seeds 3,7")
-SET = _block("--set", action="append", default=[], metavar="FIELD=VALUE",
-             help="override a config field (repeatable), e.g. --set objective.w1=0.3")
-WORKERS = _block("--workers", type=_workers, default=CORES,
-                 help=f"local processes (default: all cores, {CORES}); 1 runs in this process, "
-                 "e.g. --workers 2")
-SCHEDULER = _block("--scheduler", metavar="ADDRESS", help="run on a running Dask scheduler "
-                   "instead of local processes, e.g. --scheduler tcp://127.0.0.1:8786")
-OUT = _block("--out", default=None, help="where the run folders go (default: the file's "
-             "output, runs; a sweep's: runs/sweeps), e.g. --out /tmp/runs")
-FRESH = _block("--fresh", action="store_true", help="delete the run folder(s) first and "
-               "recompute every seed (default: reuse finished seeds), e.g. --fresh")
-PARAMETERS = _block("--set", action="append", default=[], metavar="NAME=VALUE",
-                    help="override a model parameter in SI units (repeatable), e.g. --set k5h=8000")
+# The option blocks a command names in add_command(shared=...), each one parent parser.
+BLOCKS = {
+    "seeds": _block("--seeds", help="N (seeds 0..N-1), A:B or a comma list, instead of the file's "
+                    "seeds, e.g. --seeds 10 or --seeds 3,7"),
+    "set": _block("--set", action="append", default=[], metavar="FIELD=VALUE",
+                  help="override a config field (repeatable), e.g. --set objective.w1=0.3"),
+    "workers": _block("--workers", type=_workers, default=CORES,
+                      help=f"local processes (default: all cores, {CORES}); 1 runs in this process, "
+                      "e.g. --workers 2"),
+    "scheduler": _block("--scheduler", metavar="ADDRESS", help="run on a running Dask scheduler "
+                        "instead of local processes, e.g. --scheduler tcp://127.0.0.1:8786"),
+    "out": _block("--out", default=None, help="where the run folders go (default: the file's "
+                  "output, runs; a sweep's: runs/sweeps), e.g. --out /tmp/runs"),
+    "fresh": _block("--fresh", action="store_true", help="delete the run folder(s) first and "
+                    "recompute every seed (default: reuse finished seeds), e.g. --fresh"),
+    "parameters": _block("--set", action="append", default=[], metavar="NAME=VALUE",
+                         help="override a model parameter in SI units (repeatable), e.g. --set k5h=8000"),
+}

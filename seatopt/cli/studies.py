@@ -13,17 +13,7 @@ import sys
 
 import pandas as pd
 
-from seatopt.cli.options import (
-    FRESH,
-    OUT,
-    SCHEDULER,
-    SEEDS,
-    SET,
-    WORKERS,
-    add_command,
-    parse_overrides,
-    parse_seeds,
-)
+from seatopt.cli.options import add_command, parse_overrides, parse_seeds
 from seatopt.design.experiment import load_experiment
 from seatopt.errors import ConfigError
 from seatopt.io import check_table_path, provenance, write_table
@@ -133,7 +123,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the study commands to the ``seatopt`` parser."""
-    w = add_command(sub, "sweep", parents=[SEEDS, SET, OUT, WORKERS, SCHEDULER],
+    w = add_command(sub, "sweep", shared=["seeds", "set", "out", "workers", "scheduler"],
                     help="run a sweep file: every point a run folder, then "
                     "sweep.parquet, sweep.md and sweep.png", examples=[
                         "seatopt sweep w1w2",
@@ -154,7 +144,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--out", required=True, help="output .parquet file, e.g. --out all.parquet")
     c.set_defaults(func=cmd_collect)
 
-    p = add_command(sub, "pareto", parents=[SEEDS, OUT, SET],
+    p = add_command(sub, "pareto", shared=["seeds", "out", "set"],
                     help="Pareto front(s) of multi-objective experiment(s) by "
                     "NSGA-II -> pareto.parquet, pareto.png in the run folder", examples=[
                         "seatopt pareto harsha9_pareto_rms headrest10_pareto_rms",
@@ -180,7 +170,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "e.g. --table compare.csv")
     k.set_defaults(func=cmd_compare)
 
-    t = add_command(sub, "table11", parents=[SEEDS, WORKERS, FRESH],
+    t = add_command(sub, "table11", shared=["seeds", "workers", "fresh"],
                     help="reproduce the study's Table 11 (all cells, both "
                     "models), its tables, report and figures", examples=[
                         "seatopt table11",

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seatopt.cli.options import PARAMETERS, add_command, frequency_grid, parse_parameters
+from seatopt.cli.options import add_command, frequency_grid, parse_parameters
 from seatopt.config.targets import write_target
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
@@ -54,7 +54,7 @@ def cmd_target(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``target`` to the ``seatopt`` parser."""
-    t = add_command(sub, "target", parents=[PARAMETERS],
+    t = add_command(sub, "target", shared=["parameters"],
                     help="write a target curve (table and .yaml sidecar) from one output of a model "
                     "or design: a synthetic target for a calibration", examples=[
                         "seatopt target harsha9 sth --set k54=4000 --set c54=300 --fmin 0.5 "
