@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import warnings
+from contextlib import closing
 from pathlib import Path
 
 from seatopt.cli.options import add_command, parse_overrides, parse_seeds
@@ -90,11 +91,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         if n:
             print(f"{exp.config.name}: reused {n} finished seed(s) in {exp.run_dir}; "
                   "--fresh to recompute")
-    executor = make_executor(args.workers, args.scheduler)
-    try:
+    with closing(make_executor(args.workers, args.scheduler)) as executor:
         results = run_resolved(exps, executor=executor, fresh=args.fresh)
-    finally:
-        executor.close()
     for r in results:
         y = r.optima["objective"]
         u = unit_suffix(r.experiment.objective_unit)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import closing
 
 import pandas as pd
 
@@ -31,12 +32,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     check_seeds_per_unit(args.seeds_per_task)  # before any folder is made
     load_sweep(args.file)  # a bad file fails before anything starts (a scheduler included)
     seeds = parse_seeds(args.seeds)
-    executor = make_executor(args.workers, args.scheduler)
-    try:
+    with closing(make_executor(args.workers, args.scheduler)) as executor:
         result = run_sweep(args.file, seeds=seeds, overrides=parse_overrides(args.set), out=args.out,
                            executor=executor, seeds_per_unit=args.seeds_per_task)
-    finally:
-        executor.close()
     table = result.table
     print(result.report.split("\n## ", 1)[0].strip())
     terms = [n for r in result.runs for n in r.experiment.terms]
