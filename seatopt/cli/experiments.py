@@ -9,9 +9,8 @@ from __future__ import annotations
 import argparse
 import warnings
 from contextlib import closing
-from pathlib import Path
 
-from seatopt.cli.options import add_command, parse_overrides, parse_seeds
+from seatopt.cli.options import add_command, parse_overrides, parse_seeds, run_folder
 from seatopt.design.experiment import load_experiment, objective_text
 from seatopt.design.terms import unit_suffix
 from seatopt.errors import ConfigError
@@ -111,10 +110,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from seatopt.studies.pareto import ParetoResult, is_pareto_folder  # deferred: matplotlib, pymoo
 
     check_output_file(args.out)  # refused before anything is read
-    folder = Path(args.run)
-    if not folder.is_dir():
-
-        folder = load_experiment(args.run).run_dir  # an experiment name: its run folder
+    folder = run_folder(args.run)
     if is_pareto_folder(folder):
         if args.seed is not None:
             raise ConfigError("a Pareto front has no best seed: choose a row with --pick or --index",

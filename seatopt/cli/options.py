@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,6 +21,7 @@ import numpy as np
 from seatopt.config import limits
 from seatopt.config.terms import Grid
 from seatopt.config.yamlio import MAX_DEPTH, parse_yaml
+from seatopt.design.experiment import load_experiment
 from seatopt.errors import ConfigError
 from seatopt.run.executors import default_workers
 
@@ -38,6 +40,12 @@ def add_command(sub: argparse._SubParsersAction, name: str, *, help: str,
     return sub.add_parser(name, help=help, description=help, epilog=epilog,
                           parents=[BLOCKS[b] for b in shared],
                           formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
+
+
+def run_folder(text: str) -> Path:
+    """Return the run folder ``text`` names: a folder, or an experiment name (its run folder)."""
+    folder = Path(text)
+    return folder if folder.is_dir() else load_experiment(text).run_dir
 
 
 def parse_parameters(items: Sequence[str]) -> dict[str, float]:

@@ -12,8 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from seatopt.cli.options import add_command
-from seatopt.design.experiment import load_experiment
+from seatopt.cli.options import add_command, run_folder
 from seatopt.errors import ConfigError
 from seatopt.io import check_output_file
 
@@ -29,9 +28,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     )
     from seatopt.studies.sensitivity import FILES, SensitivityResult  # deferred: matplotlib
 
-    folder = Path(args.run)
-    if not folder.is_dir():
-        folder = load_experiment(args.run).run_dir  # an experiment name: its run folder
+    folder = run_folder(args.run)
     out = Path(args.out) if args.out else folder / "report.html"
     check_output_file(out)  # nothing is computed for an output that cannot be written
     pareto = is_pareto_folder(folder)

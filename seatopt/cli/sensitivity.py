@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from seatopt.cli.options import add_command
+from seatopt.cli.options import add_command, run_folder
 from seatopt.design.experiment import load_experiment
 from seatopt.design.export import load_design
 from seatopt.errors import ConfigError
@@ -42,9 +42,7 @@ def _target(args: argparse.Namespace) -> tuple[Resolved, np.ndarray, str, Path, 
         if args.experiment is not None:
             raise ConfigError("--experiment goes with --design; a run folder names its own",
                               field="--experiment")
-        folder = Path(args.run)
-        if not folder.is_dir():
-            folder = load_experiment(args.run).run_dir  # an experiment name: its run folder
+        folder = run_folder(args.run)
         if is_pareto_folder(folder):
             raise ConfigError("a Pareto front has no one optimum: export a row (seatopt export RUN "
                               "--pick EXPR --out d.yaml), then --design d.yaml", file=folder,
