@@ -10,7 +10,7 @@ import argparse
 
 import numpy as np
 
-from seatopt.cli.options import add_command, frequency_grid, parse_parameters
+from seatopt.cli.options import add_command, add_grid, frequency_grid, parse_parameters
 from seatopt.config.base import LocatedError
 from seatopt.config.targets import QUANTITIES, Target, load_target
 from seatopt.design.export import resolve_design
@@ -148,12 +148,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "--plot fit.png"])
     c.add_argument("model", help="model name, model .yaml or design .yaml (seatopt export), "
                    "e.g. harsha9 or best.yaml")
-    c.add_argument("--fmin", type=float, default=g.fmin,
-                   help=f"lowest frequency [Hz] (default {g.fmin:g}), e.g. --fmin 0.5")
-    c.add_argument("--fmax", type=float, default=g.fmax,
-                   help=f"highest frequency [Hz] (default {g.fmax:g}), e.g. --fmax 30")
-    c.add_argument("--df", type=float, default=g.df,
-                   help=f"frequency step [Hz] (default {g.df:g}), e.g. --df 0.005")
+    add_grid(c, (g.fmin, g.fmax, g.df), examples=(0.5, 30, 0.005))
     c.add_argument("--out", default=None, help="output file; .csv writes CSV, .parquet "
                    "Parquet with units; columns freq_hz, then per output <output> (modulus) and "
                    "<output>_phase_deg, e.g. --out curves.csv")

@@ -66,6 +66,14 @@ def parse_parameters(items: Sequence[str]) -> dict[str, float]:
     return out
 
 
+def add_grid(p: argparse.ArgumentParser, defaults: Sequence[float], examples: Sequence[float]) -> None:
+    """Add ``--fmin``, ``--fmax`` and ``--df`` [Hz] (read by :func:`frequency_grid`) to ``p``."""
+    what = {"fmin": "lowest frequency", "fmax": "highest frequency", "df": "frequency step"}
+    for (name, text), value, example in zip(what.items(), defaults, examples, strict=True):
+        p.add_argument(f"--{name}", type=float, default=value,
+                       help=f"{text} [Hz] (default {value:g}), e.g. --{name} {example:g}")
+
+
 def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
     """Inclusive grid ``fmin, fmin+df, ..., fmax`` [Hz], validated."""
     if not all(np.isfinite(v) for v in (fmin, fmax, df)):

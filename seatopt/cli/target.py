@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seatopt.cli.options import add_command, frequency_grid, parse_parameters
+from seatopt.cli.options import add_command, add_grid, frequency_grid, parse_parameters
 from seatopt.config.targets import write_target
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
@@ -67,12 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "beside it, .yaml), e.g. --out targets/sth.csv")
     t.add_argument("--source", required=True, help="where the curve comes from, said in the "
                    "sidecar (the command adds the model and parameters), e.g. --source synthetic")
-    t.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (default 0.5), "
-                   "e.g. --fmin 0.5")
-    t.add_argument("--fmax", type=float, default=20.0, help="highest frequency [Hz] (default 20), "
-                   "e.g. --fmax 20")
-    t.add_argument("--df", type=float, default=0.25, help="frequency step [Hz] (default 0.25), "
-                   "e.g. --df 0.5")
+    add_grid(t, (0.5, 20.0, 0.25), examples=(0.5, 20, 0.5))
     t.add_argument("--envelope", type=float, default=0.0, help="a range of +- this fraction of "
                    "the modulus as lower/upper columns (default 0: none), e.g. --envelope 0.1")
     t.add_argument("--no-phase", action="store_true", help="leave the phase column out, "
