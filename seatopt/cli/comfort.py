@@ -317,7 +317,7 @@ def cmd_comfort(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``ride`` and ``comfort`` to the ``seatopt`` parser."""
-    r = add_command(sub, "ride", shared=["parameters"],
+    r = add_command(sub, "ride", cmd_ride, shared=["parameters"],
                     help="time-domain ride simulation: a_w, VDV, MTVV, crest "
                     "factor, comfort category, travel; histories to Parquet and a figure "
                     "(end stops, friction and records by the compiled simulator)", examples=[
@@ -337,10 +337,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "compiled simulator (1), e.g. --substeps 2")
     r.add_argument("--out", help="output folder (default runs/ride/<model or experiment>_<comfort "
                    "spec>/<content hash>), e.g. --out /tmp/ride")
-    r.set_defaults(func=cmd_ride)
 
-    c = add_command(sub, "comfort", shared=["parameters"], help="spectral comfort metrics (a_w, SEAT, "
-                    "travel, category) of a model, a design or a run's optimum", examples=[
+    c = add_command(sub, "comfort", cmd_comfort, shared=["parameters"], help="spectral comfort "
+                    "metrics (a_w, SEAT, travel, category) of a model, a design or a run's optimum",
+                    examples=[
                         "seatopt comfort harsha9 headrest10",
                         "seatopt comfort runs/harsha9_comfort_roadC/<run-id> --road D --out c.parquet"])
     _common(c, many=True)
@@ -349,4 +349,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--out", help="write the metrics to this .parquet file, e.g. --out comfort.parquet")
     c.add_argument("--figure", help="write the designs' transmissibility curves on 0.1-20 Hz to this PNG, "
                    "e.g. --figure comfort.png")
-    c.set_defaults(func=cmd_comfort)

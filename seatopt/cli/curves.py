@@ -137,7 +137,7 @@ def cmd_curves(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``curves`` to the ``seatopt`` parser."""
     g = CURVE_GRID
-    c = add_command(sub, "curves", shared=["parameters"],
+    c = add_command(sub, "curves", cmd_curves, shared=["parameters"],
                     help="write a model's or design's curves (modulus and phase of every output; "
                     "CSV or Parquet, from the --out suffix); with --target, compare one output "
                     "with a target curve and say where it leaves the target's range", examples=[
@@ -160,4 +160,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--output", default=None, help="the output compared with --target (default: the "
                    f"one named like the target's quantity, {', '.join(QUANTITIES)}, or the only "
                    "one of its kind and unit), e.g. --output sth")
-    c.set_defaults(func=cmd_curves)

@@ -36,7 +36,7 @@ def cmd_describe(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``describe`` to the ``seatopt`` parser."""
-    d = add_command(sub, "describe", help="print a model's DOFs, elements, outputs, undamped "
+    d = add_command(sub, "describe", cmd_describe, help="print a model's DOFs, elements, outputs, undamped "
                     "natural frequencies, damped modes (frequency, damping ratio, shape), M and K "
                     "(at a design's parameters for a design file)",
                     examples=["seatopt describe harsha9", "seatopt describe best.yaml",
@@ -47,4 +47,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="write the summary and the damped modes as JSON to FILE instead of the "
                    "text ('-': to standard output; schema in docs/guide/occupants.md), "
                    "e.g. --json model.json")
-    d.set_defaults(func=cmd_describe)

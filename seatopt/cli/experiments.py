@@ -132,7 +132,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``run``, ``validate`` and ``export`` to the ``seatopt`` parser."""
-    r = add_command(sub, "run", shared=["seeds", "workers", "set", "out", "fresh", "scheduler"],
+    r = add_command(sub, "run", cmd_run, shared=["seeds", "workers", "set", "out", "fresh", "scheduler"],
                     help="run experiment file(s): GA over seeds, results to "
                     "runs/<experiment>/<run-id>/ (finished seeds are reused)", examples=[
                         "seatopt run harsha9_rms_w0.5 --seeds 10",
@@ -140,17 +140,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "seatopt run harsha9_rms_w0.5 --out /tmp/runs --fresh"])
     r.add_argument("config", nargs="+", help="experiment name(s) in configs/experiments or "
                    ".yaml path(s), e.g. harsha9_rms_w0.5")
-    r.set_defaults(func=cmd_run)
 
-    v = add_command(sub, "validate", shared=["set"],
+    v = add_command(sub, "validate", cmd_validate, shared=["set"],
                     help="check an experiment file and show what it "
                     "resolves to (creates nothing)", examples=[
                         "seatopt validate harsha9_rms_w0.5",
                         "seatopt validate my_experiment.yaml --set optimizer.population=20"])
     v.add_argument("config", help="experiment name or .yaml path, e.g. harsha9_rms_w0.5")
-    v.set_defaults(func=cmd_validate)
 
-    e = add_command(sub, "export", help="write a run's optimum, or a row of a Pareto front, as a "
+    e = add_command(sub, "export", cmd_export, help="write a run's optimum, or a row of a Pareto front, as a "
                     "YAML design (variables with units), for curves, describe, compare and "
                     "experiment files", examples=[
                         "seatopt export runs/harsha9_rms_w0.5/f92e4af9003bf3a4 --out best.yaml",
@@ -168,4 +166,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--index", type=int, default=None, metavar="N", help="a Pareto run: row N "
                    "of pareto.parquet (0-based, sorted by the first term), e.g. --index 0")
     e.add_argument("--out", required=True, help="the design .yaml to write, e.g. --out best.yaml")
-    e.set_defaults(func=cmd_export)

@@ -18,9 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         return frequency.main(args.args)
 
     # Its options belong to seatopt.bench.frequency's own parser: prefix_chars="\0" passes them on.
-    b = add_command(sub, "bench", add_help=False, prefix_chars="\0",
+    b = add_command(sub, "bench", run_bench, add_help=False, prefix_chars="\0",
                     help="print evaluation-speed figures (options: seatopt bench --help)",
                     examples=["seatopt bench", "seatopt bench --help"])
     b.add_argument("args", nargs="*", help="options of seatopt bench, e.g. --help")
-    b.set_defaults(func=run_bench)
 

@@ -12,7 +12,7 @@ command takes them with ``add_command(..., shared=("seeds", "set", ...))``.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,10 +26,10 @@ from seatopt.errors import ConfigError
 from seatopt.run.executors import default_workers
 
 
-def add_command(sub: argparse._SubParsersAction, name: str, *, help: str,
-                examples: Sequence[str], shared: Sequence[str] = (),
+def add_command(sub: argparse._SubParsersAction, name: str, func: Callable[[argparse.Namespace], int],
+                *, help: str, examples: Sequence[str], shared: Sequence[str] = (),
                 **kwargs: Any) -> argparse.ArgumentParser:
-    """Add a subcommand whose ``--help`` ends with worked examples.
+    """Add a subcommand run by ``func`` whose ``--help`` ends with worked examples.
 
     ``shared`` names the option blocks of :data:`BLOCKS` it takes, in the order of its
     ``--help`` (their parent parsers). Every subcommand is made with this helper, and every
@@ -37,9 +37,11 @@ def add_command(sub: argparse._SubParsersAction, name: str, *, help: str,
     ``tests/cli/test_cli_help.py`` checks both.
     """
     epilog = "examples:\n" + "\n".join(f"  {e}" for e in examples)
-    return sub.add_parser(name, help=help, description=help, epilog=epilog,
-                          parents=[BLOCKS[b] for b in shared],
-                          formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
+    p = sub.add_parser(name, help=help, description=help, epilog=epilog,
+                       parents=[BLOCKS[b] for b in shared],
+                       formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
+    p.set_defaults(func=func)
+    return p
 
 
 def run_folder(text: str) -> Path:

@@ -54,7 +54,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``report`` to the ``seatopt`` parser."""
-    r = add_command(sub, "report", help="a one-page, self-contained HTML design report of a run "
+    r = add_command(sub, "report", cmd_report, help="a one-page, self-contained HTML design report of a run "
                     "(or a Pareto front): design, curves, comfort, constraints, sensitivity, provenance",
                     examples=["seatopt report runs/harsha9_comfort_roadC/<run-id>",
                               "seatopt report harsha9_comfort_roadC --seed 2 --out seed2.html",
@@ -70,4 +70,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                    '(default: the compromise row), e.g. --pick "min rms_sth_x where rms_sth <= 0.7"')
     r.add_argument("--index", type=int, default=None, metavar="N", help="a Pareto run: row N of "
                    "pareto.parquet, e.g. --index 0")
-    r.set_defaults(func=cmd_report)

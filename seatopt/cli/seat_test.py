@@ -34,9 +34,9 @@ def cmd_seat_test(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``seat-test`` to the ``seatopt`` parser."""
-    p = add_command(sub, "seat-test", help="seat test on a model (ISO 10326-1 procedure): SEAT per "
-                    "test person and the damping test with an inert mass, simulated in the time "
-                    "domain; pass/fail against the spec's limits", examples=[
+    p = add_command(sub, "seat-test", cmd_seat_test, help="seat test on a model (ISO 10326-1 "
+                    "procedure): SEAT per test person and the damping test with an inert mass, "
+                    "simulated in the time domain; pass/fail against the spec's limits", examples=[
                         "seatopt seat-test suspension_seat_example",
                         "seatopt seat-test my_test.yaml --design best.yaml --out /tmp/seat_test"])
     p.add_argument("spec", metavar="SPEC", help="seat-test spec in configs/seat_tests or a .yaml "
@@ -46,4 +46,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "spec's model, e.g. --design best.yaml")
     p.add_argument("--out", help="output folder (default runs/seat_test/<spec name>/<content hash>), "
                    "e.g. --out /tmp/seat_test")
-    p.set_defaults(func=cmd_seat_test)

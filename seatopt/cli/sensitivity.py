@@ -127,8 +127,9 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``sensitivity`` to the ``seatopt`` parser."""
-    s = add_command(sub, "sensitivity", help="elasticities and a ±tolerance Monte Carlo of a run's "
-                    "optimum or a design: sensitivity.parquet and tornado.png", examples=[
+    s = add_command(sub, "sensitivity", cmd_sensitivity, help="elasticities and a ±tolerance "
+                    "Monte Carlo of a run's optimum or a design: sensitivity.parquet and tornado.png",
+                    examples=[
                         "seatopt sensitivity runs/harsha9_comfort_roadC/<run-id>",
                         "seatopt sensitivity harsha9_comfort_roadC --tolerance 0.05 --samples 2000 --seed 1",
                         "seatopt sensitivity --design best.yaml --experiment harsha9_comfort_roadC "
@@ -153,4 +154,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "differences (default 0.001), e.g. --step 0.01")
     s.add_argument("--out", default=None, help="output folder (default: the run folder; a design: "
                    "runs/sensitivity/<experiment>_<design>), e.g. --out /tmp/sens")
-    s.set_defaults(func=cmd_sensitivity)

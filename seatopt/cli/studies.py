@@ -121,7 +121,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the study commands to the ``seatopt`` parser."""
-    w = add_command(sub, "sweep", shared=["seeds", "set", "out", "workers", "scheduler"],
+    w = add_command(sub, "sweep", cmd_sweep, shared=["seeds", "set", "out", "workers", "scheduler"],
                     help="run a sweep file: every point a run folder, then "
                     "sweep.parquet, sweep.md and sweep.png", examples=[
                         "seatopt sweep w1w2",
@@ -131,18 +131,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--seeds-per-task", type=int, default=None, metavar="N",
                    help="seeds per unit of work (default: split to keep every worker busy), "
                    "e.g. --seeds-per-task 1")
-    w.set_defaults(func=cmd_sweep)
 
-    c = add_command(sub, "collect", help="gather the optima of run folders into one Parquet "
+    c = add_command(sub, "collect", cmd_collect, help="gather the optima of run folders into one Parquet "
                     "table, with their overridden fields", examples=[
                         "seatopt collect runs/ --out all.parquet",
                         "seatopt collect runs/harsha9_rms_w0.5 /tmp/loop --out loop.parquet"])
     c.add_argument("dirs", nargs="+", metavar="DIR", help="folders searched for run folders, "
                    "e.g. runs/")
     c.add_argument("--out", required=True, help="output .parquet file, e.g. --out all.parquet")
-    c.set_defaults(func=cmd_collect)
 
-    p = add_command(sub, "pareto", shared=["seeds", "out", "set"],
+    p = add_command(sub, "pareto", cmd_pareto, shared=["seeds", "out", "set"],
                     help="Pareto front(s) of multi-objective experiment(s) by "
                     "NSGA-II -> pareto.parquet, pareto.png in the run folder", examples=[
                         "seatopt pareto harsha9_pareto_rms headrest10_pareto_rms",
@@ -150,9 +148,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "--set optimizer.max_generations=50"])
     p.add_argument("config", nargs="+", help="experiment name(s) or .yaml path(s) with "
                    "combine: vector, e.g. harsha9_pareto_rms")
-    p.set_defaults(func=cmd_pareto)
 
-    k = add_command(sub, "compare", help="overlay designs or runs: curves figure (0.1-20 Hz) "
+    k = add_command(sub, "compare", cmd_compare, help="overlay designs or runs: curves figure (0.1-20 Hz) "
                     "and a metrics table", examples=[
                         "seatopt compare harsha9 best.yaml --out compare.png",
                         "seatopt compare runs/harsha9_rms_w0.5/<id> runs/headrest10_rms_w0.5/<id> "
@@ -166,9 +163,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     k.add_argument("--out", default=None, help="the overlaid curves as PNG, e.g. --out compare.png")
     k.add_argument("--table", default=None, help="the metrics table as .csv or .parquet, "
                    "e.g. --table compare.csv")
-    k.set_defaults(func=cmd_compare)
 
-    t = add_command(sub, "table11", shared=["seeds", "workers", "fresh"],
+    t = add_command(sub, "table11", cmd_table11, shared=["seeds", "workers", "fresh"],
                     help="reproduce the study's Table 11 (all cells, both "
                     "models), its tables, report and figures", examples=[
                         "seatopt table11",
@@ -179,9 +175,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "runs/table11), e.g. --out /tmp/study")
     t.add_argument("--runs-root", default=None, help="where run folders go (default: each "
                    "experiment's output, runs), e.g. --runs-root /tmp/study/runs")
-    t.set_defaults(func=cmd_table11)
 
-    rp = add_command(sub, "replay", help="the paper's optima under every reading, ranked "
+    rp = add_command(sub, "replay", cmd_replay, help="the paper's optima under every reading, ranked "
                      "against its reported values -> runs/replay/", examples=[
                          "seatopt replay",
                          "seatopt replay --config my_replay.yaml --out /tmp/r "
@@ -194,4 +189,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="our optima.parquet (default: the config's, runs/reference/optima.parquet), "
                     "e.g. --optima runs/table11/optima.parquet")
     rp.add_argument("--quiet", action="store_true", help="do not print the report, e.g. --quiet")
-    rp.set_defaults(func=cmd_replay)

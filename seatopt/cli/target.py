@@ -54,7 +54,7 @@ def cmd_target(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``target`` to the ``seatopt`` parser."""
-    t = add_command(sub, "target", shared=["parameters"],
+    t = add_command(sub, "target", cmd_target, shared=["parameters"],
                     help="write a target curve (table and .yaml sidecar) from one output of a model "
                     "or design: a synthetic target for a calibration", examples=[
                         "seatopt target harsha9 sth --set k54=4000 --set c54=300 --fmin 0.5 "
@@ -74,4 +74,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "e.g. --no-phase")
     t.add_argument("--description", default="", help="a description for the sidecar, "
                    "e.g. --description 'a stiffer neck'")
-    t.set_defaults(func=cmd_target)
