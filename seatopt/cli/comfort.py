@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from seatopt.cli.options import add_command, parse_parameters
+from seatopt.cli.options import add_command, parse_parameters, require
 from seatopt.comfort import spectra as sp
 from seatopt.comfort.exposure import (
     T0_HOURS,
@@ -130,11 +130,6 @@ def _common(p: argparse.ArgumentParser, many: bool = False) -> None:
                    "e.g. --run-seed 3")
 
 
-def _positive(name: str, v: float | None) -> None:
-    if v is not None and (not np.isfinite(v) or v <= 0):
-        raise ConfigError(f"{name} must be a positive number", field=name, found=str(v))
-
-
 def ride_id(model: Model, P: np.ndarray, spec: ComfortSpec, args: argparse.Namespace) -> str:
     """Return the content hash of a ride (two rides that could differ never share a folder).
 
@@ -156,16 +151,14 @@ def cmd_ride(args: argparse.Namespace) -> int:
     from seatopt.comfort.figures import ride_figure  # deferred: matplotlib's start-up
     from seatopt.comfort.ride import HISTORY_UNITS, ride  # deferred: scipy.signal's start-up (0.6 s)
 
-    for name in ("--duration", "--fs"):
-        _positive(name, getattr(args, name[2:]))
-    if not (np.isfinite(args.warmup) and args.warmup >= 0):
-        raise ConfigError("--warmup must be a finite number >= 0", field="--warmup",
-                          found=str(args.warmup))
-    if not 1 <= args.substeps <= 64:
-        raise ConfigError("--substeps must be a whole number from 1 to 64", field="--substeps",
-                          found=str(args.substeps))
-    if args.seed < 0:
-        raise ConfigError("--seed must be >= 0", field="--seed", found=str(args.seed))
+    for flag in ("--duration", "--fs"):
+        v = getattr(args, flag[2:])
+        require(v is None or (np.isfinite(v) and v > 0), f"{flag} must be a positive number", flag, v)
+    require(np.isfinite(args.warmup) and args.warmup >= 0, "--warmup must be a finite number >= 0",
+            "--warmup", args.warmup)
+    require(1 <= args.substeps <= 64, "--substeps must be a whole number from 1 to 64", "--substeps",
+            args.substeps)
+    require(args.seed >= 0, "--seed must be >= 0", "--seed", args.seed)
     model, P, label, info = design_from(args.target, parse_parameters(args.set), args.run_seed)
     spec = spec_from(args, model)
     stem = info.get("experiment", model.name)  # a run: its experiment's name
@@ -252,9 +245,8 @@ def _overall_lines(tv: list[TotalValue], exposure: DailyExposureValue | None, no
 
 def cmd_comfort(args: argparse.Namespace) -> int:
     """Run ``seatopt comfort``: print (and write) the spectral comfort metrics; the exit status."""
-    if not (np.isfinite(args.hours) and 0 < args.hours <= 24):
-        raise ConfigError("the daily exposure time must lie in 0 < T <= 24 h", field="--hours",
-                          found=str(args.hours))
+    require(np.isfinite(args.hours) and 0 < args.hours <= 24,
+            "the daily exposure time must lie in 0 < T <= 24 h", "--hours", args.hours)
     if args.out:
         check_table_path(args.out)  # .parquet or .csv, before anything is computed
     sets = parse_parameters(args.set)

@@ -50,6 +50,12 @@ def run_folder(text: str) -> Path:
     return folder if folder.is_dir() else load_experiment(text).run_dir
 
 
+def require(ok: bool, message: str, flag: str, found: object) -> None:
+    """Refuse an option's value unless ``ok``: a :class:`ConfigError` on ``flag`` saying ``message``."""
+    if not ok:
+        raise ConfigError(message, field=flag, found=str(found))
+
+
 def parse_parameters(items: Sequence[str]) -> dict[str, float]:
     """``--set NAME=VALUE`` on model parameters: ``{name: value [SI]}``, finite numbers."""
     out: dict[str, float] = {}

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seatopt.cli.options import add_command, add_grid, frequency_grid, parse_parameters
+from seatopt.cli.options import add_command, add_grid, frequency_grid, parse_parameters, require
 from seatopt.config.targets import write_target
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
@@ -27,9 +27,8 @@ def cmd_target(args: argparse.Namespace) -> int:
     if args.output not in model.output_kinds:
         raise ConfigError(f"model {model.name!r} has no output {args.output!r}", field="output",
                           expected=f"one of {', '.join(model.output_names)}")
-    if not 0 <= args.envelope < 1:
-        raise ConfigError("--envelope is a fraction of the modulus in [0, 1)", field="--envelope",
-                          found=str(args.envelope))
+    require(0 <= args.envelope < 1, "--envelope is a fraction of the modulus in [0, 1)", "--envelope",
+            args.envelope)
     if not args.source.strip():
         raise ConfigError("--source must say where the curve comes from", field="--source")
     f = frequency_grid(args.fmin, args.fmax, args.df)
