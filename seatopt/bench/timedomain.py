@@ -67,6 +67,15 @@ def head_channel(fs: float) -> list[Channel]:
             Channel("travel", "displacement", output="susp_travel")]
 
 
+def _setup(record: dict[str, Any] | None) -> tuple[Model, InputHistory, float, float, list[Channel]]:
+    """Return the suspension seat, its input, sampling rate [Hz], warm-up [s] and channels.
+
+    The input of ``record`` (:func:`bench_input`), the channels of :func:`head_channel`.
+    """
+    r = {**GA_RECORD, **(record or {})}
+    return load_model("suspension_seat"), bench_input(r), r["fs"], r["warmup"], head_channel(r["fs"])
+
+
 def solve_ivp_head(model: Model, row: np.ndarray, h: InputHistory, fs: float, warmup: float,
                    dofs: list[str], *, method: str = "RK45", rtol: float = 1e-6, max_step: float = math.inf
                    ) -> dict[str, float]:
@@ -132,12 +141,8 @@ def bench_timedomain(designs: int = 2, repeats: int = 3, *, seed: int = 0, rtol:
     the two timed alternately ``repeats`` times; ``E``: the largest relative difference of
     the head a_w of the two over the designs.
     """
-    r = {**GA_RECORD, **(record or {})}
-    model = load_model("suspension_seat")
+    model, h, fs, warm, chans = _setup(record)
     P = bench_designs(model, designs, seed)
-    h = bench_input(r)
-    fs, warm = r["fs"], r["warmup"]
-    chans = head_channel(fs)
     ours = simulate(model, P[:1], {"z0": h}, fs, chans, warmup=warm)  # compiles, if needed
     best_ours = best_ivp = math.inf
     ivp: list[dict[str, float]] = []
@@ -166,12 +171,8 @@ def accuracy_table(substeps: tuple[int, ...] = (1, 2, 4, 8), *, seed: int = 0,
     longer than a sample interval), and the simulator's time per step. One row per
     step: ``h_ms``, relative errors of ``a_w``, ``vdv``, ``travel_peak``, ``us_per_step``.
     """
-    r = {**GA_RECORD, **(record or {})}
-    model = load_model("suspension_seat")
+    model, h, fs, warm, chans = _setup(record)
     P = model.params()
-    h = bench_input(r)
-    fs, warm = r["fs"], r["warmup"]
-    chans = head_channel(fs)
     dofs = simulate(model, P, {"z0": h}, fs, chans, warmup=warm).info["dofs"]
     ref = solve_ivp_head(model, P[0], h, fs, warm, dofs, rtol=rtol_ref, max_step=1 / fs)
     rows = []
