@@ -17,7 +17,7 @@ For each model, on the same random seat designs (springs and dampers log-uniform
 * the wall time of one GA run (population 50, 300 generations), split into evaluation
   and optimiser overhead (:func:`ga_run_seconds`), and the CPU time of one GA seed of the
   time-domain experiment ``suspension_seat_vdv`` at its full budget
-  (:func:`seatopt.bench.timedomain.ga_seed_seconds`);
+  (:func:`ga_seed_seconds`);
 * the time-domain simulator against ``solve_ivp`` on the suspension seat
   (:func:`seatopt.bench.timedomain.bench_timedomain`) and one seed of seatopt against the
   afternoon baseline (:func:`baseline_comparison`), each side timed alternately
@@ -35,11 +35,13 @@ max_rel_diff=E``.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import platform
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from types import ModuleType
 
 import numpy as np
@@ -187,11 +189,22 @@ def ga_run_seconds(model_name: str) -> tuple[float, float, int, int] | None:
     return time.perf_counter() - t0, spent[0], res.n_gen, res.n_eval
 
 
+def ga_seed_seconds(seed: int = 0) -> dict[str, float]:
+    """Time one GA seed of the shipped ``suspension_seat_vdv`` at its full budget, in this process.
+
+    The experiment's own optimiser settings (GA and polish, as ``seatopt run`` runs a seed),
+    timed in CPU and wall-clock time. Returns ``cpu_s``, ``wall_s``, ``n_eval`` and the
+    seed's objective ``f`` [m/s^1.75].
+    """
+    c0, w0 = time.process_time(), time.perf_counter()
+    exp = load_experiment("suspension_seat_vdv", overrides={"optimizer.seeds": [seed]})
+    (res,) = minimize(Problem(exp), exp.config.optimizer)
+    return {"cpu_s": time.process_time() - c0, "wall_s": time.perf_counter() - w0,
+            "n_eval": res.n_eval, "f": float(res.f)}
+
+
 def _load_baseline() -> ModuleType:
     """``benchmarks/baseline.py`` of this checkout (the afternoon baseline)."""
-    import importlib.util
-    from pathlib import Path
-
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "baseline.py"
     spec = importlib.util.spec_from_file_location("seatopt_bench_baseline", path)
     assert spec is not None and spec.loader is not None  # a .py file has a source loader
@@ -234,9 +247,6 @@ SYNTHETIC = ("chain20", "chain40")  # benchmarks/<name>.yaml (benchmarks/chains.
 
 
 def _model(name: str) -> Model:
-    from pathlib import Path
-
-
     if name in SYNTHETIC:
         return load_model(Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.yaml")
     return load_model(name)
@@ -326,7 +336,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                   f"evaluation {ev:.2f} s ({ev / total:.0%}), optimiser {total - ev:.2f} s "
                   f"({(total - ev) / total:.0%})")
     if not args.skip_ga:
-        g = timedomain.ga_seed_seconds(0)
+        g = ga_seed_seconds(0)
         print(f"ga run suspension_seat_vdv: seed 0 at its full budget, {g['cpu_s']:.1f} s CPU "
               f"({g['wall_s']:.1f} s wall), {g['n_eval']} evaluations, head VDV {g['f']:.4f} m/s^1.75")
     td = None

@@ -7,8 +7,6 @@ and friction by hand, ``scipy.integrate.solve_ivp``) on the same designs of the 
 the two. The two sides run alternately, ``repeats`` times, and the best time of each is
 kept, in CPU time of this process (``time.process_time``: the time other processes take
 from the core does not count), so that the ratio holds on a shared, loaded machine.
-:func:`ga_seed_seconds` times one GA seed of the shipped experiment
-``suspension_seat_vdv`` at its full budget.
 
 The input is the record chosen for one GA seed of the suspension seat (:data:`GA_RECORD`):
 an ISO 8608 class D road at 20 m/s under the Golden Car quarter vehicle (it drives the
@@ -189,21 +187,3 @@ def accuracy_table(substeps: tuple[int, ...] = (1, 2, 4, 8), *, seed: int = 0,
                      **{f"err_{k}": abs(mine[k] / ref[k] - 1) for k in mine},
                      "us_per_step": 1e6 * best / (batch.shape[0] * (h.t.size - 1) * sub)})
     return rows
-
-
-def ga_seed_seconds(seed: int = 0) -> dict[str, float]:
-    """Time one GA seed of the shipped ``suspension_seat_vdv`` at its full budget, in this process.
-
-    The experiment's own optimiser settings (GA and polish, as ``seatopt run`` runs a seed),
-    timed in CPU and wall-clock time. Returns ``cpu_s``, ``wall_s``, ``n_eval`` and the
-    seed's objective ``f`` [m/s^1.75].
-    """
-    from seatopt.design.experiment import load_experiment  # the bench's GA line only
-    from seatopt.design.problem import Problem
-    from seatopt.optimize.api import minimize
-
-    c0, w0 = time.process_time(), time.perf_counter()
-    exp = load_experiment("suspension_seat_vdv", overrides={"optimizer.seeds": [seed]})
-    (res,) = minimize(Problem(exp), exp.config.optimizer)
-    return {"cpu_s": time.process_time() - c0, "wall_s": time.perf_counter() - w0,
-            "n_eval": res.n_eval, "f": float(res.f)}
