@@ -291,9 +291,7 @@ def bench_model(name: str, args: argparse.Namespace) -> dict[str, float]:
         "ratio_wall": wall["ref"] / wall["fast"],
         "opt": P.shape[0] / cpu["opt"], "opt_bm": P.shape[0] / cpu["bm"],
         "opt_ref": P.shape[0] / cpu["opt_ref"], "opt_wall": P.shape[0] / wall["opt"],
-        "diff": diff, "points_opt": sum(g.size for g in bands.values()),
-        "fallback": counts["fallback"] / max(counts["designs"], 1),
-        "point_fallback": counts["point_fallback"] / max(counts["points"], 1),
+        "diff": diff, "fallback": counts["fallback"] / max(counts["designs"], 1),
         "fixes": counts["point_fixes"] / max(counts["interp_points"], 1),
         "dd": counts["point_dd"] / max(counts["interp_points"] + counts["points"], 1),
     }
