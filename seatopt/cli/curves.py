@@ -10,7 +10,7 @@ import argparse
 
 import numpy as np
 
-from seatopt.cli.options import PARAMETERS, add_command, frequency_grid, parse_parameters
+from seatopt.cli.options import add_command, add_grid, frequency_grid, parse_parameters
 from seatopt.config.base import LocatedError
 from seatopt.config.targets import QUANTITIES, Target, load_target
 from seatopt.design.export import resolve_design
@@ -137,7 +137,7 @@ def cmd_curves(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``curves`` to the ``seatopt`` parser."""
     g = CURVE_GRID
-    c = add_command(sub, "curves", parents=[PARAMETERS],
+    c = add_command(sub, "curves", cmd_curves, shared=["parameters"],
                     help="write a model's or design's curves (modulus and phase of every output; "
                     "CSV or Parquet, from the --out suffix); with --target, compare one output "
                     "with a target curve and say where it leaves the target's range", examples=[
@@ -148,12 +148,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "--plot fit.png"])
     c.add_argument("model", help="model name, model .yaml or design .yaml (seatopt export), "
                    "e.g. harsha9 or best.yaml")
-    c.add_argument("--fmin", type=float, default=g.fmin,
-                   help=f"lowest frequency [Hz] (default {g.fmin:g}), e.g. --fmin 0.5")
-    c.add_argument("--fmax", type=float, default=g.fmax,
-                   help=f"highest frequency [Hz] (default {g.fmax:g}), e.g. --fmax 30")
-    c.add_argument("--df", type=float, default=g.df,
-                   help=f"frequency step [Hz] (default {g.df:g}), e.g. --df 0.005")
+    add_grid(c, (g.fmin, g.fmax, g.df), examples=(0.5, 30, 0.005))
     c.add_argument("--out", default=None, help="output file; .csv writes CSV, .parquet "
                    "Parquet with units; columns freq_hz, then per output <output> (modulus) and "
                    "<output>_phase_deg, e.g. --out curves.csv")
@@ -165,4 +160,3 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--output", default=None, help="the output compared with --target (default: the "
                    f"one named like the target's quantity, {', '.join(QUANTITIES)}, or the only "
                    "one of its kind and unit), e.g. --output sth")
-    c.set_defaults(func=cmd_curves)

@@ -1,18 +1,19 @@
 """What the commands share: :func:`add_command`, the option blocks and their parsers.
 
 The option blocks are those every command that runs experiments takes (argparse parent
-parsers, defined once here).
+parsers, defined once here, in :data:`BLOCKS`).
 
-``--seeds`` (:data:`SEEDS`), ``--set FIELD=VALUE`` (:data:`SET`), ``--workers``
-(:data:`WORKERS`), ``--scheduler`` (:data:`SCHEDULER`), ``--out`` as the root of the run
-folders (:data:`OUT`) and ``--fresh`` (:data:`FRESH`); ``--set NAME=VALUE`` on a model's
-parameters (:data:`PARAMETERS`). A command takes them with ``parents=[SEEDS, SET, ...]``.
+``--seeds`` (``seeds``), ``--set FIELD=VALUE`` (``set``), ``--workers`` (``workers``),
+``--scheduler`` (``scheduler``), ``--out`` as the root of the run folders (``out``) and
+``--fresh`` (``fresh``); ``--set NAME=VALUE`` on a model's parameters (``parameters``). A
+command takes them with ``add_command(..., shared=("seeds", "set", ...))``.
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,21 +21,39 @@ import numpy as np
 from seatopt.config import limits
 from seatopt.config.terms import Grid
 from seatopt.config.yamlio import MAX_DEPTH, parse_yaml
+from seatopt.design.experiment import load_experiment
 from seatopt.errors import ConfigError
 from seatopt.run.executors import default_workers
 
 
-def add_command(sub: argparse._SubParsersAction, name: str, *, help: str,
-                examples: Sequence[str], description: str | None = None,
+def add_command(sub: argparse._SubParsersAction, name: str, func: Callable[[argparse.Namespace], int],
+                *, help: str, examples: Sequence[str], shared: Sequence[str] = (),
                 **kwargs: Any) -> argparse.ArgumentParser:
-    """Add a subcommand whose ``--help`` ends with worked examples.
+    """Add a subcommand run by ``func`` whose ``--help`` ends with worked examples.
 
-    Every subcommand is made with this helper, and every argument's help says what it is
-    and gives an example (``e.g. ...``); ``tests/cli/test_cli_help.py`` checks both.
+    ``shared`` names the option blocks of :data:`BLOCKS` it takes, in the order of its
+    ``--help`` (their parent parsers). Every subcommand is made with this helper, and every
+    argument's help says what it is and gives an example (``e.g. ...``);
+    ``tests/cli/test_cli_help.py`` checks both.
     """
     epilog = "examples:\n" + "\n".join(f"  {e}" for e in examples)
-    return sub.add_parser(name, help=help, description=description or help, epilog=epilog,
-                          formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
+    p = sub.add_parser(name, help=help, description=help, epilog=epilog,
+                       parents=[BLOCKS[b] for b in shared],
+                       formatter_class=argparse.RawDescriptionHelpFormatter, **kwargs)
+    p.set_defaults(func=func)
+    return p
+
+
+def run_folder(text: str) -> Path:
+    """Return the run folder ``text`` names: a folder, or an experiment name (its run folder)."""
+    folder = Path(text)
+    return folder if folder.is_dir() else load_experiment(text).run_dir
+
+
+def require(ok: bool, message: str, flag: str, found: object) -> None:
+    """Refuse an option's value unless ``ok``: a :class:`ConfigError` on ``flag`` saying ``message``."""
+    if not ok:
+        raise ConfigError(message, field=flag, found=str(found))
 
 
 def parse_parameters(items: Sequence[str]) -> dict[str, float]:
@@ -53,6 +72,14 @@ def parse_parameters(items: Sequence[str]) -> dict[str, float]:
             raise ConfigError(f"--set {name}: must be finite", field="--set", found=value)
         out[name.strip()] = number
     return out
+
+
+def add_grid(p: argparse.ArgumentParser, defaults: Sequence[float], examples: Sequence[float]) -> None:
+    """Add ``--fmin``, ``--fmax`` and ``--df`` [Hz] (read by :func:`frequency_grid`) to ``p``."""
+    what = {"fmin": "lowest frequency", "fmax": "highest frequency", "df": "frequency step"}
+    for (name, text), value, example in zip(what.items(), defaults, examples, strict=True):
+        p.add_argument(f"--{name}", type=float, default=value,
+                       help=f"{text} [Hz] (default {value:g}), e.g. --{name} {example:g}")
 
 
 def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
@@ -174,18 +201,21 @@ def _block(*flags: str, **kwargs: Any) -> argparse.ArgumentParser:
 
 
 CORES = default_workers()
-SEEDS = _block("--seeds", help="N (seeds 0..N-1), A:B or a comma list, instead of the file's "
-               "seeds, e.g. --seeds 10 or --seeds 3,7")
-SET = _block("--set", action="append", default=[], metavar="FIELD=VALUE",
-             help="override a config field (repeatable), e.g. --set objective.w1=0.3")
-WORKERS = _block("--workers", type=_workers, default=CORES,
-                 help=f"local processes (default: all cores, {CORES}); 1 runs in this process, "
-                 "e.g. --workers 2")
-SCHEDULER = _block("--scheduler", metavar="ADDRESS", help="run on a running Dask scheduler "
-                   "instead of local processes, e.g. --scheduler tcp://127.0.0.1:8786")
-OUT = _block("--out", default=None, help="where the run folders go (default: the file's "
-             "output, runs; a sweep's: runs/sweeps), e.g. --out /tmp/runs")
-FRESH = _block("--fresh", action="store_true", help="delete the run folder(s) first and "
-               "recompute every seed (default: reuse finished seeds), e.g. --fresh")
-PARAMETERS = _block("--set", action="append", default=[], metavar="NAME=VALUE",
-                    help="override a model parameter in SI units (repeatable), e.g. --set k5h=8000")
+# The option blocks a command names in add_command(shared=...), each one parent parser.
+BLOCKS = {
+    "seeds": _block("--seeds", help="N (seeds 0..N-1), A:B or a comma list, instead of the file's "
+                    "seeds, e.g. --seeds 10 or --seeds 3,7"),
+    "set": _block("--set", action="append", default=[], metavar="FIELD=VALUE",
+                  help="override a config field (repeatable), e.g. --set objective.w1=0.3"),
+    "workers": _block("--workers", type=_workers, default=CORES,
+                      help=f"local processes (default: all cores, {CORES}); 1 runs in this process, "
+                      "e.g. --workers 2"),
+    "scheduler": _block("--scheduler", metavar="ADDRESS", help="run on a running Dask scheduler "
+                        "instead of local processes, e.g. --scheduler tcp://127.0.0.1:8786"),
+    "out": _block("--out", default=None, help="where the run folders go (default: the file's "
+                  "output, runs; a sweep's: runs/sweeps), e.g. --out /tmp/runs"),
+    "fresh": _block("--fresh", action="store_true", help="delete the run folder(s) first and "
+                    "recompute every seed (default: reuse finished seeds), e.g. --fresh"),
+    "parameters": _block("--set", action="append", default=[], metavar="NAME=VALUE",
+                         help="override a model parameter in SI units (repeatable), e.g. --set k5h=8000"),
+}

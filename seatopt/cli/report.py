@@ -12,8 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from seatopt.cli.options import add_command
-from seatopt.design.experiment import load_experiment
+from seatopt.cli.options import add_command, run_folder
 from seatopt.errors import ConfigError
 from seatopt.io import check_output_file
 
@@ -29,9 +28,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     )
     from seatopt.studies.sensitivity import FILES, SensitivityResult  # deferred: matplotlib
 
-    folder = Path(args.run)
-    if not folder.is_dir():
-        folder = load_experiment(args.run).run_dir  # an experiment name: its run folder
+    folder = run_folder(args.run)
     out = Path(args.out) if args.out else folder / "report.html"
     check_output_file(out)  # nothing is computed for an output that cannot be written
     pareto = is_pareto_folder(folder)
@@ -57,7 +54,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``report`` to the ``seatopt`` parser."""
-    r = add_command(sub, "report", help="a one-page, self-contained HTML design report of a run "
+    r = add_command(sub, "report", cmd_report, help="a one-page, self-contained HTML design report of a run "
                     "(or a Pareto front): design, curves, comfort, constraints, sensitivity, provenance",
                     examples=["seatopt report runs/harsha9_comfort_roadC/<run-id>",
                               "seatopt report harsha9_comfort_roadC --seed 2 --out seed2.html",
@@ -73,4 +70,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                    '(default: the compromise row), e.g. --pick "min rms_sth_x where rms_sth <= 0.7"')
     r.add_argument("--index", type=int, default=None, metavar="N", help="a Pareto run: row N of "
                    "pareto.parquet, e.g. --index 0")
-    r.set_defaults(func=cmd_report)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from seatopt.cli.options import add_command
+from seatopt.cli.options import add_command, run_folder
 from seatopt.design.experiment import load_experiment
 from seatopt.design.export import load_design
 from seatopt.errors import ConfigError
@@ -42,9 +42,7 @@ def _target(args: argparse.Namespace) -> tuple[Resolved, np.ndarray, str, Path, 
         if args.experiment is not None:
             raise ConfigError("--experiment goes with --design; a run folder names its own",
                               field="--experiment")
-        folder = Path(args.run)
-        if not folder.is_dir():
-            folder = load_experiment(args.run).run_dir  # an experiment name: its run folder
+        folder = run_folder(args.run)
         if is_pareto_folder(folder):
             raise ConfigError("a Pareto front has no one optimum: export a row (seatopt export RUN "
                               "--pick EXPR --out d.yaml), then --design d.yaml", file=folder,
@@ -129,8 +127,9 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``sensitivity`` to the ``seatopt`` parser."""
-    s = add_command(sub, "sensitivity", help="elasticities and a ±tolerance Monte Carlo of a run's "
-                    "optimum or a design: sensitivity.parquet and tornado.png", examples=[
+    s = add_command(sub, "sensitivity", cmd_sensitivity, help="elasticities and a ±tolerance "
+                    "Monte Carlo of a run's optimum or a design: sensitivity.parquet and tornado.png",
+                    examples=[
                         "seatopt sensitivity runs/harsha9_comfort_roadC/<run-id>",
                         "seatopt sensitivity harsha9_comfort_roadC --tolerance 0.05 --samples 2000 --seed 1",
                         "seatopt sensitivity --design best.yaml --experiment harsha9_comfort_roadC "
@@ -155,4 +154,3 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "differences (default 0.001), e.g. --step 0.01")
     s.add_argument("--out", default=None, help="output folder (default: the run folder; a design: "
                    "runs/sensitivity/<experiment>_<design>), e.g. --out /tmp/sens")
-    s.set_defaults(func=cmd_sensitivity)

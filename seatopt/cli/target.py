@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seatopt.cli.options import PARAMETERS, add_command, frequency_grid, parse_parameters
+from seatopt.cli.options import add_command, add_grid, frequency_grid, parse_parameters, require
 from seatopt.config.targets import write_target
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError
@@ -27,9 +27,8 @@ def cmd_target(args: argparse.Namespace) -> int:
     if args.output not in model.output_kinds:
         raise ConfigError(f"model {model.name!r} has no output {args.output!r}", field="output",
                           expected=f"one of {', '.join(model.output_names)}")
-    if not 0 <= args.envelope < 1:
-        raise ConfigError("--envelope is a fraction of the modulus in [0, 1)", field="--envelope",
-                          found=str(args.envelope))
+    require(0 <= args.envelope < 1, "--envelope is a fraction of the modulus in [0, 1)", "--envelope",
+            args.envelope)
     if not args.source.strip():
         raise ConfigError("--source must say where the curve comes from", field="--source")
     f = frequency_grid(args.fmin, args.fmax, args.df)
@@ -54,7 +53,7 @@ def cmd_target(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``target`` to the ``seatopt`` parser."""
-    t = add_command(sub, "target", parents=[PARAMETERS],
+    t = add_command(sub, "target", cmd_target, shared=["parameters"],
                     help="write a target curve (table and .yaml sidecar) from one output of a model "
                     "or design: a synthetic target for a calibration", examples=[
                         "seatopt target harsha9 sth --set k54=4000 --set c54=300 --fmin 0.5 "
@@ -67,16 +66,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "beside it, .yaml), e.g. --out targets/sth.csv")
     t.add_argument("--source", required=True, help="where the curve comes from, said in the "
                    "sidecar (the command adds the model and parameters), e.g. --source synthetic")
-    t.add_argument("--fmin", type=float, default=0.5, help="lowest frequency [Hz] (default 0.5), "
-                   "e.g. --fmin 0.5")
-    t.add_argument("--fmax", type=float, default=20.0, help="highest frequency [Hz] (default 20), "
-                   "e.g. --fmax 20")
-    t.add_argument("--df", type=float, default=0.25, help="frequency step [Hz] (default 0.25), "
-                   "e.g. --df 0.5")
+    add_grid(t, (0.5, 20.0, 0.25), examples=(0.5, 20, 0.5))
     t.add_argument("--envelope", type=float, default=0.0, help="a range of +- this fraction of "
                    "the modulus as lower/upper columns (default 0: none), e.g. --envelope 0.1")
     t.add_argument("--no-phase", action="store_true", help="leave the phase column out, "
                    "e.g. --no-phase")
     t.add_argument("--description", default="", help="a description for the sidecar, "
                    "e.g. --description 'a stiffer neck'")
-    t.set_defaults(func=cmd_target)
