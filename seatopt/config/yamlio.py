@@ -62,7 +62,11 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
     if len(body) > 40:  # also keeps clear of Python's 4300-digit conversion limit
         raise yaml.constructor.ConstructorError(None, None, f"integer with {len(body)} digits is too "
                                                 "large", node.start_mark)
-    return sign * int(body, {"0o": 8, "0x": 16}.get(body[:2], 10))  # int() takes the prefix
+    try:
+        return sign * int(body, {"0o": 8, "0x": 16}.get(body[:2], 10))  # int() takes the prefix
+    except ValueError:  # an explicit !!int on other text
+        raise yaml.constructor.ConstructorError(None, None, f"{text!r} is not an integer",
+                                                node.start_mark) from None
 
 
 def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
@@ -71,7 +75,11 @@ def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
         return float("-inf") if text.startswith("-") else float("inf")
     if text == ".nan":
         return float("nan")
-    return float(text)
+    try:
+        return float(text)
+    except ValueError:  # an explicit !!float on other text
+        raise yaml.constructor.ConstructorError(None, None, f"{text!r} is not a number",
+                                                node.start_mark) from None
 
 
 for _tag, _pattern, _first in (

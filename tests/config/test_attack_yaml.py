@@ -87,6 +87,13 @@ HOSTILE: list[tuple[str, bytes, str]] = [
     ("float-overflow", b"optimizer: {function_tolerance: 1e400}\n", ""),
     ("nan", b"optimizer: {function_tolerance: .nan}\n", ""),
     ("long-key", b"k" * 20000 + b": 1\n", ""),
+    # an explicit tag on text that is not of its type (a traceback before)
+    ("int-tag-bare-prefix", b"description: !!int 0x\n", "not an integer"),
+    ("int-tag-text", b"description: !!int abc\n", "not an integer"),
+    ("int-tag-bad-octal", b"description: !!int 0o9\n", "not an integer"),
+    ("int-tag-decimal", b"description: !!int 1.5\n", "not an integer"),
+    ("float-tag-text", b"description: !!float abc\n", "not a number"),
+    ("float-tag-trailing", b"description: !!float 1e5x\n", "not a number"),
 ]
 HOSTILE_IDS = [c[0] for c in HOSTILE]
 EXPERIMENT_ONLY = {"int-overflow-seed", "float-overflow", "nan", "nested-complex-key"}
