@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import io
 import os
 import signal
 import sys
@@ -83,7 +84,19 @@ def _on_sigterm() -> Callable[[int, FrameType | None], Any] | int | None:
         return None
 
 
-_OUTPUT_ERRNOS = {errno.ENOSPC, errno.EFBIG, errno.EPIPE, errno.EIO, errno.EDQUOT}
+_OUTPUT_ERRNOS = {errno.ENOSPC, errno.EFBIG, errno.EPIPE, errno.EIO, errno.EDQUOT, errno.EBADF}
+
+
+class _ClosedStdout(io.TextIOBase):
+    """``sys.stdout`` of a command started with stdout closed (``>&-``): every write fails.
+
+    Python sets ``sys.stdout`` to None then, and ``print`` to None writes nothing: the
+    output would be lost with exit status 0. A write here is an output error instead,
+    as on a full disk.
+    """
+
+    def write(self, text: str) -> int:
+        raise OSError(errno.EBADF, "standard output is closed")
 
 
 def _quiet_stdout() -> None:
@@ -127,6 +140,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     previous = _on_sigterm()
+    closed = sys.stdout is None
+    if closed:
+        sys.stdout = _ClosedStdout()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always", SeatoptWarning)  # each shown once, by _notices
@@ -155,6 +171,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        if closed:
+            sys.stdout = None
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -215,3 +216,38 @@ def test_bad_target_command_options_are_one_line(tmp_path, capsys, args, words):
     captured = capsys.readouterr()
     assert_error_line(rc, captured.err, *words, out=captured.out)
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- stdout closed or gone
+
+def _closed_stdout() -> None:
+    """``preexec_fn``: the command starts with its stdout closed, as after ``>&-``."""
+    os.close(1)
+
+
+@pytest.mark.parametrize("args", [["--json", "-"], []], ids=["json", "text"])
+def test_describe_with_stdout_closed_is_an_output_error(args):
+    # before: exit status 0 and nothing written anywhere (Python's sys.stdout is None
+    # then, and print() to None writes nothing); now as stdout on /dev/full: one line,
+    # status 1 (tests/run/test_attack_env.py)
+    proc = subprocess.run([seatopt_exe(), "describe", "harsha9", *args], preexec_fn=_closed_stdout,
+                          stderr=subprocess.PIPE, text=True, timeout=120)
+    assert_error_line(proc.returncode, proc.stderr, "cannot write the output",
+                      "standard output is closed", status=1)
+
+
+def test_describe_json_into_a_closed_pipe_is_a_broken_pipe():
+    # the reader is gone before the first byte (``| head -c 10`` that exits at once):
+    # the broken-pipe line and status 141, as `run`'s closed-pipe test. (A reader that
+    # takes 10 bytes and leaves after the whole 26 kB fitted into the pipe's buffer sees
+    # exit 0: every byte was written.)
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        proc = subprocess.run([seatopt_exe(), "describe", "harsha9", "--json", "-"], stdout=write,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert "broken pipe" in assert_error_line(proc.returncode, proc.stderr, status=141,
+                                              prefix="seatopt:")
+
