@@ -23,6 +23,7 @@ from seatopt.config.terms import Grid
 from seatopt.config.yamlio import MAX_DEPTH, parse_yaml
 from seatopt.design.experiment import load_experiment
 from seatopt.errors import ConfigError
+from seatopt.model.response import FREQUENCY_EXPECTED, omega_squared_overflows
 from seatopt.run.executors import default_workers
 
 
@@ -95,8 +96,11 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
     n = (fmax - fmin) / df + 1
     if n > limits.get("grid_points"):
         raise ConfigError(limits.message("grid_points", int(min(n, 1e300))), field="--df", found=str(df))
-
-    return Grid(fmin=fmin, fmax=fmax, df=df).points()
+    f = Grid(fmin=fmin, fmax=fmax, df=df).points()
+    if omega_squared_overflows(f[-1]):
+        raise ConfigError("fmax too high: omega^2 overflows", field="--fmax",
+                          expected=FREQUENCY_EXPECTED, found=f"{fmax:g} Hz")
+    return f
 
 
 def _workers(text: str) -> int:

@@ -52,6 +52,28 @@ EPS = np.finfo(float).eps
 # per-call overhead, small enough to stay in the L2 cache (2**15 .. 2**17 equally fast).
 _CHUNK = 1 << 16
 
+#: What a frequency [Hz] must be beside finite and >= 0: above about 2.1e153 Hz,
+#: ``omega^2 = (2 pi f)^2`` [rad^2/s^2] overflows to inf and ``K - omega^2 M`` is not finite.
+FREQUENCY_EXPECTED = (f"a frequency whose omega^2 = (2 pi f)^2 is finite (at most about "
+                      f"{np.sqrt(np.finfo(float).max) / (2 * np.pi):.3g} Hz)")
+
+
+def omega_squared_overflows(freq_hz: npt.ArrayLike) -> np.ndarray:
+    """Where ``omega^2 = (2 pi f)^2`` [rad^2/s^2] of the frequencies ``freq_hz`` [Hz] is not finite.
+
+    Parameters
+    ----------
+    freq_hz : array_like
+        Finite frequencies [Hz].
+
+    Returns
+    -------
+    ndarray of bool
+        True where the square overflows (:data:`FREQUENCY_EXPECTED`), same shape.
+    """
+    with np.errstate(over="ignore"):
+        return ~np.isfinite((2 * np.pi * np.asarray(freq_hz, dtype=float)) ** 2)
+
 
 def real_array(x: Any, what: str, expected: str) -> np.ndarray:
     """``x`` as a C-ordered float array of at least one dimension, or a ModelError."""
@@ -73,7 +95,7 @@ def checked_frequencies(freq_hz: Any, what: str = "freq_hz") -> np.ndarray:
     ------
     ModelError
         Not real numbers, not of shape (F,) (a scalar is taken as one frequency), empty,
-        non-finite or negative.
+        non-finite, negative or so high that ``(2 pi f)^2`` overflows.
     """
     f = real_array(freq_hz, f"{what}: frequencies", "shape (F,) of Hz")
     if f.ndim != 1:
@@ -85,6 +107,10 @@ def checked_frequencies(freq_hz: Any, what: str = "freq_hz") -> np.ndarray:
         raise ModelError(f"{what}: frequencies must be finite", found=str(f[~np.isfinite(f)][0]))
     if (f < 0).any():
         raise ModelError(f"{what}: frequencies must be >= 0 Hz", found=str(f[f < 0][0]))
+    high = omega_squared_overflows(f)
+    if high.any():
+        raise ModelError(f"{what}: frequency too high: omega^2 overflows",
+                         expected=FREQUENCY_EXPECTED, found=f"{f[high][0]:g} Hz")
     return f
 
 

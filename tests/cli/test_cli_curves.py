@@ -251,3 +251,35 @@ def test_describe_json_into_a_closed_pipe_is_a_broken_pipe():
     assert "broken pipe" in assert_error_line(proc.returncode, proc.stderr, status=141,
                                               prefix="seatopt:")
 
+
+# --------------------------------------------------------------------------- frequencies too high
+
+def test_curves_refuses_an_fmax_whose_omega_squared_overflows(tmp_path, capsys):
+    # before: "the response is not finite at 11 of 11 frequencies ...: the system is
+    # singular there"; (2 pi f)^2 overflows to inf above about 2.1e153 Hz
+    out = tmp_path / "c.csv"
+    rc = main(["curves", "harsha9", "--fmin", "0", "--fmax", "1e299", "--df", "1e298", "--out", str(out)])
+    line = assert_error_line(rc, capsys.readouterr().err, "--fmax", "(2 pi f)^2", "finite", "1e+299")
+    assert "singular" not in line
+    assert not out.exists()
+
+
+def test_curves_takes_the_highest_fmax_whose_omega_squared_is_finite(tmp_path):
+    # the bound is where the float overflows, not a rounded number: just below it, the
+    # curves are computed (a transmissibility of 0 there)
+    top = float(np.sqrt(np.finfo(float).max) / (2 * np.pi) * (1 - 1e-12))
+    assert np.isfinite((2 * np.pi * top) ** 2)
+    out = tmp_path / "c.csv"
+    assert main(["curves", "harsha9", "--fmin", str(top / 2), "--fmax", repr(top), "--df", repr(top / 2),
+                 "--out", str(out)]) == 0
+    assert len(pd.read_csv(out)) == 2
+
+
+def test_the_api_refuses_a_frequency_whose_omega_squared_overflows():
+    from seatopt.errors import ModelError
+
+    model = load_model("harsha9")
+    with pytest.raises(ModelError, match=r"\(2 pi f\)\^2") as err:
+        model.frequency_response([1.0, 3e153])
+    assert "3e+153" in str(err.value)
+
