@@ -7,6 +7,7 @@ the target's range.
 from __future__ import annotations
 
 import argparse
+import warnings
 
 import numpy as np
 
@@ -15,7 +16,7 @@ from seatopt.config.base import LocatedError
 from seatopt.config.targets import QUANTITIES, Target, load_target
 from seatopt.design.export import resolve_design
 from seatopt.design.fit import FitOptions, envelope_excursions, fit_error, prepare
-from seatopt.errors import ConfigError, ModelError
+from seatopt.errors import ConfigError, ModelError, SeatoptWarning
 from seatopt.io import provenance, write_table
 from seatopt.model.core import Model
 from seatopt.run.result import CURVE_GRID
@@ -116,6 +117,10 @@ def cmd_curves(args: argparse.Namespace) -> int:
         raise ModelError(f"the response is not finite at {int(bad.sum())} of {bad.size} frequencies "
                          f"(first {df.freq_hz[bad].iloc[0]:g} Hz): the system is singular there",
                          file=model.source, expected="a design whose masses are held by springs")
+    if "unstable" in model.damped_modes(params or None).kinds[0]:  # the modes `describe` lists
+        warnings.warn(f"{label}{' with the --set values' if args.set else ''} is unstable (a damped "
+                      "mode grows: Re(lambda) > 0): its curves are not a steady-state response",
+                      SeatoptWarning, stacklevel=1)
     if args.out is not None:
         write_table(df, args.out, units=df.attrs["units"], metadata={
             "model": model.name, "model_file": str(model.source), "overrides": params,

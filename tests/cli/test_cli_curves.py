@@ -283,3 +283,56 @@ def test_the_api_refuses_a_frequency_whose_omega_squared_overflows():
         model.frequency_response([1.0, 3e153])
     assert "3e+153" in str(err.value)
 
+
+# --------------------------------------------------------------------------- unstable designs
+
+UNSTABLE = """\
+name: spring
+description: a mass on a spring whose stiffness s*k can be made negative
+dofs:
+  z1: {kind: translation, direction: vertical, description: "mass"}
+inputs:
+  z0: {kind: translation, direction: vertical, description: "base"}
+parameters:
+  m: {value: 1, kind: mass}
+  k: {value: 1000, kind: stiffness}
+  s: {value: 1, kind: dimensionless, description: "sign of the spring"}
+  c: {value: 10, kind: damping}
+inertia:
+  m_z1: {coefficient: m, of: {z1: 1}}
+elements:
+  body: {k: s*k, c: c, delta: {z1: 1, z0: -1}}
+outputs:
+  t: {response: {z1: 1}, input: z0}
+"""
+
+
+@pytest.mark.parametrize("model, sets", [
+    ("file", ["s=-1"]),  # the spring pushes the mass away: m x'' + c x' - k x = 0 grows
+    ("headrest10", ["kr=1", "k5h=0", "c5h=0"]),  # a neck too weak for the head against gravity
+], ids=["negative-spring", "headrest10-weak-neck"])
+def test_curves_of_an_unstable_design_says_so_in_one_line(model, sets, tmp_path, capsys):
+    if model == "file":
+        (tmp_path / "spring.yaml").write_text(UNSTABLE)
+        model = str(tmp_path / "spring.yaml")
+    out = tmp_path / "c.csv"
+    rc = main(["curves", model, *[a for s in sets for a in ("--set", s)], "--out", str(out)])
+    captured = capsys.readouterr()
+    assert rc == 0 and out.exists() and captured.out.startswith(f"wrote {out}")
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("seatopt: warning:"), lines
+    assert "unstable" in lines[0] and "steady-state" in lines[0]
+
+
+def test_curves_of_the_spring_with_its_sign_kept_says_nothing_the_roots_are_stable(tmp_path, capsys):
+    # independent: the roots of m s^2 + c s + s*k, stable for s = 1, one > 0 for s = -1
+    assert np.all(np.roots([1, 10, 1000]).real < 0) and np.roots([1, 10, -1000]).real.max() > 0
+    (tmp_path / "spring.yaml").write_text(UNSTABLE)
+    assert main(["curves", str(tmp_path / "spring.yaml"), "--out", str(tmp_path / "c.csv")]) == 0
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("model", ["harsha9", "headrest10"])
+def test_curves_of_a_shipped_model_says_nothing_about_stability(model, tmp_path, capsys):
+    assert main(["curves", model, "--out", str(tmp_path / "c.csv")]) == 0
+    assert capsys.readouterr().err == ""
