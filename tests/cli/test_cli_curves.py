@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -215,3 +216,123 @@ def test_bad_target_command_options_are_one_line(tmp_path, capsys, args, words):
     captured = capsys.readouterr()
     assert_error_line(rc, captured.err, *words, out=captured.out)
     assert not out.exists()
+
+
+# --------------------------------------------------------------------------- stdout closed or gone
+
+def _closed_stdout() -> None:
+    """``preexec_fn``: the command starts with its stdout closed, as after ``>&-``."""
+    os.close(1)
+
+
+@pytest.mark.parametrize("args", [["--json", "-"], []], ids=["json", "text"])
+def test_describe_with_stdout_closed_is_an_output_error(args):
+    # before: exit status 0 and nothing written anywhere (Python's sys.stdout is None
+    # then, and print() to None writes nothing); now as stdout on /dev/full: one line,
+    # status 1 (tests/run/test_attack_env.py)
+    proc = subprocess.run([seatopt_exe(), "describe", "harsha9", *args], preexec_fn=_closed_stdout,
+                          stderr=subprocess.PIPE, text=True, timeout=120)
+    assert_error_line(proc.returncode, proc.stderr, "cannot write the output",
+                      "standard output is closed", status=1)
+
+
+def test_describe_json_into_a_closed_pipe_is_a_broken_pipe():
+    # the reader is gone before the first byte (``| head -c 10`` that exits at once):
+    # the broken-pipe line and status 141, as `run`'s closed-pipe test. (A reader that
+    # takes 10 bytes and leaves after the whole 26 kB fitted into the pipe's buffer sees
+    # exit 0: every byte was written.)
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        proc = subprocess.run([seatopt_exe(), "describe", "harsha9", "--json", "-"], stdout=write,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert "broken pipe" in assert_error_line(proc.returncode, proc.stderr, status=141,
+                                              prefix="seatopt:")
+
+
+# --------------------------------------------------------------------------- frequencies too high
+
+def test_curves_refuses_an_fmax_whose_omega_squared_overflows(tmp_path, capsys):
+    # before: "the response is not finite at 11 of 11 frequencies ...: the system is
+    # singular there"; (2 pi f)^2 overflows to inf above about 2.1e153 Hz
+    out = tmp_path / "c.csv"
+    rc = main(["curves", "harsha9", "--fmin", "0", "--fmax", "1e299", "--df", "1e298", "--out", str(out)])
+    line = assert_error_line(rc, capsys.readouterr().err, "--fmax", "(2 pi f)^2", "finite", "1e+299")
+    assert "singular" not in line
+    assert not out.exists()
+
+
+def test_curves_takes_the_highest_fmax_whose_omega_squared_is_finite(tmp_path):
+    # the bound is where the float overflows, not a rounded number: just below it, the
+    # curves are computed (a transmissibility of 0 there)
+    top = float(np.sqrt(np.finfo(float).max) / (2 * np.pi) * (1 - 1e-12))
+    assert np.isfinite((2 * np.pi * top) ** 2)
+    out = tmp_path / "c.csv"
+    assert main(["curves", "harsha9", "--fmin", str(top / 2), "--fmax", repr(top), "--df", repr(top / 2),
+                 "--out", str(out)]) == 0
+    assert len(pd.read_csv(out)) == 2
+
+
+def test_the_api_refuses_a_frequency_whose_omega_squared_overflows():
+    from seatopt.errors import ModelError
+
+    model = load_model("harsha9")
+    with pytest.raises(ModelError, match=r"\(2 pi f\)\^2") as err:
+        model.frequency_response([1.0, 3e153])
+    assert "3e+153" in str(err.value)
+
+
+# --------------------------------------------------------------------------- unstable designs
+
+UNSTABLE = """\
+name: spring
+description: a mass on a spring whose stiffness s*k can be made negative
+dofs:
+  z1: {kind: translation, direction: vertical, description: "mass"}
+inputs:
+  z0: {kind: translation, direction: vertical, description: "base"}
+parameters:
+  m: {value: 1, kind: mass}
+  k: {value: 1000, kind: stiffness}
+  s: {value: 1, kind: dimensionless, description: "sign of the spring"}
+  c: {value: 10, kind: damping}
+inertia:
+  m_z1: {coefficient: m, of: {z1: 1}}
+elements:
+  body: {k: s*k, c: c, delta: {z1: 1, z0: -1}}
+outputs:
+  t: {response: {z1: 1}, input: z0}
+"""
+
+
+@pytest.mark.parametrize("model, sets", [
+    ("file", ["s=-1"]),  # the spring pushes the mass away: m x'' + c x' - k x = 0 grows
+    ("headrest10", ["kr=1", "k5h=0", "c5h=0"]),  # a neck too weak for the head against gravity
+], ids=["negative-spring", "headrest10-weak-neck"])
+def test_curves_of_an_unstable_design_says_so_in_one_line(model, sets, tmp_path, capsys):
+    if model == "file":
+        (tmp_path / "spring.yaml").write_text(UNSTABLE)
+        model = str(tmp_path / "spring.yaml")
+    out = tmp_path / "c.csv"
+    rc = main(["curves", model, *[a for s in sets for a in ("--set", s)], "--out", str(out)])
+    captured = capsys.readouterr()
+    assert rc == 0 and out.exists() and captured.out.startswith(f"wrote {out}")
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("seatopt: warning:"), lines
+    assert "unstable" in lines[0] and "steady-state" in lines[0]
+
+
+def test_curves_of_the_spring_with_its_sign_kept_says_nothing_the_roots_are_stable(tmp_path, capsys):
+    # independent: the roots of m s^2 + c s + s*k, stable for s = 1, one > 0 for s = -1
+    assert np.all(np.roots([1, 10, 1000]).real < 0) and np.roots([1, 10, -1000]).real.max() > 0
+    (tmp_path / "spring.yaml").write_text(UNSTABLE)
+    assert main(["curves", str(tmp_path / "spring.yaml"), "--out", str(tmp_path / "c.csv")]) == 0
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("model", ["harsha9", "headrest10"])
+def test_curves_of_a_shipped_model_says_nothing_about_stability(model, tmp_path, capsys):
+    assert main(["curves", model, "--out", str(tmp_path / "c.csv")]) == 0
+    assert capsys.readouterr().err == ""
