@@ -54,10 +54,36 @@ class Variable(Strict):
             raise ValueError(f"lower bound {lo} must be below upper bound {hi}")
         if lo < 0:
             raise ValueError(f"bounds must be >= 0 for springs and dampers, found lower {lo}")
-        if explicit and hi > MAGNITUDE[1]:
-            raise ValueError(f"upper bound {hi:g} exceeds {MAGNITUDE[1]:g} (SI): the matrices would "
-                             "overflow or lose all precision")
+        if explicit and hi > MAGNITUDE[1]:  # the others at resolve (nominal, rounding)
+            raise ValueError(bound_problem("upper", hi))
         return self
+
+
+def bound_problem(which: str, value: float, how: str = "") -> str | None:
+    """Say why a variable's bound lets the GA make an inadmissible parameter, or return None.
+
+    Parameters
+    ----------
+    which : str
+        ``lower`` or ``upper``.
+    value : float
+        The bound as the GA sees it [SI units]: a scale's times the nominal value, an
+        integer's rounded inwards.
+    how : str, optional
+        How it was derived, written after the value, e.g. ``" (scale 4 x nominal 0.5)"``.
+
+    Returns
+    -------
+    str or None
+        Why it is beyond the magnitudes a non-zero parameter may have
+        (:data:`~seatopt.config.modelspec.MAGNITUDE`), else None.
+    """
+    why = "the matrices would overflow or lose all precision"
+    if abs(value) > MAGNITUDE[1]:
+        return f"{which} bound {value:g}{how} exceeds {MAGNITUDE[1]:g} (SI): {why}"
+    if value != 0 and abs(value) < MAGNITUDE[0]:
+        return f"{which} bound {value:g}{how} is below {MAGNITUDE[0]:g} (SI) and not 0: {why}"
+    return None
 
 
 class LoadCase(Strict):

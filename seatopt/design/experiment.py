@@ -23,7 +23,7 @@ import numpy as np
 
 from seatopt.config import extends, limits, paths
 from seatopt.config.base import LocatedError, validate
-from seatopt.config.experiment import Experiment
+from seatopt.config.experiment import Experiment, bound_problem
 from seatopt.config.modelspec import ParameterKind, check_parameter_value
 from seatopt.config.optimizer import optimizer_fields, without_inert
 from seatopt.config.overrides import apply, blamed, culprit, run_name, with_weights
@@ -540,6 +540,11 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
             if lo > hi:
                 raise _err(file, lines, ("variables", name),
                            f"no integer lies between the bounds {lo} and {hi}")
+        for which, value in (("lower", lo), ("upper", hi)):
+            problem = bound_problem(which, value, "" if var.scale is None else
+                                    f" (scale {var.scale[which == 'upper']:g} x nominal {nominal:g})")
+            if problem:
+                raise _err(file, lines, ("variables", name), problem)
         if not lo <= nominal <= hi:
             outside.append(f"{file or 'config'}: variables.{name}: nominal value {nominal:g} lies "
                            f"outside the bounds [{lo:g}, {hi:g}]")
@@ -707,6 +712,9 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
         if o.body_mass is not None:
             assert occ.reference_body_mass is not None  # Occupants: body_mass needs it
             row[masses] = base[masses] * (o.body_mass / occ.reference_body_mass)
+            problem = _scaled_problem(model, row, masses, {*names, *o.parameters})
+            if problem:
+                raise _err(file, lines, ("occupants", "members", name, "body_mass"), problem)
         for p, v in o.parameters.items():
             loc = ("occupants", "members", name, "parameters", p)
             if p not in model.param_index:
@@ -720,6 +728,21 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
             row[model.param_index[p]] = v
         out[name] = row
     return out
+
+
+def _scaled_problem(model: Model, row: np.ndarray, masses: list[int], kept: set[str]
+                    ) -> str | None:
+    """Say why a mass an occupant's body mass scaled in ``row`` is not admissible, or None.
+
+    ``masses`` are the scaled parameters' indices; those named in ``kept`` (design
+    variables, the occupant's own parameters) take other values.
+    """
+    for j in masses:
+        p = model.param_names[j]
+        problem = None if p in kept else check_parameter_value(model.kinds[j], float(row[j]))
+        if problem:
+            return f"parameter {p} scaled by body_mass / reference_body_mass {problem}"
+    return None
 
 
 def _apply_design(data: dict, lines: Lines, file: Path | None) -> None:
