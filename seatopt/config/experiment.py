@@ -188,18 +188,27 @@ class Experiment(Strict):
                                                           "entry share this name")
         return self
 
-    def batch_values(self) -> int:
+    def batch_values(self, own: dict[str, int] | None = None) -> int:
         """Count the values one generation evaluates in one call.
+
+        Parameters
+        ----------
+        own : dict, optional
+            Term or constraint name -> its number of points, for those whose aggregate
+            chooses its own (a fit's target points), once known (at resolve). Without it,
+            such a term counts its band's grid points, as every other term does.
 
         Returns
         -------
         int
-            Seeds x population x the band points of the terms and constraints.
+            Seeds x population x the points of the terms and constraints.
         """
         g, o = self.objective.grid, self.optimizer
-        terms = [*self.objective.terms.values(), *self.constraints.values()]
-        points = sum(int((t.band[1] - t.band[0]) / g.df) + 1 for t in terms if t.band is not None)
-        return len(o.seeds) * o.population * points
+        terms = {**self.objective.terms, **self.constraints}
+        points = {n: int((t.band[1] - t.band[0]) / g.df) + 1 for n, t in terms.items()
+                  if t.band is not None}
+        points.update({n: v for n, v in (own or {}).items() if n in terms})
+        return len(o.seeds) * o.population * sum(points.values())
 
     @model_validator(mode="after")
     def _batch_limit(self) -> Experiment:

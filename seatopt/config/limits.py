@@ -23,7 +23,8 @@ DEFAULTS: dict[str, tuple[int, str]] = {
     "generations": (1_000_000, "GA max_generations"),
     "seeds": (100_000, "seeds in one run"),
     "evaluations": (2_000_000_000, "population x max_generations x seeds of one run"),
-    "batch_values": (100_000_000, "seeds x population x band points evaluated per generation"),
+    "batch_values": (100_000_000, "seeds x population x band (or target) points evaluated per "
+                     "generation"),
     "islands": (10_000, "GA islands"),
     "polish": (100_000_000, "polish evaluations per seed"),
     "workers": (1024, "worker processes"),

@@ -262,7 +262,7 @@ class Resolved:
             raise ConfigError(exc.message, file=self.source, found=exc.found,
                               field="optimizer" + (f".{exc.field}" if exc.field else "")) from None
         cfg = self.config.model_copy(update={"optimizer": opt})
-        values = cfg.batch_values()
+        values = cfg.batch_values(_own_points(self.metrics, self.term_freq))
         if values > limits.get("batch_values"):
             raise ConfigError(limits.message("batch_values", values), file=self.source,
                               field="optimizer.seeds")
@@ -480,6 +480,9 @@ def _resolve(data: dict, lines: Lines, file: Path | None, model_file: str | Path
     domains, files = _domains(cfg, model, where, file, lines)
     freq = obj.grid.points()
     term_freq = _term_frequencies(resolved, obj.grid, freq, where, file, lines, domains)
+    values = cfg.batch_values(_own_points(resolved, term_freq))  # the schema's count, with the targets'
+    if values > limits.get("batch_values"):
+        raise _err(file, lines, ("optimizer", "population"), limits.message("batch_values", values))
     occupants = _occupants(cfg, model, base, names, file, lines)
     terms, report, constraints = ({n: resolved[n] for n in section}
                                   for section in (obj.terms, obj.report, cfg.constraints))
@@ -674,6 +677,12 @@ def _term_frequencies(terms: dict[str, Term], g: Grid, freq: np.ndarray, where: 
                            f"no point of the grid (fmin {g.fmin}, df {g.df})")
         out[name] = f
     return out
+
+
+def _own_points(terms: dict[str, Term], term_freq: dict[str, np.ndarray]) -> dict[str, int]:
+    """Return the number of points of each term whose aggregate chooses its own (a fit's)."""
+    return {n: term_freq[n].size for n, t in terms.items()
+            if n in term_freq and AGGREGATES[t.aggregate].points is not None}
 
 
 def _with_outputs(model: Model, cfg: Experiment, file: Path | None, lines: Lines) -> Model:

@@ -15,6 +15,7 @@ from seatopt.cli import main
 from seatopt.config.targets import write_target
 from seatopt.design import Problem
 from seatopt.design.experiment import load_experiment
+from seatopt.errors import ConfigError
 from seatopt.model.core import load_model
 from seatopt.run.runner import run_experiment
 
@@ -212,3 +213,35 @@ def test_bad_fit_options_are_one_located_line(tmp_path, capsys, term, field, say
     out, err = capsys.readouterr()
     line = assert_error_line(rc, err, "fit.yaml", says, out=out)
     assert f"objective.terms.sth_fit.{field}" in line, line
+
+
+# ---------------------------------------------------------------------------- batch limit
+
+@pytest.mark.parametrize("band", [None, [1.0, 2.0]])
+def test_a_fits_target_points_count_towards_the_batch_values_limit(tmp_path, capsys, monkeypatch,
+                                                                   band):
+    """A fit is evaluated at its target's points (inside its band), not at the grid's: a
+    generation evaluates seeds x population x those points, which SEATOPT_MAX_BATCH_VALUES
+    bounds. Before, a fit without a band counted no point, one with a band the grid's
+    (5 points of [1, 2] Hz at df 0.25 Hz against the target's 102)."""
+    f = np.linspace(0.5, 20.0, 2000)  # [Hz] a target far denser than the grid
+    write_target(tmp_path / "dense.csv", f, np.ones_like(f), quantity="sth", unit="1",
+                 output="sth", source="synthetic, written by tests/design/test_fit.py")
+    points = f.size if band is None else int(np.count_nonzero((f >= band[0]) & (f <= band[1])))
+    term = {"output": "sth", "aggregate": "fit", "target": "dense.csv"}
+    if band is not None:
+        term["band"] = band
+    path = fit_experiment(tmp_path, "harsha9", {"c54": {"lower": 50, "upper": 500}},
+                          {"sth_fit": term}, optimizer={**SMALL_FIT, "population": 10, "seeds": [0, 1]})
+    values = 2 * 10 * points
+    monkeypatch.setenv("SEATOPT_MAX_BATCH_VALUES", str(values - 1))
+    rc = main(["validate", str(path)])
+    out, err = capsys.readouterr()
+    assert_error_line(rc, err, "fit.yaml", "optimizer.population", f"{values} seeds x population",
+                      f"exceeds the limit {values - 1}", "SEATOPT_MAX_BATCH_VALUES", out=out)
+    monkeypatch.setenv("SEATOPT_MAX_BATCH_VALUES", str(values))
+    assert main(["validate", str(path)]) == 0
+    exp = load_experiment(path)
+    assert exp.term_freq["sth_fit"].size == points
+    with pytest.raises(ConfigError, match=f"{3 * 10 * points} seeds x population"):
+        exp.with_seeds([0, 1, 2])  # the variant repeats the count with the target's points
