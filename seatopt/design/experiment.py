@@ -23,7 +23,7 @@ import numpy as np
 
 from seatopt.config import extends, limits, paths
 from seatopt.config.base import LocatedError, validate
-from seatopt.config.experiment import Experiment
+from seatopt.config.experiment import Experiment, bound_problem
 from seatopt.config.modelspec import ParameterKind, check_parameter_value
 from seatopt.config.optimizer import optimizer_fields, without_inert
 from seatopt.config.overrides import apply, blamed, culprit, run_name, with_weights
@@ -262,7 +262,7 @@ class Resolved:
             raise ConfigError(exc.message, file=self.source, found=exc.found,
                               field="optimizer" + (f".{exc.field}" if exc.field else "")) from None
         cfg = self.config.model_copy(update={"optimizer": opt})
-        values = cfg.batch_values()
+        values = cfg.batch_values(_own_points(self.metrics, self.term_freq))
         if values > limits.get("batch_values"):
             raise ConfigError(limits.message("batch_values", values), file=self.source,
                               field="optimizer.seeds")
@@ -480,6 +480,9 @@ def _resolve(data: dict, lines: Lines, file: Path | None, model_file: str | Path
     domains, files = _domains(cfg, model, where, file, lines)
     freq = obj.grid.points()
     term_freq = _term_frequencies(resolved, obj.grid, freq, where, file, lines, domains)
+    values = cfg.batch_values(_own_points(resolved, term_freq))  # the schema's count, with the targets'
+    if values > limits.get("batch_values"):
+        raise _err(file, lines, ("optimizer", "population"), limits.message("batch_values", values))
     occupants = _occupants(cfg, model, base, names, file, lines)
     terms, report, constraints = ({n: resolved[n] for n in section}
                                   for section in (obj.terms, obj.report, cfg.constraints))
@@ -540,6 +543,11 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
             if lo > hi:
                 raise _err(file, lines, ("variables", name),
                            f"no integer lies between the bounds {lo} and {hi}")
+        for which, value in (("lower", lo), ("upper", hi)):
+            problem = bound_problem(which, value, "" if var.scale is None else
+                                    f" (scale {var.scale[which == 'upper']:g} x nominal {nominal:g})")
+            if problem:
+                raise _err(file, lines, ("variables", name), problem)
         if not lo <= nominal <= hi:
             outside.append(f"{file or 'config'}: variables.{name}: nominal value {nominal:g} lies "
                            f"outside the bounds [{lo:g}, {hi:g}]")
@@ -671,6 +679,12 @@ def _term_frequencies(terms: dict[str, Term], g: Grid, freq: np.ndarray, where: 
     return out
 
 
+def _own_points(terms: dict[str, Term], term_freq: dict[str, np.ndarray]) -> dict[str, int]:
+    """Return the number of points of each term whose aggregate chooses its own (a fit's)."""
+    return {n: term_freq[n].size for n, t in terms.items()
+            if n in term_freq and AGGREGATES[t.aggregate].points is not None}
+
+
 def _with_outputs(model: Model, cfg: Experiment, file: Path | None, lines: Lines) -> Model:
     """Return the model with the experiment's own outputs added (validated as a model's outputs)."""
     clash = sorted(set(cfg.outputs) & set(model.output_names))  # every kind of output
@@ -707,6 +721,9 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
         if o.body_mass is not None:
             assert occ.reference_body_mass is not None  # Occupants: body_mass needs it
             row[masses] = base[masses] * (o.body_mass / occ.reference_body_mass)
+            problem = _scaled_problem(model, row, masses, {*names, *o.parameters})
+            if problem:
+                raise _err(file, lines, ("occupants", "members", name, "body_mass"), problem)
         for p, v in o.parameters.items():
             loc = ("occupants", "members", name, "parameters", p)
             if p not in model.param_index:
@@ -720,6 +737,21 @@ def _occupants(cfg: Experiment, model: Model, base: np.ndarray, names: list[str]
             row[model.param_index[p]] = v
         out[name] = row
     return out
+
+
+def _scaled_problem(model: Model, row: np.ndarray, masses: list[int], kept: set[str]
+                    ) -> str | None:
+    """Say why a mass an occupant's body mass scaled in ``row`` is not admissible, or None.
+
+    ``masses`` are the scaled parameters' indices; those named in ``kept`` (design
+    variables, the occupant's own parameters) take other values.
+    """
+    for j in masses:
+        p = model.param_names[j]
+        problem = None if p in kept else check_parameter_value(model.kinds[j], float(row[j]))
+        if problem:
+            return f"parameter {p} scaled by body_mass / reference_body_mass {problem}"
+    return None
 
 
 def _apply_design(data: dict, lines: Lines, file: Path | None) -> None:
