@@ -520,8 +520,8 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
                ) -> tuple[list[str], list[float], list[float], list[bool]]:
     """Return the design variables' names, lower and upper bounds [SI units] and integer flags.
 
-    A bound given as a scale multiplies the nominal value of ``base``; an integer
-    variable's bounds are rounded inwards.
+    A bound given as a scale multiplies the nominal value of ``base``, which must then be
+    > 0; an integer variable's bounds are rounded inwards.
     """
     rows: list[tuple[str, float, float, bool]] = []  # (name, lower, upper, integer)
     outside: list[str] = []  # NominalOutsideBounds notices
@@ -536,6 +536,9 @@ def _variables(cfg: Experiment, model: Model, base: np.ndarray, file: Path | Non
         if var.scale is None:
             assert var.lower is not None and var.upper is not None  # Variable: bounds or scale
             lo, hi = var.lower, var.upper
+        elif nominal <= 0:  # [0, 0] or inverted bounds: a scale needs a positive nominal
+            raise _err(file, lines, ("variables", name), f"a scale multiplies the nominal value "
+                       f"{nominal:g}, which must be > 0 for it", expected="lower and upper bounds")
         else:
             lo, hi = var.scale[0] * nominal, var.scale[1] * nominal
         if var.integer:

@@ -85,3 +85,19 @@ def test_derived_bounds_beyond_the_magnitudes_are_refused(command, case, tmp_pat
 def test_bounds_just_inside_the_magnitudes_pass(variables, occupants, tmp_path):
     exp = load_experiment(experiment(tmp_path, variables, occupants))
     assert exp.upper.max() <= 1e12 and exp.lower.min() >= 0
+
+
+@pytest.mark.parametrize("model, variable, nominal", [
+    ({"name": "harsha9", "parameters": {"k2v": 0.0}}, "k2v", "0"),  # [0, 0]: nothing to search
+    ({"name": "harsha9_reclined_backrest", "parameters": {"a": -0.2}}, "a", "-0.2"),  # inverted
+])
+def test_a_scale_of_a_nominal_that_is_not_positive_is_refused(model, variable, nominal, tmp_path,
+                                                              capsys):
+    data = {**SMALL, "model": model, "output": str(tmp_path / "runs"),
+            "variables": {variable: {"scale": [0.5, 2.0], "integer": False}}}
+    path = tmp_path / "e.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    rc = main(["validate", str(path)])
+    out, err = capsys.readouterr()
+    assert_error_line(rc, err, f"{path}:", f": variables.{variable}: ", "scale",
+                      f"nominal value {nominal}", "lower and upper", out=out)
