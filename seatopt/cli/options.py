@@ -19,11 +19,10 @@ from typing import Any
 import numpy as np
 
 from seatopt.config import limits
-from seatopt.config.terms import Grid
+from seatopt.config.terms import FREQUENCY_EXPECTED, Grid, omega_squared_overflows
 from seatopt.config.yamlio import MAX_DEPTH, parse_yaml
 from seatopt.design.experiment import load_experiment
 from seatopt.errors import ConfigError
-from seatopt.model.response import FREQUENCY_EXPECTED, omega_squared_overflows
 from seatopt.run.executors import default_workers
 
 
@@ -96,11 +95,10 @@ def frequency_grid(fmin: float, fmax: float, df: float) -> np.ndarray:
     n = (fmax - fmin) / df + 1
     if n > limits.get("grid_points"):
         raise ConfigError(limits.message("grid_points", int(min(n, 1e300))), field="--df", found=str(df))
-    f = Grid(fmin=fmin, fmax=fmax, df=df).points()
-    if omega_squared_overflows(f[-1]):
+    if omega_squared_overflows(fmax):
         raise ConfigError("fmax too high: omega^2 overflows", field="--fmax",
                           expected=FREQUENCY_EXPECTED, found=f"{fmax:g} Hz")
-    return f
+    return Grid(fmin=fmin, fmax=fmax, df=df).points()
 
 
 def _workers(text: str) -> int:

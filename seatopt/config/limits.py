@@ -99,6 +99,8 @@ def get(name: str) -> int:
 def message(name: str, value: int | float | str) -> str:
     """Return ``"... exceeds the limit N ... SEATOPT_MAX_X=N"`` for ``value`` of limit ``name``."""
     what = DEFAULTS[name][1]
+    if isinstance(value, int | float) and abs(value) >= 1e15:  # 1e+300, not 301 digits
+        value = f"{float(value):.3g}"
     return (f"{value} {what} exceeds the limit {get(name)} (a resource limit; lift it with "
             f"the environment variable {env(name)}=N)")
 

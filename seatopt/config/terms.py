@@ -12,6 +12,7 @@ import json
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
+import numpy.typing as npt
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -34,6 +35,29 @@ class Band(Strict):
         return self
 
 
+#: What a frequency [Hz] must be beside finite and >= 0: above about 2.1e153 Hz,
+#: ``omega^2 = (2 pi f)^2`` [rad^2/s^2] overflows to inf and ``K - omega^2 M`` is not finite.
+FREQUENCY_EXPECTED = (f"a frequency whose omega^2 = (2 pi f)^2 is finite (at most about "
+                      f"{np.sqrt(np.finfo(float).max) / (2 * np.pi):.3g} Hz)")
+
+
+def omega_squared_overflows(freq_hz: npt.ArrayLike) -> np.ndarray:
+    """Where ``omega^2 = (2 pi f)^2`` [rad^2/s^2] of the frequencies ``freq_hz`` [Hz] is not finite.
+
+    Parameters
+    ----------
+    freq_hz : array_like
+        Finite frequencies [Hz].
+
+    Returns
+    -------
+    ndarray of bool
+        True where the square overflows (:data:`FREQUENCY_EXPECTED`), same shape.
+    """
+    with np.errstate(over="ignore"):
+        return ~np.isfinite((2 * np.pi * np.asarray(freq_hz, dtype=float)) ** 2)
+
+
 class Grid(Strict):
     """The frequency grid [Hz]: ``fmin, fmin + df, ..., fmax``."""
 
@@ -49,6 +73,9 @@ class Grid(Strict):
         n = (self.fmax - self.fmin) / self.df + 1
         if not n <= limits.get("grid_points"):
             raise LocatedError(("df",), limits.message("grid_points", int(min(n, 1e300))))
+        if omega_squared_overflows(self.fmax):
+            raise LocatedError(("fmax",), "fmax too high: omega^2 overflows; expected "
+                               + FREQUENCY_EXPECTED, f"{self.fmax:g} Hz")
         return self
 
     def points(self) -> np.ndarray:

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from seatopt.config.terms import FREQUENCY_EXPECTED, omega_squared_overflows
 from seatopt.errors import ModelError
 
 EPS = np.finfo(float).eps
@@ -51,29 +52,6 @@ EPS = np.finfo(float).eps
 # Elements per temporary array in the modal pair loop: large enough to amortise numpy's
 # per-call overhead, small enough to stay in the L2 cache (2**15 .. 2**17 equally fast).
 _CHUNK = 1 << 16
-
-#: What a frequency [Hz] must be beside finite and >= 0: above about 2.1e153 Hz,
-#: ``omega^2 = (2 pi f)^2`` [rad^2/s^2] overflows to inf and ``K - omega^2 M`` is not finite.
-FREQUENCY_EXPECTED = (f"a frequency whose omega^2 = (2 pi f)^2 is finite (at most about "
-                      f"{np.sqrt(np.finfo(float).max) / (2 * np.pi):.3g} Hz)")
-
-
-def omega_squared_overflows(freq_hz: npt.ArrayLike) -> np.ndarray:
-    """Where ``omega^2 = (2 pi f)^2`` [rad^2/s^2] of the frequencies ``freq_hz`` [Hz] is not finite.
-
-    Parameters
-    ----------
-    freq_hz : array_like
-        Finite frequencies [Hz].
-
-    Returns
-    -------
-    ndarray of bool
-        True where the square overflows (:data:`FREQUENCY_EXPECTED`), same shape.
-    """
-    with np.errstate(over="ignore"):
-        return ~np.isfinite((2 * np.pi * np.asarray(freq_hz, dtype=float)) ** 2)
-
 
 def real_array(x: Any, what: str, expected: str) -> np.ndarray:
     """``x`` as a C-ordered float array of at least one dimension, or a ModelError."""

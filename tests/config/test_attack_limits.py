@@ -53,7 +53,10 @@ SET_LIMITS = {
     "df-1e-8": (["objective.grid.df=1e-8"], ["SEATOPT_MAX_GRID_POINTS"]),
     "df-1e-12": (["objective.grid.df=1e-12"], ["SEATOPT_MAX_GRID_POINTS"]),
     "df-denormal": (["objective.grid.df=5e-324"], ["SEATOPT_MAX_GRID_POINTS"]),
-    "fmax-1e300": (["objective.grid.fmax=1e300"], ["SEATOPT_MAX_GRID_POINTS"]),
+    "fmax-1e300": (["objective.grid.fmax=1e300"], ["SEATOPT_MAX_GRID_POINTS", "1e+300 points"]),
+    # few points, but omega^2 = (2 pi f)^2 overflows: refused at the field, not by the model
+    "fmax-omega-overflow": (["objective.grid.fmin=0", "objective.grid.fmax=1e299",
+                             "objective.grid.df=1e298"], ["objective.grid.fmax", "omega^2 overflows"]),
     "population-1e9": (["optimizer.population=1000000000"], ["SEATOPT_MAX_POPULATION", "100000"]),
     "population-1e18": (["optimizer.population=1000000000000000000"], ["SEATOPT_MAX_POPULATION"]),
     "population-float": (["optimizer.population=1e9"], ["integer"]),
@@ -143,7 +146,7 @@ def test_worker_counts_beyond_limits_are_refused(workers, cwd, capsys):
 
 CURVES = {
     "df-1e-9": (["--df", "1e-9"], ["SEATOPT_MAX_GRID_POINTS"]),
-    "fmax-1e300": (["--fmax", "1e300"], ["SEATOPT_MAX_GRID_POINTS"]),
+    "fmax-1e300": (["--fmax", "1e300"], ["SEATOPT_MAX_GRID_POINTS", "1e+300 points"]),
     "df-nan": (["--df", "nan"], ["finite"]),
     "k-1e300": (["--set", "k1v=1e300"], ["magnitude"]),
     "k-1e13": (["--set", "k1v=1e13"], ["magnitude"]),
