@@ -16,6 +16,7 @@ from typing import Any
 from seatopt.config import paths
 from seatopt.config.yamlio import FileLines, load_yaml
 from seatopt.errors import SeatoptError
+from seatopt.io import file_problem
 
 
 def read_chain(path: str | Path, kind: str, error: type[SeatoptError],
@@ -40,8 +41,8 @@ def read_chain(path: str | Path, kind: str, error: type[SeatoptError],
     """
     chain: list[tuple[Path, dict[str, Any], FileLines]] = []
     seen: list[Path] = []
-    problem = paths.not_a_file(Path(path))
-    if problem and problem != "does not exist":  # (a missing file keeps load_yaml's message)
+    problem = file_problem(Path(path), allow=("missing",))  # missing: load_yaml's message
+    if problem:
         raise error(f"the file {problem}", file=path, expected="a YAML file")
     try:
         current: Path | None = Path(path).resolve()
@@ -72,7 +73,7 @@ def _base_path(base: Any, file: Path, lines: FileLines, kind: str, error: type[S
                     expected=f"{a} {what} name or a path relative to this file", found=repr(base))
     if paths.looks_like_path(base):
         candidate = file.parent / base
-        problem = paths.not_a_file(candidate)
+        problem = file_problem(candidate)
         if problem:
             raise error(f"the file it extends {problem}: {candidate}", **where,
                         expected=f"{a} {what} file (path relative to this file)")

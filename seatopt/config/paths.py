@@ -6,7 +6,6 @@ import os
 from pathlib import Path
 
 from seatopt.errors import ConfigError
-from seatopt.io import file_problem
 
 PACKAGE = Path(__file__).resolve().parent.parent  # the seatopt package folder
 
@@ -25,10 +24,6 @@ def config_dirs(kind: str) -> list[Path]:
         if d not in seen and d.is_dir():
             seen.append(d)
     return seen
-
-
-# Why a path cannot be read as a config file, or None: the one file-kind classifier
-not_a_file = file_problem
 
 
 def looks_like_path(name: str) -> bool:

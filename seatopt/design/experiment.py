@@ -33,7 +33,7 @@ from seatopt.config.yamlio import FileLines, Lines, locate, tag_lines
 from seatopt.design.export import load_design
 from seatopt.design.terms import term_unit
 from seatopt.errors import ConfigError, SeatoptError, SeatoptWarning
-from seatopt.io import config_hash, provenance
+from seatopt.io import config_hash, file_problem, provenance
 from seatopt.model.core import Model, load_model
 
 
@@ -507,7 +507,7 @@ def _model(cfg: Experiment, lines: Lines, file: Path | None, model_file: str | P
             p = Path(model_file)
         elif not p.is_absolute() and origin is not None:
             p = origin.parent / p
-        problem = paths.not_a_file(p)
+        problem = file_problem(p)
         if problem:
             raise _err(file, lines, ("model", "name"), f"the model file {problem}: {p}",
                        expected="a model name or a path relative to this file")

@@ -49,7 +49,8 @@ from pydantic import Field, PrivateAttr
 from seatopt.config import limits
 from seatopt.config.base import LocatedError
 from seatopt.config.registry import Aggregate, AggregateOptions
-from seatopt.config.targets import COLUMNS_TEXT, Target, file_problem, load_target, sidecar_path
+from seatopt.config.targets import COLUMNS_TEXT, Target, load_target, sidecar_path
+from seatopt.io import file_problem
 from seatopt.model.core import Model
 
 _TOL = 1e-9  # [Hz] a target point on a band's edge is inside

@@ -59,7 +59,7 @@ from seatopt.config.yamlio import Lines, load_yaml, locate
 from seatopt.design.experiment import mass_parameters
 from seatopt.design.export import resolve_design
 from seatopt.errors import ConfigError, ModelError, SeatoptError
-from seatopt.io import config_hash, provenance, write_json, write_parquet, write_text
+from seatopt.io import config_hash, file_problem, provenance, write_json, write_parquet, write_text
 from seatopt.model.core import Model, load_model
 from seatopt.model.timedomain import Channel, simulate
 
@@ -268,7 +268,7 @@ def load_seat_test(source: str | Path, *, design: str | None = None) -> SeatTest
         bad input file, a simulation beyond the ``time_samples`` limit.
     """
     path = paths.resolve(source, "seat_tests")
-    why = paths.not_a_file(path)
+    why = file_problem(path)
     if why:
         raise ConfigError(f"seat-test spec {why}", file=path)
     data, lines = load_yaml(path)
